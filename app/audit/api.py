@@ -1,0 +1,46 @@
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from app.audit import service
+from app.audit.schemas import AuditEventPage, AuditEventRead
+from app.auth.dependencies import Viewer
+from app.auth.roles import Role
+from app.deps import Db
+from app.pagination import Limit, Offset, page_of
+
+router = APIRouter(prefix="/api/v1/audit-events", tags=["audit"])
+
+# Accounts, tokens and sign-in attempts (with the e-mail addresses tried) are the
+# admin's business; every other record's history is open to anyone who may read it.
+ADMIN_ONLY_TYPES = ("user", "api_token", "login")
+
+
+@router.get("")
+def list_audit_events(
+    db: Db,
+    actor: Viewer,
+    entity_type: str | None = None,
+    entity_id: str | None = None,
+    action: str | None = None,
+    limit: Limit = 50,
+    offset: Offset = 0,
+) -> AuditEventPage:
+    """The audit trail, newest first, filtered by record (entity_type and entity_id)."""
+    hidden = () if actor.role == Role.ADMIN else ADMIN_ONLY_TYPES
+    rows = service.list_events(
+        db,
+        entity_type=entity_type,
+        entity_id=entity_id,
+        action=action,
+        hidden_types=hidden,
+        limit=limit + 1,
+        offset=offset,
+    )
+    items, next_offset = page_of(rows, limit, offset)
+    return AuditEventPage(
+        items=[AuditEventRead.model_validate(e) for e in items],
+        limit=limit,
+        offset=offset,
+        next_offset=next_offset,
+    )

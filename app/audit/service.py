@@ -1,0 +1,102 @@
+"""Recording audit events, and reading them back. There is deliberately no function here
+that changes or deletes one."""
+
+from __future__ import annotations
+
+import datetime as dt
+import enum
+from collections.abc import Sequence
+from typing import Any
+
+from sqlalchemy import event, inspect, select
+from sqlalchemy.orm import Session
+
+from app.audit.models import AuditEvent
+from app.auth.principal import Principal
+
+
+def snapshot(record: object, *, exclude: Sequence[str] = ()) -> dict[str, Any]:
+    """The column values of an ORM record, as JSON-safe values."""
+    mapper = inspect(type(record))
+    out: dict[str, Any] = {}
+    for column in mapper.columns:
+        if column.key in exclude:
+            continue
+        out[column.key] = _json_safe(getattr(record, column.key))
+    return out
+
+
+def _json_safe(value: object) -> Any:
+    if isinstance(value, dt.datetime | dt.date):
+        return value.isoformat()
+    if isinstance(value, enum.Enum):
+        return value.value
+    return value
+
+
+def changed(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in after.items() if before.get(k) != v}
+
+
+def record_event(
+    db: Session,
+    actor: Principal | None,
+    action: str,
+    entity_type: str,
+    entity_id: object,
+    *,
+    before: dict[str, Any] | None = None,
+    after: dict[str, Any] | None = None,
+    actor_label: str | None = None,
+    address: str | None = None,
+) -> AuditEvent:
+    audit = AuditEvent(
+        actor_user_id=actor.user_id if actor else None,
+        actor_token_id=actor.token_id if actor else None,
+        actor_label=actor.email if actor else (actor_label or "anonymous"),
+        action=action,
+        entity_type=entity_type,
+        entity_id=str(entity_id),
+        address=address if address is not None else (actor.address if actor else None),
+        before=before,
+        after=after,
+    )
+    db.add(audit)
+    return audit
+
+
+def list_events(
+    db: Session,
+    *,
+    entity_type: str | None = None,
+    entity_id: str | None = None,
+    action: str | None = None,
+    hidden_types: Sequence[str] = (),
+    limit: int = 50,
+    offset: int = 0,
+) -> list[AuditEvent]:
+    query = select(AuditEvent)
+    if entity_type is not None:
+        query = query.where(AuditEvent.entity_type == entity_type)
+    if entity_id is not None:
+        query = query.where(AuditEvent.entity_id == entity_id)
+    if action is not None:
+        query = query.where(AuditEvent.action == action)
+    if hidden_types:
+        query = query.where(AuditEvent.entity_type.not_in(hidden_types))
+    query = query.order_by(AuditEvent.id.desc()).limit(limit).offset(offset)
+    return list(db.scalars(query))
+
+
+class AuditEventIsImmutable(RuntimeError):
+    pass
+
+
+@event.listens_for(AuditEvent, "before_update")
+def _refuse_update(*_args: object) -> None:
+    raise AuditEventIsImmutable("audit events are append-only")
+
+
+@event.listens_for(AuditEvent, "before_delete")
+def _refuse_delete(*_args: object) -> None:
+    raise AuditEventIsImmutable("audit events are append-only")

@@ -1,0 +1,179 @@
+"""Who may call a route: every route declares it with ``require(Role.X)`` or ``public``.
+
+Browsers authenticate with a signed session cookie and must echo a CSRF token on every
+unsafe request; token clients send ``Authorization: Bearer TOKEN`` and need no CSRF token,
+since a bearer token is never sent by a browser on its own.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import hmac
+from collections.abc import Callable
+from typing import Annotated, Any
+
+from fastapi import Depends, Request
+from itsdangerous import BadSignature, Signer
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.auth.models import ApiToken, User, WebSession
+from app.auth.principal import Principal
+from app.auth.roles import Role
+from app.auth.secrets import same, sha256_hex
+from app.db import utcnow
+from app.deps import SAFE_METHODS, Db, get_database
+from app.errors import NotAuthenticated, PermissionDenied
+
+SESSION_COOKIE = "camcal_session"
+CSRF_FIELD = "csrf_token"
+CSRF_HEADER = "X-CSRF-Token"
+# last_used_at is a hint for the token's owner, not a log: write it at most this often.
+LAST_USED_RESOLUTION = dt.timedelta(seconds=60)
+
+
+def _secret(request: Request) -> str:
+    secret: str = request.app.state.signing_secret
+    return secret
+
+
+def session_signer(secret: str) -> Signer:
+    return Signer(secret, salt="camcal-session")
+
+
+def csrf_token_for(secret: str, session_cookie: str) -> str:
+    return hmac.new(secret.encode(), b"csrf|" + session_cookie.encode(), hashlib.sha256).hexdigest()
+
+
+def client_address(request: Request) -> str:
+    return request.client.host if request.client else "unknown"
+
+
+async def csrf_guard(request: Request) -> None:
+    if request.method in SAFE_METHODS or "authorization" in request.headers:
+        return
+    cookie = request.cookies.get(SESSION_COOKIE)
+    if cookie is None:
+        return
+    sent = request.headers.get(CSRF_HEADER)
+    if sent is None and request.headers.get("content-type", "").startswith(
+        ("application/x-www-form-urlencoded", "multipart/form-data")
+    ):
+        field = (await request.form()).get(CSRF_FIELD)
+        sent = field if isinstance(field, str) else None
+    if not sent or not same(sent, csrf_token_for(_secret(request), cookie)):
+        raise PermissionDenied(
+            "The form's security token is missing or out of date: reload the page and try again."
+        )
+
+
+def authenticate(request: Request, db: Session) -> Principal | None:
+    """The principal behind the request's credentials, None when it carries none.
+
+    Credentials that are present but wrong are an error, never a silent fall-back to
+    anonymous.
+    """
+    address = client_address(request)
+    header = request.headers.get("authorization")
+    if header is not None:
+        scheme, _, raw = header.partition(" ")
+        if scheme.lower() != "bearer" or not raw.strip():
+            raise NotAuthenticated("Send the API token as 'Authorization: Bearer TOKEN'.")
+        return _from_token(request, db, raw.strip(), address)
+    cookie = request.cookies.get(SESSION_COOKIE)
+    if cookie is not None:
+        return _from_cookie(request, db, cookie, address)
+    return None
+
+
+def _from_token(request: Request, db: Session, raw: str, address: str) -> Principal:
+    digest = sha256_hex(raw)
+    row = db.execute(
+        select(ApiToken, User)
+        .join(User, User.id == ApiToken.user_id)
+        .where(ApiToken.token_sha256 == digest)
+    ).first()
+    if row is None:
+        raise NotAuthenticated("The API token is not valid.")
+    token, user = row.tuple()
+    if not same(token.token_sha256, digest) or token.revoked_at is not None or not user.active:
+        raise NotAuthenticated("The API token has been revoked or its owner deactivated.")
+    _touch_token(request, db, token)
+    role = min(Role(token.role), Role(user.role), key=lambda r: r.rank)
+    return Principal(user.id, user.email, user.name, role, "token", token.id, address)
+
+
+def _touch_token(request: Request, db: Session, token: ApiToken) -> None:
+    now = utcnow()
+    if token.last_used_at is not None and now - token.last_used_at < LAST_USED_RESOLUTION:
+        return
+    if request.method not in SAFE_METHODS:
+        token.last_used_at = now
+        return
+    # A read request holds a read transaction: write the hint in a short one of its own.
+    with get_database(request).transaction() as write_db:
+        fresh = write_db.get(ApiToken, token.id)
+        if fresh is not None:
+            fresh.last_used_at = now
+
+
+def _from_cookie(request: Request, db: Session, cookie: str, address: str) -> Principal | None:
+    try:
+        raw = session_signer(_secret(request)).unsign(cookie).decode()
+    except BadSignature:
+        return None
+    row = db.execute(
+        select(WebSession, User)
+        .join(User, User.id == WebSession.user_id)
+        .where(WebSession.token_sha256 == sha256_hex(raw))
+    ).first()
+    if row is None:
+        return None
+    session, user = row.tuple()
+    if session.ended_at is not None or session.expires_at <= utcnow() or not user.active:
+        return None
+    return Principal(user.id, user.email, user.name, Role(user.role), "cookie", None, address)
+
+
+def require(minimum: Role) -> Callable[..., Principal]:
+    """A dependency admitting principals whose role is at least ``minimum``."""
+
+    def dependency(
+        request: Request, db: Db, _csrf: Annotated[None, Depends(csrf_guard)]
+    ) -> Principal:
+        principal = authenticate(request, db)
+        if principal is None:
+            raise NotAuthenticated("Sign in, or send an API token, to use this.")
+        if not principal.role.at_least(minimum):
+            raise PermissionDenied(
+                f"This needs the {minimum.value} role or higher; you act as "
+                f"{principal.role.value}."
+            )
+        return principal
+
+    dependency.camcal_access = minimum.value  # type: ignore[attr-defined]
+    return dependency
+
+
+def optional_principal(request: Request, db: Db) -> Principal | None:
+    return authenticate(request, db)
+
+
+def public() -> None:
+    """Marks a route as open to anyone, by design."""
+
+
+public.camcal_access = "public"  # type: ignore[attr-defined]
+
+
+def access_of(call: Any) -> str | None:
+    access = getattr(call, "camcal_access", None)
+    return access if isinstance(access, str) else None
+
+
+Viewer = Annotated[Principal, Depends(require(Role.VIEWER))]
+Technician = Annotated[Principal, Depends(require(Role.TECHNICIAN))]
+Reviewer = Annotated[Principal, Depends(require(Role.REVIEWER))]
+Admin = Annotated[Principal, Depends(require(Role.ADMIN))]
+Public = Depends(public)

@@ -1,0 +1,171 @@
+"""Between the API's fiducial shapes and app.reductions.fiducial."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any
+
+from app.calculations.fiducial_schemas import (
+    MAX_READING_MM,
+    BudgetLineOut,
+    FiducialReductionRequest,
+    FiducialReductionResponse,
+    NearFar,
+    ReadingSetIn,
+    SetOut,
+    WarningOut,
+)
+from app.errors import FieldError, InvalidInput
+from app.reductions import fiducial
+from app.reductions.angles import ARCSEC_PER_RAD
+
+MARKS = fiducial.MARKS
+
+
+def _reading(value: float | NearFar) -> fiducial.Reading:
+    if isinstance(value, NearFar):
+        return fiducial.Reading(near=value.near, far=value.far)
+    return fiducial.Reading(value=value)
+
+
+def _check_plausible(request: FiducialReductionRequest) -> list[FieldError]:
+    errors: list[FieldError] = []
+    for i, reading_set in enumerate(request.sets):
+        scale = 1.0 if reading_set.unit == fiducial.ReadingUnit.MM else request.division_mm
+        if scale is None:
+            continue
+        for mark in MARKS:
+            raw = getattr(reading_set.readings, mark)
+            values = (raw.near, raw.far) if isinstance(raw, NearFar) else (raw,)
+            if any(abs(v) * scale > MAX_READING_MM for v in values):
+                hint = (
+                    "; were these readings in divisions? Then set unit to 'div'"
+                    if reading_set.unit == fiducial.ReadingUnit.MM
+                    else "; check the division constant"
+                )
+                errors.append(
+                    FieldError(
+                        f"sets[{i}].readings.{mark}",
+                        "within_micrometer_range",
+                        f"a reading of {max(abs(v) for v in values) * scale:g} mm is beyond "
+                        f"a micrometer's field (at most {MAX_READING_MM:g} mm){hint}",
+                    )
+                )
+    return errors
+
+
+def to_fiducial_input(request: FiducialReductionRequest) -> fiducial.FiducialInput:
+    """The reduction's input, or InvalidInput naming every field that cannot be used."""
+    errors: list[FieldError] = []
+    needs_sets = request.method != fiducial.Method.COMPARATOR
+    if needs_sets and not request.sets:
+        errors.append(FieldError("sets", "required", f"the {request.method.value} method needs reading sets"))
+    if request.method == fiducial.Method.COMPARATOR and request.coordinates_mm is None:
+        errors.append(FieldError("coordinates_mm", "required", "the comparator method needs the coordinates of N, W, S and E"))
+    if any(s.unit == fiducial.ReadingUnit.DIV for s in request.sets) and request.division_mm is None:
+        errors.append(FieldError("division_mm", "required", "readings in divisions need the micrometer's division constant (mm per division)"))
+    if (request.s_ac_mm is None) != (request.s_bd_mm is None):
+        missing = "s_ac_mm" if request.s_ac_mm is None else "s_bd_mm"
+        errors.append(FieldError(missing, "both_diagonals", "give both diagonals, or neither"))
+    if needs_sets and request.s_mm is None and request.s_ac_mm is None:
+        errors.append(FieldError("s_mm", "required", "give the distance between opposite marks, or both diagonals"))
+    errors += _check_plausible(request)
+    if errors:
+        raise InvalidInput("; ".join(f"{e.field}: {e.message}" for e in errors), errors=errors)
+    coordinates = None
+    if request.coordinates_mm is not None:
+        coordinates = tuple(getattr(request.coordinates_mm, m) for m in MARKS)
+    return fiducial.FiducialInput(
+        method=request.method,
+        sets=tuple(_reading_set(s, i) for i, s in enumerate(request.sets)),
+        coordinates_mm=coordinates,
+        s_mm=request.s_mm,
+        s_ac_mm=request.s_ac_mm,
+        s_bd_mm=request.s_bd_mm,
+        s_u_mm=request.s_u_mm,
+        division_mm=request.division_mm,
+        division_u_mm=request.division_u_mm,
+        reading_u_div=request.reading_u_div,
+        reading_u_mm=request.reading_u_mm,
+        master_deviation_arcsec=request.master_deviation_arcsec,
+        master_u_arcsec=request.master_u_arcsec,
+        tolerance_arcsec=request.tolerance_arcsec,
+        decision_rule=request.decision_rule,
+    )
+
+
+def _reading_set(reading_set: ReadingSetIn, index: int) -> fiducial.ReadingSet:
+    readings = tuple(_reading(getattr(reading_set.readings, m)) for m in MARKS)
+    return fiducial.ReadingSet(
+        orientation=reading_set.orientation,
+        unit=reading_set.unit,
+        readings=(readings[0], readings[1], readings[2], readings[3]),
+        label=f"set {index + 1}",
+    )
+
+
+def _set_out(result: fiducial.SetResult) -> SetOut:
+    offset = result.rotation_offset_rad
+    return SetOut(
+        index=result.index,
+        label=result.label,
+        orientation=result.orientation,
+        is_control=result.is_control,
+        theta_rad=result.theta_rad,
+        theta_arcsec=result.theta_arcsec,
+        signed_sum_mm=result.signed_sum_mm,
+        rotation_offset_arcmin=None if offset is None else offset * ARCSEC_PER_RAD / 60.0,
+        expanded_uncertainty_arcsec=result.expanded_uncertainty_arcsec,
+        dot_diameters_mm=list(result.dot_diameters_mm),
+    )
+
+
+def reduce_request(request: FiducialReductionRequest) -> FiducialReductionResponse:
+    try:
+        result = fiducial.reduce_fiducial(to_fiducial_input(request))
+    except fiducial.FiducialInputError as exc:
+        raise InvalidInput.on(exc.field, "fiducial", str(exc)) from exc
+    return FiducialReductionResponse(
+        method=result.method,
+        theta_rad=result.theta_rad,
+        theta_arcsec=result.theta_arcsec,
+        first_quadrant_dms=result.first_quadrant_dms,
+        standard_uncertainty_arcsec=result.standard_uncertainty_rad * ARCSEC_PER_RAD,
+        expanded_uncertainty_arcsec=result.expanded_uncertainty_arcsec,
+        coverage_factor=result.coverage_factor,
+        verdict=result.verdict,
+        tolerance_arcsec=result.tolerance_arcsec,
+        decision_rule=result.decision_rule,
+        controls=[_set_out(s) for s in result.controls],
+        sets=[_set_out(s) for s in result.sets],
+        rotation_offset_arcmin=result.rotation_offset_arcmin,
+        s_ac_mm=result.s_ac_mm,
+        s_bd_mm=result.s_bd_mm,
+        diagonal_correction_applied=result.diagonal_correction_applied,
+        budget=[
+            BudgetLineOut(
+                name=c.name,
+                kind=c.kind,
+                standard_uncertainty_arcsec=c.standard_uncertainty_arcsec,
+                note=c.note,
+            )
+            for c in result.budget
+        ],
+        warnings=[WarningOut(code=w.code, message=w.message) for w in result.warnings],
+        algorithm_version=result.algorithm_version,
+    )
+
+
+def inputs_digest(request: FiducialReductionRequest) -> tuple[dict[str, Any], str]:
+    """The request as canonical JSON, and the SHA-256 of that JSON with the algorithm
+    version: two results with the same digest were computed from the same inputs."""
+    inputs = request.model_dump(mode="json")
+    canonical = json.dumps(
+        {"algorithm_version": fiducial.ALGORITHM_VERSION, "inputs": inputs},
+        sort_keys=True,
+        separators=(",", ":"),
+        allow_nan=False,
+    )
+    return inputs, hashlib.sha256(canonical.encode()).hexdigest()
+

@@ -1,0 +1,92 @@
+from __future__ import annotations
+
+import datetime as dt
+from enum import StrEnum
+from typing import Self
+
+from pydantic import Field, model_validator
+
+from app.schemas import InputSchema, PageMeta, ReadSchema
+
+
+class FiducialLayout(StrEnum):
+    SIDE = "side"
+    CORNER = "corner"
+    SIDE_AND_CORNER = "side_and_corner"
+
+
+_Length = Field(gt=0, lt=2000)
+
+
+class CameraBodyFields(InputSchema):
+    make: str = Field(min_length=1, max_length=100)
+    model: str = Field(min_length=1, max_length=100)
+    serial: str = Field(min_length=1, max_length=100)
+    customer_id: int | None = None
+    lens_make: str | None = Field(default=None, max_length=100)
+    lens_model: str | None = Field(default=None, max_length=100)
+    lens_serial: str | None = Field(default=None, max_length=100)
+    calibrated_focal_length_mm: float | None = Field(default=None, gt=0, lt=2000)
+    format_width_mm: float = _Length
+    format_height_mm: float = _Length
+    fiducial_layout: FiducialLayout = FiducialLayout.SIDE
+    fiducial_distance_mm: float = Field(
+        gt=0, lt=2000, description="Nominal distance between opposite fiducial marks."
+    )
+    s_ac_mm: float | None = Field(default=None, gt=0, lt=2000, description="N–S diagonal.")
+    s_bd_mm: float | None = Field(default=None, gt=0, lt=2000, description="W–E diagonal.")
+    received_on: dt.date | None = None
+    notes: str = Field(default="", max_length=5000)
+
+
+class CameraBodyCreate(CameraBodyFields):
+    @model_validator(mode="after")
+    def _both_diagonals(self) -> Self:
+        if (self.s_ac_mm is None) != (self.s_bd_mm is None):
+            raise ValueError("give both diagonals s_ac_mm and s_bd_mm, or neither")
+        return self
+
+
+class CameraBodyUpdate(InputSchema):
+    make: str | None = Field(default=None, min_length=1, max_length=100)
+    model: str | None = Field(default=None, min_length=1, max_length=100)
+    serial: str | None = Field(default=None, min_length=1, max_length=100)
+    customer_id: int | None = None
+    lens_make: str | None = Field(default=None, max_length=100)
+    lens_model: str | None = Field(default=None, max_length=100)
+    lens_serial: str | None = Field(default=None, max_length=100)
+    calibrated_focal_length_mm: float | None = Field(default=None, gt=0, lt=2000)
+    format_width_mm: float | None = Field(default=None, gt=0, lt=2000)
+    format_height_mm: float | None = Field(default=None, gt=0, lt=2000)
+    fiducial_layout: FiducialLayout | None = None
+    fiducial_distance_mm: float | None = Field(default=None, gt=0, lt=2000)
+    s_ac_mm: float | None = Field(default=None, gt=0, lt=2000)
+    s_bd_mm: float | None = Field(default=None, gt=0, lt=2000)
+    received_on: dt.date | None = None
+    notes: str | None = Field(default=None, max_length=5000)
+
+
+class CameraBodyRead(ReadSchema):
+    id: int
+    make: str
+    model: str
+    serial: str
+    customer_id: int | None
+    lens_make: str | None
+    lens_model: str | None
+    lens_serial: str | None
+    calibrated_focal_length_mm: float | None
+    format_width_mm: float
+    format_height_mm: float
+    fiducial_layout: FiducialLayout
+    fiducial_distance_mm: float
+    s_ac_mm: float | None
+    s_bd_mm: float | None
+    received_on: dt.date | None
+    notes: str
+    created_at: dt.datetime
+    updated_at: dt.datetime
+
+
+class CameraBodyPage(PageMeta):
+    items: list[CameraBodyRead]

@@ -1,0 +1,62 @@
+from __future__ import annotations
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.auth.principal import Principal
+from app.cameras.models import CameraBody
+from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate
+from app.customers.models import Customer
+from app.errors import InvalidInput
+from app.records import create_audited, get_or_404, update_audited
+
+
+def _check_customer(db: Session, customer_id: int | None) -> None:
+    if customer_id is not None and db.get(Customer, customer_id) is None:
+        raise InvalidInput.on("customer_id", "exists", f"there is no customer {customer_id}")
+
+
+def create_camera(db: Session, actor: Principal, data: CameraBodyCreate) -> CameraBody:
+    _check_customer(db, data.customer_id)
+    return create_audited(
+        db,
+        actor,
+        CameraBody(**data.model_dump()),
+        "camera_body",
+        conflict=f"A camera body with serial {data.serial!r} is already registered.",
+    )
+
+
+def get_camera(db: Session, camera_id: int) -> CameraBody:
+    return get_or_404(db, CameraBody, camera_id, "camera body")
+
+
+def list_cameras(
+    db: Session, *, serial: str | None, customer_id: int | None, limit: int, offset: int
+) -> list[CameraBody]:
+    query = select(CameraBody).order_by(CameraBody.serial)
+    if serial:
+        query = query.where(CameraBody.serial.ilike(f"%{serial}%"))
+    if customer_id is not None:
+        query = query.where(CameraBody.customer_id == customer_id)
+    return list(db.scalars(query.limit(limit).offset(offset)))
+
+
+def update_camera(
+    db: Session, actor: Principal, camera_id: int, data: CameraBodyUpdate
+) -> CameraBody:
+    camera = get_camera(db, camera_id)
+    changes = data.model_dump(exclude_unset=True)
+    if "customer_id" in changes:
+        _check_customer(db, changes["customer_id"])
+    s_ac = changes.get("s_ac_mm", camera.s_ac_mm)
+    s_bd = changes.get("s_bd_mm", camera.s_bd_mm)
+    if (s_ac is None) != (s_bd is None):
+        raise InvalidInput.on(
+            "s_ac_mm" if s_ac is None else "s_bd_mm",
+            "both_diagonals",
+            "give both diagonals s_ac_mm and s_bd_mm, or neither",
+        )
+    return update_audited(
+        db, actor, camera, changes, "camera_body", conflict="Another camera has that serial."
+    )

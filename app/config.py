@@ -1,0 +1,32 @@
+"""The one place settings are read: environment variables prefixed CAMCAL_."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="CAMCAL_", env_file=".env", extra="ignore")
+
+    database_url: str = "sqlite:///./camcal.db"
+    lab_name: str = "camcal calibration laboratory"
+    lab_address: str = ""
+    # Where certificates point their verification QR code.
+    public_base_url: str = "http://127.0.0.1:8000"
+    # Set behind TLS so the session cookie is only sent over HTTPS.
+    secure_cookies: bool = False
+    session_lifetime_s: int = Field(default=8 * 3600, gt=0)
+    # The stateless reduction endpoints need a token unless the lab opens them.
+    open_reductions: bool = False
+    login_failures_per_account: int = Field(default=5, gt=0)
+    login_failures_per_address: int = Field(default=20, gt=0)
+    login_window_s: int = Field(default=15 * 60, gt=0)
+    instrument_due_soon_days: int = Field(default=30, ge=0)
+
+
+@lru_cache(maxsize=1)
+def get_settings() -> Settings:
+    return Settings()

@@ -1,0 +1,42 @@
+from __future__ import annotations
+
+from fastapi import APIRouter, status
+
+from app.auth.dependencies import Technician, Viewer
+from app.customers import service
+from app.customers.schemas import CustomerCreate, CustomerPage, CustomerRead, CustomerUpdate
+from app.deps import Db
+from app.pagination import Limit, Offset, page_of
+
+router = APIRouter(prefix="/api/v1/customers", tags=["customers"])
+
+
+@router.post("", status_code=status.HTTP_201_CREATED)
+def create_customer(data: CustomerCreate, db: Db, actor: Technician) -> CustomerRead:
+    return CustomerRead.model_validate(service.create_customer(db, actor, data))
+
+
+@router.get("")
+def list_customers(
+    db: Db, _: Viewer, q: str | None = None, limit: Limit = 50, offset: Offset = 0
+) -> CustomerPage:
+    rows = service.list_customers(db, q=q, limit=limit + 1, offset=offset)
+    items, next_offset = page_of(rows, limit, offset)
+    return CustomerPage(
+        items=[CustomerRead.model_validate(c) for c in items],
+        limit=limit,
+        offset=offset,
+        next_offset=next_offset,
+    )
+
+
+@router.get("/{customer_id}")
+def get_customer(customer_id: int, db: Db, _: Viewer) -> CustomerRead:
+    return CustomerRead.model_validate(service.get_customer(db, customer_id))
+
+
+@router.patch("/{customer_id}")
+def update_customer(
+    customer_id: int, data: CustomerUpdate, db: Db, actor: Technician
+) -> CustomerRead:
+    return CustomerRead.model_validate(service.update_customer(db, actor, customer_id, data))

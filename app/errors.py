@@ -1,0 +1,152 @@
+"""Domain errors, and how each reaches a client.
+
+Services raise these; they never build HTTP responses. The API answers with RFC 9457
+problem details (``application/problem+json``); the browser gets an error page, or is
+sent to the sign-in page when it is not signed in.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse, RedirectResponse, Response
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+PROBLEM_JSON = "application/problem+json"
+PROBLEM_BASE = "https://camcal.invalid/problems/"
+
+
+@dataclass(frozen=True)
+class FieldError:
+    """One bad field: where it is (a path like ``sets[0].readings.N``) and the rule broken."""
+
+    field: str
+    rule: str
+    message: str
+
+    def as_dict(self) -> dict[str, str]:
+        return {"field": self.field, "rule": self.rule, "message": self.message}
+
+
+class DomainError(Exception):
+    status = 400
+    slug = "bad-request"
+    title = "Bad request"
+
+    def __init__(self, detail: str, *, errors: Sequence[FieldError] = ()) -> None:
+        super().__init__(detail)
+        self.detail = detail
+        self.errors = tuple(errors)
+
+
+class InvalidInput(DomainError):
+    status = 422
+    slug = "validation-error"
+    title = "The request is not valid"
+
+    @classmethod
+    def on(cls, field: str, rule: str, message: str) -> InvalidInput:
+        return cls(f"{field}: {message}", errors=[FieldError(field, rule, message)])
+
+
+class NotAuthenticated(DomainError):
+    status = 401
+    slug = "not-authenticated"
+    title = "Sign in or send an API token"
+
+
+class PermissionDenied(DomainError):
+    status = 403
+    slug = "forbidden"
+    title = "Your role does not allow this"
+
+
+class NotFound(DomainError):
+    status = 404
+    slug = "not-found"
+    title = "No such record"
+
+
+class Conflict(DomainError):
+    status = 409
+    slug = "conflict"
+    title = "The record's state does not allow this"
+
+
+class TooManyRequests(DomainError):
+    status = 429
+    slug = "too-many-requests"
+    title = "Too many attempts"
+
+
+def problem(
+    status: int, title: str, detail: str, *, slug: str, errors: Sequence[FieldError] = ()
+) -> JSONResponse:
+    body: dict[str, Any] = {
+        "type": PROBLEM_BASE + slug,
+        "title": title,
+        "status": status,
+        "detail": detail,
+    }
+    if errors:
+        body["errors"] = [e.as_dict() for e in errors]
+    headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
+    return JSONResponse(body, status_code=status, media_type=PROBLEM_JSON, headers=headers)
+
+
+def field_path(loc: Sequence[str | int]) -> str:
+    """``("body", "sets", 0, "readings", "N")`` -> ``sets[0].readings.N``."""
+    parts = list(loc)
+    if parts and parts[0] in ("body", "query", "path", "header", "cookie"):
+        parts = parts[1:]
+    out = ""
+    for part in parts:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "body"
+
+
+def _wants_html(request: Request) -> bool:
+    if request.url.path.startswith("/api/"):
+        return False
+    return "text/html" in request.headers.get("accept", "")
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(DomainError)
+    async def _domain(request: Request, exc: DomainError) -> Response:
+        if _wants_html(request):
+            if isinstance(exc, NotAuthenticated):
+                return RedirectResponse(f"/login?next={request.url.path}", status_code=303)
+            from app.web import render_error_page
+
+            return render_error_page(request, exc.status, exc.title, exc.detail, exc.errors)
+        return problem(exc.status, exc.title, exc.detail, slug=exc.slug, errors=exc.errors)
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation(request: Request, exc: RequestValidationError) -> Response:
+        errors = [
+            FieldError(field_path(e.get("loc", ())), str(e.get("type", "invalid")), e["msg"])
+            for e in exc.errors()
+        ]
+        detail = "; ".join(f"{e.field}: {e.message}" for e in errors[:5])
+        if _wants_html(request):
+            from app.web import render_error_page
+
+            return render_error_page(request, 422, InvalidInput.title, detail, errors)
+        return problem(422, InvalidInput.title, detail, slug=InvalidInput.slug, errors=errors)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException) -> Response:
+        title = {404: "Not found", 405: "Method not allowed"}.get(exc.status_code, "Error")
+        if _wants_html(request):
+            from app.web import render_error_page
+
+            return render_error_page(request, exc.status_code, title, str(exc.detail), ())
+        return problem(exc.status_code, title, str(exc.detail), slug=f"http-{exc.status_code}")

@@ -1,0 +1,105 @@
+from __future__ import annotations
+
+import datetime as dt
+from enum import StrEnum
+from typing import Self
+
+from pydantic import Field, model_validator
+
+from app.schemas import InputSchema, PageMeta, ReadSchema
+
+
+class InstrumentKind(StrEnum):
+    MICROSCOPE = "microscope"
+    COMPARATOR = "comparator"
+    RIGHT_ANGLE_MASTER = "right_angle_master"
+
+
+class CalibrationStatus(StrEnum):
+    VALID = "valid"
+    DUE_SOON = "due_soon"
+    OVERDUE = "overdue"
+
+
+# What each kind must state so that a reduction using it is traceable.
+REQUIRED_BY_KIND: dict[InstrumentKind, tuple[str, ...]] = {
+    InstrumentKind.MICROSCOPE: ("division_mm", "division_u_mm"),
+    InstrumentKind.COMPARATOR: ("coordinate_u_mm",),
+    InstrumentKind.RIGHT_ANGLE_MASTER: ("deviation_arcsec", "deviation_u_arcsec"),
+}
+
+
+class InstrumentFields(InputSchema):
+    name: str = Field(min_length=1, max_length=200)
+    manufacturer: str | None = Field(default=None, max_length=100)
+    serial: str = Field(min_length=1, max_length=100)
+    certificate_number: str = Field(min_length=1, max_length=100)
+    calibrated_on: dt.date
+    due_on: dt.date
+    division_mm: float | None = Field(
+        default=None, gt=0, lt=10, description="Micrometer division constant, mm per division."
+    )
+    division_u_mm: float | None = Field(
+        default=None, ge=0, lt=1, description="Standard uncertainty of the division constant."
+    )
+    reading_u_div: float | None = Field(
+        default=None, ge=0, lt=100, description="Standard uncertainty of one reading."
+    )
+    coordinate_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    deviation_arcsec: float | None = Field(
+        default=None, gt=-3600, lt=3600, description="Certified deviation of the master's cross."
+    )
+    deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
+
+
+class InstrumentCreate(InstrumentFields):
+    kind: InstrumentKind
+
+    @model_validator(mode="after")
+    def _complete_for_kind(self) -> Self:
+        missing = [f for f in REQUIRED_BY_KIND[self.kind] if getattr(self, f) is None]
+        if missing:
+            raise ValueError(f"a {self.kind.value} needs {', '.join(missing)}")
+        if self.due_on < self.calibrated_on:
+            raise ValueError("due_on must not be before calibrated_on")
+        return self
+
+
+class InstrumentUpdate(InputSchema):
+    name: str | None = Field(default=None, min_length=1, max_length=200)
+    manufacturer: str | None = Field(default=None, max_length=100)
+    certificate_number: str | None = Field(default=None, min_length=1, max_length=100)
+    calibrated_on: dt.date | None = None
+    due_on: dt.date | None = None
+    division_mm: float | None = Field(default=None, gt=0, lt=10)
+    division_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    reading_u_div: float | None = Field(default=None, ge=0, lt=100)
+    coordinate_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    deviation_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
+    deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
+    active: bool | None = None
+
+
+class InstrumentRead(ReadSchema):
+    id: int
+    kind: InstrumentKind
+    name: str
+    manufacturer: str | None
+    serial: str
+    certificate_number: str
+    calibrated_on: dt.date
+    due_on: dt.date
+    division_mm: float | None
+    division_u_mm: float | None
+    reading_u_div: float | None
+    coordinate_u_mm: float | None
+    deviation_arcsec: float | None
+    deviation_u_arcsec: float | None
+    active: bool
+    calibration_status: CalibrationStatus
+    created_at: dt.datetime
+    updated_at: dt.datetime
+
+
+class InstrumentPage(PageMeta):
+    items: list[InstrumentRead]

@@ -1,0 +1,109 @@
+"""create_app(): routers, static files, error handlers and the lifespan."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from typing import Any
+
+from fastapi import APIRouter, FastAPI
+from fastapi.dependencies.models import Dependant
+from fastapi.routing import APIRoute
+from fastapi.staticfiles import StaticFiles
+from pydantic import BaseModel
+from sqlalchemy import text
+
+from app import __version__
+from app.audit.api import router as audit_router
+from app.auth.api import router as auth_router
+from app.auth.dependencies import Public, access_of
+from app.auth.pages import router as auth_pages
+from app.auth.secrets import load_signing_secret
+from app.calculations.api import router as reductions_router
+from app.cameras.api import router as cameras_router
+from app.config import Settings, get_settings
+from app.customers.api import router as customers_router
+from app.db import Database
+from app.deps import Db
+from app.errors import install_error_handlers
+from app.instruments.api import router as instruments_router
+from app.sessions.api import router as sessions_router
+from app.specifications.api import router as specifications_router
+from app.web import STATIC_DIR
+
+ACCESS_KEY = "x-camcal-access"
+
+
+class Health(BaseModel):
+    status: str
+    version: str
+    database: str
+
+
+health_router = APIRouter(tags=["health"])
+
+
+@health_router.get("/health", dependencies=[Public])
+def health(db: Db) -> Health:
+    db.execute(text("SELECT 1"))
+    return Health(status="ok", version=__version__, database=db.get_bind().dialect.name)
+
+
+def _access(dependant: Dependant) -> list[str]:
+    found = [a for a in (access_of(d.call) for d in dependant.dependencies) if a]
+    for sub in dependant.dependencies:
+        found += _access(sub)
+    return found
+
+
+def declare_access(app: FastAPI) -> None:
+    """Write each route's access rule into the OpenAPI document, and refuse to start with
+    a route that declares none: no route can be open by accident."""
+    for route in app.routes:
+        if not isinstance(route, APIRoute):
+            continue
+        access = _access(route.dependant)
+        if not access:
+            raise RuntimeError(f"route {route.path} declares no access rule")
+        extra: dict[str, Any] = dict(route.openapi_extra or {})
+        extra[ACCESS_KEY] = access[0]
+        route.openapi_extra = extra
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        database = Database(settings.database_url)
+        app.state.database = database
+        app.state.signing_secret = load_signing_secret(database)
+        try:
+            yield
+        finally:
+            database.dispose()
+
+    app = FastAPI(
+        title="camcal",
+        version=__version__,
+        summary="Calibration records, reductions and certificates for aerial mapping cameras.",
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    install_error_handlers(app)
+    for router in (
+        health_router,
+        auth_router,
+        audit_router,
+        customers_router,
+        cameras_router,
+        instruments_router,
+        specifications_router,
+        sessions_router,
+        reductions_router,
+        auth_pages,
+    ):
+        app.include_router(router)
+    app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
+    declare_access(app)
+    return app

@@ -1,0 +1,28 @@
+"""Every ORM model, imported once so that the metadata is complete (Alembic, tests)."""
+
+from app.audit.models import AuditEvent
+from app.auth.models import ApiToken, InstanceSecret, LoginAttempt, User, WebSession
+from app.cameras.models import CameraBody
+from app.customers.models import Customer
+from app.db import Base
+from app.instruments.models import Instrument
+from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
+from app.specifications.models import Specification
+
+__all__ = [
+    "ApiToken",
+    "AuditEvent",
+    "Base",
+    "CalibrationSession",
+    "CameraBody",
+    "Customer",
+    "InstanceSecret",
+    "Instrument",
+    "LoginAttempt",
+    "Reading",
+    "ReadingSet",
+    "Result",
+    "Specification",
+    "User",
+    "WebSession",
+]

@@ -1,0 +1,1 @@
+"""Calibration sessions: their reading sets (append-only), submission and stored results."""

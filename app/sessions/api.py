@@ -1,0 +1,138 @@
+from __future__ import annotations
+
+import datetime as dt
+
+from fastapi import APIRouter, status
+
+from app.auth.dependencies import Technician, Viewer
+from app.calculations.fiducial_schemas import FiducialReductionResponse
+from app.deps import Db
+from app.pagination import Limit, Offset, page_of
+from app.sessions import service
+from app.sessions.models import Result
+from app.sessions.schemas import (
+    ReadingSetCreate,
+    ReadingSetRead,
+    ReadingSetRevise,
+    ResultRead,
+    SessionCreate,
+    SessionPage,
+    SessionRead,
+    SessionStatus,
+    SessionSummary,
+    SessionUpdate,
+)
+
+router = APIRouter(prefix="/api/v1/sessions", tags=["sessions"])
+
+
+def _result(result: Result) -> ResultRead:
+    return ResultRead.model_validate(result)
+
+
+@router.post("", status_code=status.HTTP_201_CREATED)
+def create_session(data: SessionCreate, db: Db, actor: Technician) -> SessionRead:
+    return SessionRead.model_validate(service.create_session(db, actor, data))
+
+
+@router.get("")
+def list_sessions(
+    db: Db,
+    _: Viewer,
+    camera_serial: str | None = None,
+    camera_id: int | None = None,
+    status: SessionStatus | None = None,
+    performed_from: dt.date | None = None,
+    performed_to: dt.date | None = None,
+    limit: Limit = 50,
+    offset: Offset = 0,
+) -> SessionPage:
+    rows = service.list_sessions(
+        db,
+        camera_serial=camera_serial,
+        camera_id=camera_id,
+        status=status,
+        performed_from=performed_from,
+        performed_to=performed_to,
+        limit=limit + 1,
+        offset=offset,
+    )
+    items, next_offset = page_of(rows, limit, offset)
+    return SessionPage(
+        items=[
+            SessionSummary(
+                id=s.id,
+                reference=s.reference,
+                camera_id=s.camera_id,
+                camera_serial=serial,
+                method=s.method,  # type: ignore[arg-type]
+                status=s.status,  # type: ignore[arg-type]
+                performed_on=s.performed_on,
+                performed_by_id=s.performed_by_id,
+                created_at=s.created_at,
+            )
+            for s, serial in items
+        ],
+        limit=limit,
+        offset=offset,
+        next_offset=next_offset,
+    )
+
+
+@router.get("/{session_id}")
+def get_session(session_id: int, db: Db, _: Viewer) -> SessionRead:
+    return SessionRead.model_validate(service.get_session(db, session_id))
+
+
+@router.patch("/{session_id}")
+def update_session(
+    session_id: int, data: SessionUpdate, db: Db, actor: Technician
+) -> SessionRead:
+    return SessionRead.model_validate(service.update_session(db, actor, session_id, data))
+
+
+@router.post("/{session_id}/reading-sets", status_code=status.HTTP_201_CREATED)
+def add_reading_set(
+    session_id: int, data: ReadingSetCreate, db: Db, actor: Technician
+) -> ReadingSetRead:
+    reading_set = service.add_reading_set(db, actor, session_id, data)
+    return service.to_reading_set_read(reading_set, current=True)
+
+
+@router.get("/{session_id}/reading-sets")
+def list_reading_sets(session_id: int, db: Db, _: Viewer) -> list[ReadingSetRead]:
+    """Every revision of every set; ``current`` marks the ones the result uses."""
+    return service.reading_set_history(db, session_id)
+
+
+@router.post(
+    "/{session_id}/reading-sets/{set_number}/revisions", status_code=status.HTTP_201_CREATED
+)
+def revise_reading_set(
+    session_id: int, set_number: int, data: ReadingSetRevise, db: Db, actor: Technician
+) -> ReadingSetRead:
+    """Correct a set: the new revision replaces it in the result, the old stays readable.
+    On a submitted session a new result is stored."""
+    reading_set, _ = service.revise_reading_set(db, actor, session_id, set_number, data)
+    return service.to_reading_set_read(reading_set, current=True)
+
+
+@router.post("/{session_id}/preview")
+def preview_session(session_id: int, db: Db, _: Technician) -> FiducialReductionResponse:
+    """Reduce the current readings without storing anything."""
+    return service.preview(db, session_id)
+
+
+@router.post("/{session_id}/submit")
+def submit_session(session_id: int, db: Db, actor: Technician) -> ResultRead:
+    return _result(service.submit_session(db, actor, session_id))
+
+
+@router.get("/{session_id}/result")
+def get_result(session_id: int, db: Db, _: Viewer) -> ResultRead:
+    return _result(service.current_result(db, session_id))
+
+
+@router.get("/{session_id}/results")
+def list_results(session_id: int, db: Db, _: Viewer) -> list[ResultRead]:
+    return [_result(r) for r in service.results_of(db, session_id)]

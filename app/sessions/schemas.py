@@ -1,0 +1,165 @@
+from __future__ import annotations
+
+import datetime as dt
+from enum import StrEnum
+from typing import Any, Self
+
+from pydantic import BaseModel, Field, model_validator
+
+from app.calculations.fiducial_schemas import (
+    PAPER_CONTROL_SET,
+    PAPER_MEASURING_SET,
+    Coordinates,
+    FiducialReductionResponse,
+    NearFar,
+    Readings,
+)
+from app.reductions.conformity import Verdict
+from app.reductions.fiducial import Method, Orientation, ReadingUnit
+from app.schemas import InputSchema, PageMeta, ReadSchema
+
+
+class SessionStatus(StrEnum):
+    DRAFT = "draft"
+    SUBMITTED = "submitted"
+    RETURNED = "returned"
+    APPROVED = "approved"
+
+
+EDITABLE_STATUSES = frozenset({SessionStatus.DRAFT, SessionStatus.RETURNED})
+
+
+class SessionFields(InputSchema):
+    negative_plate_id: str | None = Field(default=None, max_length=100)
+    positive_plate_id: str | None = Field(default=None, max_length=100)
+    temperature_c: float | None = Field(default=None, ge=-40, le=60)
+    humidity_pct: float | None = Field(default=None, ge=0, le=100)
+    received_on: dt.date | None = None
+    recalibration_requested: bool = False
+    recalibration_interval_months: int | None = Field(default=None, ge=1, le=120)
+    notes: str = Field(default="", max_length=5000)
+
+
+class SessionCreate(SessionFields):
+    camera_id: int
+    method: Method
+    instrument_id: int = Field(description="The microscope, or the comparator.")
+    master_id: int | None = Field(default=None, description="The right-angle master, if used.")
+    specification_id: int
+    performed_on: dt.date | None = Field(default=None, description="Defaults to today (UTC).")
+
+
+class SessionUpdate(InputSchema):
+    instrument_id: int | None = None
+    master_id: int | None = None
+    specification_id: int | None = None
+    negative_plate_id: str | None = Field(default=None, max_length=100)
+    positive_plate_id: str | None = Field(default=None, max_length=100)
+    temperature_c: float | None = Field(default=None, ge=-40, le=60)
+    humidity_pct: float | None = Field(default=None, ge=0, le=100)
+    performed_on: dt.date | None = None
+    received_on: dt.date | None = None
+    recalibration_requested: bool | None = None
+    recalibration_interval_months: int | None = Field(default=None, ge=1, le=120)
+    notes: str | None = Field(default=None, max_length=5000)
+
+
+class ReadingSetCreate(InputSchema):
+    """Plate readings (orientation, unit, readings), or comparator coordinates."""
+
+    model_config = InputSchema.model_config | {
+        "json_schema_extra": {"examples": [PAPER_CONTROL_SET, PAPER_MEASURING_SET]}
+    }
+
+    orientation: Orientation | None = None
+    unit: ReadingUnit = ReadingUnit.DIV
+    readings: Readings | None = None
+    coordinates_mm: Coordinates | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> Self:
+        if (self.readings is None) == (self.coordinates_mm is None):
+            raise ValueError("give either readings (with orientation) or coordinates_mm")
+        if self.readings is not None and self.orientation is None:
+            raise ValueError("plate readings need an orientation (N, W, S or E)")
+        return self
+
+
+class ReadingSetRevise(ReadingSetCreate):
+    reason: str = Field(min_length=3, max_length=2000, description="Why the correction.")
+
+
+class ReadingSetRead(BaseModel):
+    id: int
+    set_number: int
+    revision: int
+    replaces_id: int | None
+    reason: str | None
+    orientation: Orientation | None
+    unit: ReadingUnit
+    readings: dict[str, float | NearFar] | None
+    coordinates_mm: dict[str, tuple[float, float]] | None
+    current: bool
+    created_by_id: int
+    created_at: dt.datetime
+
+
+class ResultRead(ReadSchema):
+    id: int
+    session_id: int
+    sequence: int
+    algorithm_version: str
+    inputs_sha256: str
+    theta_rad: float
+    expanded_uncertainty_rad: float
+    coverage_factor: float
+    verdict: Verdict
+    reason: str
+    created_by_id: int
+    created_at: dt.datetime
+    detail: FiducialReductionResponse
+    inputs: dict[str, Any]
+
+
+class SessionRead(ReadSchema):
+    id: int
+    reference: str
+    camera_id: int
+    method: Method
+    instrument_id: int
+    master_id: int | None
+    specification_id: int
+    negative_plate_id: str | None
+    positive_plate_id: str | None
+    temperature_c: float | None
+    humidity_pct: float | None
+    performed_on: dt.date
+    received_on: dt.date | None
+    recalibration_requested: bool
+    recalibration_interval_months: int | None
+    notes: str
+    status: SessionStatus
+    performed_by_id: int
+    created_at: dt.datetime
+    updated_at: dt.datetime
+    submitted_at: dt.datetime | None
+
+
+class SessionSummary(ReadSchema):
+    id: int
+    reference: str
+    camera_id: int
+    camera_serial: str
+    method: Method
+    status: SessionStatus
+    performed_on: dt.date
+    performed_by_id: int
+    created_at: dt.datetime
+
+
+class SessionPage(PageMeta):
+    items: list[SessionSummary]
+
+
+class SubmitRequest(InputSchema):
+    note: str = Field(default="", max_length=2000)

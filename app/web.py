@@ -1,0 +1,78 @@
+"""The one Jinja2 environment, and full-page-or-fragment rendering for htmx."""
+
+from __future__ import annotations
+
+import secrets
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from fastapi import Request
+from fastapi.responses import HTMLResponse, Response
+from jinja2_fragments.fastapi import Jinja2Blocks
+
+from app import __version__
+from app.auth.dependencies import SESSION_COOKIE, csrf_token_for
+from app.auth.principal import Principal
+from app.errors import FieldError
+
+TEMPLATES_DIR = Path(__file__).resolve().parent.parent / "templates"
+STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+LOGIN_CSRF_COOKIE = "camcal_login_csrf"
+
+templates = Jinja2Blocks(directory=str(TEMPLATES_DIR))
+templates.env.globals["camcal_version"] = __version__
+
+
+def is_htmx(request: Request) -> bool:
+    return request.headers.get("HX-Request") == "true"
+
+
+def csrf_token(request: Request) -> str | None:
+    cookie = request.cookies.get(SESSION_COOKIE)
+    if cookie is None:
+        return None
+    return csrf_token_for(request.app.state.signing_secret, cookie)
+
+
+def render(
+    request: Request,
+    template: str,
+    context: Mapping[str, Any],
+    *,
+    principal: Principal | None = None,
+    block: str | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    """The whole page, or for an htmx request only the named block of it."""
+    full_context = {
+        "request": request,
+        "principal": principal,
+        "csrf_token": csrf_token(request),
+        "lab_name": request.app.state.settings.lab_name,
+        **context,
+    }
+    response: HTMLResponse = templates.TemplateResponse(
+        request,
+        template,
+        full_context,
+        status_code=status_code,
+        block_name=block if block and is_htmx(request) else None,
+    )
+    response.headers["Vary"] = "HX-Request"
+    return response
+
+
+def new_login_csrf() -> str:
+    return secrets.token_urlsafe(24)
+
+
+def render_error_page(
+    request: Request, status_code: int, title: str, detail: str, errors: Sequence[FieldError]
+) -> Response:
+    return render(
+        request,
+        "error.html",
+        {"status_code": status_code, "title": title, "detail": detail, "errors": errors},
+        status_code=status_code,
+    )

@@ -56,10 +56,10 @@ def _access(dependant: Dependant) -> list[str]:
     return found
 
 
-def declare_access(app: FastAPI) -> None:
+def declare_access(router: APIRouter) -> None:
     """Write each route's access rule into the OpenAPI document, and refuse to start with
     a route that declares none: no route can be open by accident."""
-    for route in app.routes:
+    for route in router.routes:
         if not isinstance(route, APIRoute):
             continue
         access = _access(route.dependant)
@@ -103,7 +103,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         reductions_router,
         auth_pages,
     ):
+        declare_access(router)
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
-    declare_access(app)
     return app

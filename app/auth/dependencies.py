@@ -96,7 +96,7 @@ def _from_token(request: Request, db: Session, raw: str, address: str) -> Princi
     ).first()
     if row is None:
         raise NotAuthenticated("The API token is not valid.")
-    token, user = row.tuple()
+    token, user = row
     if not same(token.token_sha256, digest) or token.revoked_at is not None or not user.active:
         raise NotAuthenticated("The API token has been revoked or its owner deactivated.")
     _touch_token(request, db, token)
@@ -130,7 +130,7 @@ def _from_cookie(request: Request, db: Session, cookie: str, address: str) -> Pr
     ).first()
     if row is None:
         return None
-    session, user = row.tuple()
+    session, user = row
     if session.ended_at is not None or session.expires_at <= utcnow() or not user.active:
         return None
     return Principal(user.id, user.email, user.name, Role(user.role), "cookie", None, address)

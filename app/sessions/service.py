@@ -198,7 +198,7 @@ def list_sessions(
     if performed_to is not None:
         query = query.where(CalibrationSession.performed_on <= performed_to)
     query = query.order_by(CalibrationSession.created_at.desc(), CalibrationSession.id.desc())
-    return [row.tuple() for row in db.execute(query.limit(limit).offset(offset))]
+    return [(s, serial) for s, serial in db.execute(query.limit(limit).offset(offset))]
 
 
 def all_reading_sets(db: Session, session_id: int) -> list[ReadingSet]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import subprocess
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -13,6 +14,7 @@ from typing import Any
 from pydantic import ValidationError
 from sqlalchemy import func, select
 
+from app.backup import BackupError
 from app.config import get_settings
 from app.errors import DomainError, field_path
 
@@ -220,6 +222,26 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 0 if report.passed else 1
 
 
+def cmd_backup(args: argparse.Namespace) -> int:
+    from app.backup import backup
+
+    backup(_database_url(args), Path(args.destination))
+    print(f"Backed up to {args.destination}.")
+    return 0
+
+
+def cmd_restore(args: argparse.Namespace) -> int:
+    from app.backup import restore
+
+    if not args.yes:
+        print("restore replaces the database's content: stop camcal, then add --yes.",
+              file=sys.stderr)
+        return 2
+    restore(_database_url(args), Path(args.source))
+    print(f"Restored from {args.source}.")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="camcal", description=__doc__)
     parser.add_argument("--database-url", help="overrides CAMCAL_DATABASE_URL")
@@ -268,6 +290,15 @@ def build_parser() -> argparse.ArgumentParser:
     fid.add_argument("--decision-rule", dest="decision_rule", choices=["simple", "guard_band"])
     fid.set_defaults(func=cmd_reduce)
 
+    backup = sub.add_parser("backup", help="a consistent copy of the database, while in use")
+    backup.add_argument("destination")
+    backup.set_defaults(func=cmd_backup)
+
+    restore = sub.add_parser("restore", help="replace the database's content with a backup")
+    restore.add_argument("source")
+    restore.add_argument("--yes", action="store_true", help="confirm the replacement")
+    restore.set_defaults(func=cmd_restore)
+
     validate = sub.add_parser("validate", help="run the reference cases; print the report")
     validate.add_argument("--output", help="write the report to this file")
     validate.set_defaults(func=cmd_validate)
@@ -284,6 +315,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except DomainError as exc:
         print(f"error: {exc.detail}", file=sys.stderr)
+        return 2
+    except (BackupError, subprocess.CalledProcessError) as exc:
+        detail = getattr(exc, "stderr", None) or str(exc)
+        print(f"error: {detail}", file=sys.stderr)
         return 2
     return code
 

@@ -9,6 +9,11 @@ from fastapi import Depends, Request
 from sqlalchemy.orm import Session
 
 from app.db import Database
+from app.idempotency import service as idempotency
+from app.idempotency.service import HEADER, KeyedRequest
+
+# The cookie's name, repeated here because app.auth depends on this module.
+SESSION_COOKIE = "camcal_session"
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 
@@ -18,11 +23,29 @@ def get_database(request: Request) -> Database:
     return database
 
 
-def get_db(request: Request) -> Iterator[Session]:
+async def keyed_request(request: Request) -> KeyedRequest | None:
+    """A POST's Idempotency-Key with what identifies the request, when one was sent."""
+    key = request.headers.get(HEADER)
+    if key is None or request.method != "POST":
+        return None
+    credential = request.headers.get("authorization") or request.cookies.get(SESSION_COOKIE)
+    if credential is None:
+        return None
+    return idempotency.keyed_request(
+        key, credential, request.method, request.url.path, await request.body()
+    )
+
+
+def get_db(
+    request: Request, keyed: Annotated[KeyedRequest | None, Depends(keyed_request)]
+) -> Iterator[Session]:
     """The request's transaction: a write transaction for unsafe methods, committed when
-    the route returns and rolled back when it raises."""
+    the route returns and rolled back when it raises. A keyed POST claims its key in this
+    same transaction, so the key is recorded exactly when the writes are."""
     database = get_database(request)
     with database.transaction(write=request.method not in SAFE_METHODS) as db:
+        if keyed is not None:
+            request.state.idempotency_record_id = idempotency.claim(db, keyed)
         yield db
 
 

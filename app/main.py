@@ -26,6 +26,7 @@ from app.customers.api import router as customers_router
 from app.db import Database
 from app.deps import Db
 from app.errors import install_error_handlers
+from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.sessions.api import router as sessions_router
 from app.specifications.api import router as specifications_router
@@ -90,6 +91,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     app.state.settings = settings
+    install_idempotency(app)
     install_error_handlers(app)
     for router in (
         health_router,

@@ -5,6 +5,7 @@ from app.auth.models import ApiToken, InstanceSecret, LoginAttempt, User, WebSes
 from app.cameras.models import CameraBody
 from app.customers.models import Customer
 from app.db import Base
+from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument
 from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
 from app.specifications.models import Specification
@@ -16,6 +17,7 @@ __all__ = [
     "CalibrationSession",
     "CameraBody",
     "Customer",
+    "IdempotencyRecord",
     "InstanceSecret",
     "Instrument",
     "LoginAttempt",

@@ -23,10 +23,9 @@ from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.auth.secrets import same, sha256_hex
 from app.db import utcnow
-from app.deps import SAFE_METHODS, Db, get_database
+from app.deps import SAFE_METHODS, SESSION_COOKIE, Db, get_database
 from app.errors import NotAuthenticated, PermissionDenied
 
-SESSION_COOKIE = "camcal_session"
 CSRF_FIELD = "csrf_token"
 CSRF_HEADER = "X-CSRF-Token"
 # last_used_at is a hint for the token's owner, not a log: write it at most this often.

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from typing import Annotated
+from collections.abc import Callable, Iterator
+from typing import Annotated, TypeVar
 
 from fastapi import Depends, Request
 from sqlalchemy.orm import Session
@@ -21,6 +21,22 @@ SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 def get_database(request: Request) -> Database:
     database: Database = request.app.state.database
     return database
+
+
+EndpointT = TypeVar("EndpointT", bound=Callable[..., object])
+
+
+def read_only(endpoint: EndpointT) -> EndpointT:
+    """Marks an unsafe-method route that writes nothing (a calculation, a preview): it gets
+    a read transaction, so on SQLite it never queues behind the writers."""
+    endpoint.camcal_read_only = True  # type: ignore[attr-defined]
+    return endpoint
+
+
+def is_write_request(request: Request) -> bool:
+    if request.method in SAFE_METHODS:
+        return False
+    return not getattr(request.scope.get("endpoint"), "camcal_read_only", False)
 
 
 async def keyed_request(request: Request) -> KeyedRequest | None:
@@ -43,7 +59,7 @@ def get_db(
     the route returns and rolled back when it raises. A keyed POST claims its key in this
     same transaction, so the key is recorded exactly when the writes are."""
     database = get_database(request)
-    with database.transaction(write=request.method not in SAFE_METHODS) as db:
+    with database.transaction(write=is_write_request(request)) as db:
         if keyed is not None:
             request.state.idempotency_record_id = idempotency.claim(db, keyed)
         yield db

@@ -23,7 +23,7 @@ from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.auth.secrets import same, sha256_hex
 from app.db import utcnow
-from app.deps import SAFE_METHODS, SESSION_COOKIE, Db, get_database
+from app.deps import SAFE_METHODS, SESSION_COOKIE, Db, get_database, is_write_request
 from app.errors import NotAuthenticated, PermissionDenied
 
 CSRF_FIELD = "csrf_token"
@@ -107,7 +107,7 @@ def _touch_token(request: Request, db: Session, token: ApiToken) -> None:
     now = utcnow()
     if token.last_used_at is not None and now - token.last_used_at < LAST_USED_RESOLUTION:
         return
-    if request.method not in SAFE_METHODS:
+    if is_write_request(request):
         token.last_used_at = now
         return
     # A read request holds a read transaction: write the hint in a short one of its own.

@@ -6,7 +6,7 @@ from fastapi import APIRouter, status
 
 from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
-from app.deps import Db
+from app.deps import Db, read_only
 from app.pagination import Limit, Offset, page_of
 from app.sessions import service
 from app.sessions.models import Result
@@ -118,6 +118,7 @@ def revise_reading_set(
 
 
 @router.post("/{session_id}/preview")
+@read_only
 def preview_session(session_id: int, db: Db, _: Technician) -> FiducialReductionResponse:
     """Reduce the current readings without storing anything."""
     return service.preview(db, session_id)

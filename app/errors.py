@@ -14,6 +14,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse, Response
+from sqlalchemy.exc import OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 PROBLEM_JSON = "application/problem+json"
@@ -141,6 +142,19 @@ def install_error_handlers(app: FastAPI) -> None:
 
             return render_error_page(request, 422, InvalidInput.title, detail, errors)
         return problem(422, InvalidInput.title, detail, slug=InvalidInput.slug, errors=errors)
+
+    @app.exception_handler(OperationalError)
+    async def _database_unavailable(request: Request, exc: OperationalError) -> Response:
+        # The database went away (restart, failover, network): nothing was committed, and
+        # the pool reconnects on the next checkout, so the client should simply retry.
+        response = problem(
+            503,
+            "The database is not reachable",
+            "camcal could not reach its database; nothing was saved. Retry in a moment.",
+            slug="database-unavailable",
+        )
+        response.headers["Retry-After"] = "1"
+        return response
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:

@@ -44,7 +44,9 @@ class PostgresServer:
     """Creates and drops databases on the test server."""
 
     def __init__(self) -> None:
-        self.admin = create_engine(POSTGRES_ADMIN_URL, isolation_level="AUTOCOMMIT")
+        self.admin = create_engine(
+            POSTGRES_ADMIN_URL, isolation_level="AUTOCOMMIT", pool_pre_ping=True
+        )
         self.prefix = f"camcal_test_{uuid.uuid4().hex[:8]}"
         self.template = f"{self.prefix}_template"
         self.made: list[str] = []

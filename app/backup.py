@@ -56,8 +56,13 @@ def backup(url: str, destination: Path) -> None:
             raise BackupError(f"the copy failed its integrity check: {verdict}")
         return
     subprocess.run(
-        [_tool("pg_dump"), "--format=custom", "--no-owner", f"--file={destination}",
-         _libpq_url(url)],
+        [
+            _tool("pg_dump"),
+            "--format=custom",
+            "--no-owner",
+            f"--file={destination}",
+            _libpq_url(url),
+        ],
         check=True,
         capture_output=True,
         text=True,
@@ -79,8 +84,15 @@ def restore(url: str, source: Path) -> None:
             origin.close()
         return
     subprocess.run(
-        [_tool("pg_restore"), "--clean", "--if-exists", "--no-owner", "--exit-on-error",
-         f"--dbname={_libpq_url(url)}", str(source)],
+        [
+            _tool("pg_restore"),
+            "--clean",
+            "--if-exists",
+            "--no-owner",
+            "--exit-on-error",
+            f"--dbname={_libpq_url(url)}",
+            str(source),
+        ],
         check=True,
         capture_output=True,
         text=True,

@@ -153,12 +153,22 @@ def _csv_request(path: Path, args: argparse.Namespace) -> dict[str, Any]:
                 else:
                     readings[mark] = float(row[mark])
             sets.append(
-                {"orientation": row["orientation"], "unit": row.get("unit") or "div",
-                 "readings": readings}
+                {
+                    "orientation": row["orientation"],
+                    "unit": row.get("unit") or "div",
+                    "readings": readings,
+                }
             )
     body: dict[str, Any] = {"method": args.method, "sets": sets}
-    for key in ("s_mm", "s_ac_mm", "s_bd_mm", "division_mm", "reading_u_div",
-                "tolerance_arcsec", "decision_rule"):
+    for key in (
+        "s_mm",
+        "s_ac_mm",
+        "s_bd_mm",
+        "division_mm",
+        "reading_u_div",
+        "tolerance_arcsec",
+        "decision_rule",
+    ):
         value = getattr(args, key)
         if value is not None:
             body[key] = value
@@ -196,14 +206,18 @@ def cmd_reduce(args: argparse.Namespace) -> int:
     for s in sorted([*response.controls, *response.sets], key=lambda s: s.index):
         offset = "" if s.rotation_offset_arcmin is None else f"{s.rotation_offset_arcmin:.1f}"
         role = "control" if s.is_control else "measuring"
-        print(f"{s.label:<8}{s.orientation.value:<13}{role:<11}{s.theta_arcsec:>9.1f}"
-              f"{s.expanded_uncertainty_arcsec:>9.1f}{offset:>9}")
+        print(
+            f"{s.label:<8}{s.orientation.value:<13}{role:<11}{s.theta_arcsec:>9.1f}"
+            f"{s.expanded_uncertainty_arcsec:>9.1f}{offset:>9}"
+        )
     print()
     print(f"ϑ = {response.theta_arcsec:+.1f}″  ({response.theta_rad * 1e6:+.1f} µrad)")
     print(f"first quadrant N–O–W = {response.first_quadrant_dms}")
     print(f"U = {response.expanded_uncertainty_arcsec:.1f}″ (k = {response.coverage_factor:g})")
-    print(f"verdict: {response.verdict.value} against ±{response.tolerance_arcsec:g}″ "
-          f"({response.decision_rule.value} acceptance)")
+    print(
+        f"verdict: {response.verdict.value} against ±{response.tolerance_arcsec:g}″ "
+        f"({response.decision_rule.value} acceptance)"
+    )
     for warning in response.warnings:
         print(f"warning [{warning.code}]: {warning.message}")
     return 0
@@ -234,8 +248,9 @@ def cmd_restore(args: argparse.Namespace) -> int:
     from app.backup import restore
 
     if not args.yes:
-        print("restore replaces the database's content: stop camcal, then add --yes.",
-              file=sys.stderr)
+        print(
+            "restore replaces the database's content: stop camcal, then add --yes.", file=sys.stderr
+        )
         return 2
     restore(_database_url(args), Path(args.source))
     print(f"Restored from {args.source}.")
@@ -259,8 +274,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     user = sub.add_parser("create-user", help="add a user; the password is read from stdin")
     user.add_argument("email")
-    user.add_argument("--role", required=True,
-                      choices=["viewer", "technician", "reviewer", "admin"])
+    user.add_argument(
+        "--role", required=True, choices=["viewer", "technician", "reviewer", "admin"]
+    )
     user.add_argument("--name")
     user.set_defaults(func=cmd_create_user)
 
@@ -279,8 +295,9 @@ def build_parser() -> argparse.ArgumentParser:
     fid = reduce_sub.add_parser("fiducial", help="fiducial perpendicularity from CSV or JSON")
     fid.add_argument("file", help="a JSON request body, or a CSV of reading sets")
     fid.add_argument("--format", choices=["table", "json"], default="table")
-    fid.add_argument("--method", default="superposition",
-                     choices=["superposition", "right_angle_master"])
+    fid.add_argument(
+        "--method", default="superposition", choices=["superposition", "right_angle_master"]
+    )
     fid.add_argument("--s-mm", dest="s_mm", type=float)
     fid.add_argument("--s-ac-mm", dest="s_ac_mm", type=float)
     fid.add_argument("--s-bd-mm", dest="s_bd_mm", type=float)

@@ -99,9 +99,7 @@ class Database:
     def __init__(self, url: str) -> None:
         self.url = url
         self.write_engine = make_engine(url, write=True)
-        self.read_engine = (
-            make_engine(url, write=False) if is_sqlite(url) else self.write_engine
-        )
+        self.read_engine = make_engine(url, write=False) if is_sqlite(url) else self.write_engine
         self._write = sessionmaker(self.write_engine, expire_on_commit=False)
         self._read = sessionmaker(self.read_engine, expire_on_commit=False)
 

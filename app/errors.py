@@ -14,6 +14,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse, Response
+from pydantic import BaseModel
 from sqlalchemy.exc import OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
@@ -82,6 +83,41 @@ class TooManyRequests(DomainError):
     status = 429
     slug = "too-many-requests"
     title = "Too many attempts"
+
+
+class FieldErrorOut(BaseModel):
+    field: str
+    rule: str
+    message: str
+
+
+class Problem(BaseModel):
+    """RFC 9457 problem details, as every error of the API is reported."""
+
+    type: str
+    title: str
+    status: int
+    detail: str
+    errors: list[FieldErrorOut] | None = None
+
+
+def _problem_response(description: str) -> dict[str, Any]:
+    return {
+        "description": description,
+        "model": Problem,
+        "content": {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}},
+    }
+
+
+# Documented on every API route, so clients (and schema checkers) know the error shapes.
+ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
+    401: _problem_response("Not signed in, or the API token is not valid"),
+    403: _problem_response("The role does not allow this, or the CSRF token is missing"),
+    404: _problem_response("No such record"),
+    409: _problem_response("The record's state does not allow this"),
+    422: _problem_response("The request is not valid: every bad field is named"),
+    503: _problem_response("The database is not reachable: retry"),
+}
 
 
 def problem(

@@ -21,15 +21,21 @@ from app.auth.pages import router as auth_pages
 from app.auth.secrets import load_signing_secret
 from app.calculations.api import router as reductions_router
 from app.cameras.api import router as cameras_router
+from app.cameras.pages import router as camera_pages
 from app.config import Settings, get_settings
 from app.customers.api import router as customers_router
+from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
-from app.errors import install_error_handlers
+from app.errors import ERROR_RESPONSES, install_error_handlers
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
+from app.instruments.pages import router as instrument_pages
 from app.sessions.api import router as sessions_router
+from app.sessions.pages import router as session_pages
+from app.sessions.set_pages import router as set_pages
 from app.specifications.api import router as specifications_router
+from app.specifications.pages import router as specification_pages
 from app.web import STATIC_DIR
 
 ACCESS_KEY = "x-camcal-access"
@@ -104,8 +110,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         sessions_router,
         reductions_router,
         auth_pages,
+        dashboard_pages,
+        camera_pages,
+        instrument_pages,
+        specification_pages,
+        session_pages,
+        set_pages,
     ):
         declare_access(router)
-        app.include_router(router)
+        app.include_router(router, responses=ERROR_RESPONSES)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     return app

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from typing import Annotated, TypeVar
 
-from fastapi import Query
+from fastapi import Path, Query
+
+from app.schemas import MAX_ID
 
 T = TypeVar("T")
 
@@ -16,3 +18,8 @@ def page_of(rows: list[T], limit: int, offset: int) -> tuple[list[T], int | None
     if len(rows) > limit:
         return rows[:limit], offset + limit
     return rows, None
+
+
+PathId = Annotated[int, Path(ge=1, le=MAX_ID, description="The record's id.")]
+QueryId = Annotated[int, Query(ge=1, le=MAX_ID)]
+SearchText = Annotated[str, Query(max_length=200, pattern=r"^[^\x00]*$")]

@@ -5,13 +5,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
+from sqlalchemy import inspect
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.audit.service import changed, record_event, snapshot
 from app.auth.principal import Principal
 from app.db import Base
-from app.errors import Conflict, NotFound
+from app.errors import Conflict, InvalidInput, NotFound
 
 RecordT = TypeVar("RecordT", bound=Base)
 
@@ -50,6 +51,7 @@ def update_audited(
     *,
     conflict: str,
 ) -> RecordT:
+    refuse_null_for_required(record, changes)
     before = snapshot(record)
     for key, value in changes.items():
         setattr(record, key, value)
@@ -68,6 +70,14 @@ def update_audited(
             after=diff,
         )
     return record
+
+
+def refuse_null_for_required(record: Base, changes: Mapping[str, Any]) -> None:
+    """An update may leave a field out, but may not set a required one to null."""
+    columns = inspect(type(record)).columns
+    for key, value in changes.items():
+        if value is None and key in columns and not columns[key].nullable:
+            raise InvalidInput.on(key, "not_null", "cannot be null; leave it out to keep it")
 
 
 def record_id(record: Base) -> Any:

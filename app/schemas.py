@@ -4,13 +4,18 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator
 
 
 class InputSchema(BaseModel):
-    """Request bodies: unknown fields, NaN and infinity are refused by name."""
+    """Request bodies: unknown fields, NaN, infinity and NUL characters are refused by name."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, str_strip_whitespace=True)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _refuse_nul(cls, value: object) -> object:
+        return _no_nul(value)
 
 
 class ReadSchema(BaseModel):
@@ -33,3 +38,16 @@ Email = Annotated[
         strip_whitespace=True, to_lower=True, max_length=254, pattern=r"^[^@\s]+@[^@\s]+$"
     ),
 ]
+
+
+# Ids are 32-bit on every backend we support; a larger number can name no record, and
+# would overflow SQLite's integer binding before it could be looked up.
+MAX_ID = 2**31 - 1
+RecordId = Annotated[int, Field(ge=1, le=MAX_ID)]
+
+
+def _no_nul(value: object) -> object:
+    # PostgreSQL refuses NUL in text; refuse it here, by name, for every backend.
+    if isinstance(value, str) and "\x00" in value:
+        raise ValueError("must not contain NUL characters")
+    return value

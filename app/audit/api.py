@@ -7,7 +7,7 @@ from app.audit.schemas import AuditEventPage, AuditEventRead
 from app.auth.dependencies import Viewer
 from app.auth.roles import Role
 from app.deps import Db
-from app.pagination import Limit, Offset, page_of
+from app.pagination import Limit, Offset, SearchText, page_of
 
 router = APIRouter(prefix="/api/v1/audit-events", tags=["audit"])
 
@@ -20,9 +20,9 @@ ADMIN_ONLY_TYPES = ("user", "api_token", "login")
 def list_audit_events(
     db: Db,
     actor: Viewer,
-    entity_type: str | None = None,
-    entity_id: str | None = None,
-    action: str | None = None,
+    entity_type: SearchText | None = None,
+    entity_id: SearchText | None = None,
+    action: SearchText | None = None,
     limit: Limit = 50,
     offset: Offset = 0,
 ) -> AuditEventPage:

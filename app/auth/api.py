@@ -16,7 +16,7 @@ from app.auth.schemas import (
     UserUpdate,
 )
 from app.deps import Db
-from app.pagination import Limit, Offset, page_of
+from app.pagination import Limit, Offset, PathId, page_of
 
 router = APIRouter(prefix="/api/v1", tags=["identity"])
 
@@ -51,12 +51,12 @@ def list_users(db: Db, _: Admin, limit: Limit = 50, offset: Offset = 0) -> UserP
 
 
 @router.get("/users/{user_id}")
-def get_user(user_id: int, db: Db, _: Admin) -> UserRead:
+def get_user(user_id: PathId, db: Db, _: Admin) -> UserRead:
     return UserRead.model_validate(service.get_user(db, user_id))
 
 
 @router.patch("/users/{user_id}")
-def update_user(user_id: int, data: UserUpdate, db: Db, actor: Admin) -> UserRead:
+def update_user(user_id: PathId, data: UserUpdate, db: Db, actor: Admin) -> UserRead:
     """Rename, change the role, or deactivate (active=false). Records stay attributed."""
     return UserRead.model_validate(service.update_user(db, actor, user_id, data))
 
@@ -64,7 +64,9 @@ def update_user(user_id: int, data: UserUpdate, db: Db, actor: Admin) -> UserRea
 @router.post("/tokens", status_code=status.HTTP_201_CREATED)
 def create_token(data: TokenCreate, db: Db, actor: Viewer) -> TokenCreated:
     token, raw = service.create_token(db, actor, data)
-    return TokenCreated.model_validate({**TokenRead.model_validate(token).model_dump(), "token": raw})
+    return TokenCreated.model_validate(
+        {**TokenRead.model_validate(token).model_dump(), "token": raw}
+    )
 
 
 @router.get("/tokens")
@@ -74,5 +76,5 @@ def list_tokens(db: Db, actor: Viewer, all_users: bool = False) -> list[TokenRea
 
 
 @router.delete("/tokens/{token_id}")
-def revoke_token(token_id: int, db: Db, actor: Viewer) -> TokenRead:
+def revoke_token(token_id: PathId, db: Db, actor: Viewer) -> TokenRead:
     return TokenRead.model_validate(service.revoke_token(db, actor, token_id))

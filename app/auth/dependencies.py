@@ -146,8 +146,7 @@ def require(minimum: Role) -> Callable[..., Principal]:
             raise NotAuthenticated("Sign in, or send an API token, to use this.")
         if not principal.role.at_least(minimum):
             raise PermissionDenied(
-                f"This needs the {minimum.value} role or higher; you act as "
-                f"{principal.role.value}."
+                f"This needs the {minimum.value} role or higher; you act as {principal.role.value}."
             )
         return principal
 

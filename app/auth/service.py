@@ -18,7 +18,7 @@ from app.auth.schemas import TokenCreate, UserCreate, UserUpdate
 from app.auth.secrets import new_token, sha256_hex
 from app.db import utcnow
 from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
-from app.records import flush_or_conflict, get_or_404
+from app.records import flush_or_conflict, get_or_404, refuse_null_for_required
 
 SIGN_IN_FAILED = "The e-mail address or the password is not right."
 _USER_HIDDEN = ("password_hash",)
@@ -47,7 +47,12 @@ def create_user(db: Session, actor: Principal | None, data: UserCreate) -> User:
     db.add(user)
     flush_or_conflict(db, f"A user with e-mail {data.email} already exists.")
     record_event(
-        db, actor, "create", "user", user.id, after=_user_snapshot(user),
+        db,
+        actor,
+        "create",
+        "user",
+        user.id,
+        after=_user_snapshot(user),
         actor_label="command line" if actor is None else None,
     )
     return user
@@ -68,6 +73,7 @@ def list_users(db: Session, *, limit: int, offset: int) -> list[User]:
 def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -> User:
     user = get_user(db, user_id)
     changes = data.model_dump(exclude_unset=True)
+    refuse_null_for_required(user, changes)
     if user.id == actor.user_id and (
         changes.get("active") is False or changes.get("role") not in (None, Role.ADMIN)
     ):
@@ -86,12 +92,19 @@ def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -
     after = _user_snapshot(user)
     diff = {k: v for k, v in after.items() if before.get(k) != v}
     if diff:
-        action = "role_changed" if "role" in diff else (
-            "deactivate" if diff.get("active") is False else "update"
+        action = (
+            "role_changed"
+            if "role" in diff
+            else ("deactivate" if diff.get("active") is False else "update")
         )
         record_event(
-            db, actor, action, "user", user.id,
-            before={k: before[k] for k in diff}, after=diff,
+            db,
+            actor,
+            action,
+            "user",
+            user.id,
+            before={k: before[k] for k in diff},
+            after=diff,
         )
     return user
 
@@ -193,9 +206,7 @@ def sign_in(
     ok = verify_password(password, user.password_hash if usable and user else None)
     db.add(LoginAttempt(email=email, address=address, succeeded=ok))
     if not ok or user is None:
-        record_event(
-            db, None, "login_failed", "login", email, actor_label=email, address=address
-        )
+        record_event(db, None, "login_failed", "login", email, actor_label=email, address=address)
         db.flush()
         return SignIn()
     raw = secrets.token_urlsafe(32)
@@ -235,7 +246,11 @@ def create_token(db: Session, actor: Principal, data: TokenCreate) -> tuple[ApiT
     db.add(token)
     db.flush()
     record_event(
-        db, actor, "token_created", "api_token", token.id,
+        db,
+        actor,
+        "token_created",
+        "api_token",
+        token.id,
         after=snapshot(token, exclude=("token_sha256",)),
     )
     return token, raw
@@ -265,8 +280,13 @@ def revoke_token(db: Session, actor: Principal, token_id: int) -> ApiToken:
         token.revoked_at = utcnow()
         db.flush()
         record_event(
-            db, actor, "token_revoked", "api_token", token.id,
-            before={"revoked_at": None}, after={"revoked_at": token.revoked_at.isoformat()},
+            db,
+            actor,
+            "token_revoked",
+            "api_token",
+            token.id,
+            before={"revoked_at": None},
+            after={"revoked_at": token.revoked_at.isoformat()},
         )
     return token
 

@@ -15,6 +15,7 @@ from app.errors import NotAuthenticated
 
 router = APIRouter(prefix="/api/v1/reductions", tags=["reductions"])
 
+
 def reduction_access(
     request: Request,
     principal: Annotated[Principal | None, Depends(optional_principal)],

@@ -60,16 +60,37 @@ def to_fiducial_input(request: FiducialReductionRequest) -> fiducial.FiducialInp
     errors: list[FieldError] = []
     needs_sets = request.method != fiducial.Method.COMPARATOR
     if needs_sets and not request.sets:
-        errors.append(FieldError("sets", "required", f"the {request.method.value} method needs reading sets"))
+        errors.append(
+            FieldError("sets", "required", f"the {request.method.value} method needs reading sets")
+        )
     if request.method == fiducial.Method.COMPARATOR and request.coordinates_mm is None:
-        errors.append(FieldError("coordinates_mm", "required", "the comparator method needs the coordinates of N, W, S and E"))
-    if any(s.unit == fiducial.ReadingUnit.DIV for s in request.sets) and request.division_mm is None:
-        errors.append(FieldError("division_mm", "required", "readings in divisions need the micrometer's division constant (mm per division)"))
+        errors.append(
+            FieldError(
+                "coordinates_mm",
+                "required",
+                "the comparator method needs the coordinates of N, W, S and E",
+            )
+        )
+    if (
+        any(s.unit == fiducial.ReadingUnit.DIV for s in request.sets)
+        and request.division_mm is None
+    ):
+        errors.append(
+            FieldError(
+                "division_mm",
+                "required",
+                "readings in divisions need the micrometer's division constant (mm per division)",
+            )
+        )
     if (request.s_ac_mm is None) != (request.s_bd_mm is None):
         missing = "s_ac_mm" if request.s_ac_mm is None else "s_bd_mm"
         errors.append(FieldError(missing, "both_diagonals", "give both diagonals, or neither"))
     if needs_sets and request.s_mm is None and request.s_ac_mm is None:
-        errors.append(FieldError("s_mm", "required", "give the distance between opposite marks, or both diagonals"))
+        errors.append(
+            FieldError(
+                "s_mm", "required", "give the distance between opposite marks, or both diagonals"
+            )
+        )
     errors += _check_plausible(request)
     if errors:
         raise InvalidInput("; ".join(f"{e.field}: {e.message}" for e in errors), errors=errors)
@@ -168,4 +189,3 @@ def inputs_digest(request: FiducialReductionRequest) -> tuple[dict[str, Any], st
         allow_nan=False,
     )
     return inputs, hashlib.sha256(canonical.encode()).hexdigest()
-

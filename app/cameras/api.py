@@ -6,7 +6,7 @@ from app.auth.dependencies import Technician, Viewer
 from app.cameras import service
 from app.cameras.schemas import CameraBodyCreate, CameraBodyPage, CameraBodyRead, CameraBodyUpdate
 from app.deps import Db
-from app.pagination import Limit, Offset, page_of
+from app.pagination import Limit, Offset, PathId, QueryId, SearchText, page_of
 
 router = APIRouter(prefix="/api/v1/cameras", tags=["cameras"])
 
@@ -20,8 +20,8 @@ def create_camera(data: CameraBodyCreate, db: Db, actor: Technician) -> CameraBo
 def list_cameras(
     db: Db,
     _: Viewer,
-    serial: str | None = None,
-    customer_id: int | None = None,
+    serial: SearchText | None = None,
+    customer_id: QueryId | None = None,
     limit: Limit = 50,
     offset: Offset = 0,
 ) -> CameraBodyPage:
@@ -38,12 +38,12 @@ def list_cameras(
 
 
 @router.get("/{camera_id}")
-def get_camera(camera_id: int, db: Db, _: Viewer) -> CameraBodyRead:
+def get_camera(camera_id: PathId, db: Db, _: Viewer) -> CameraBodyRead:
     return CameraBodyRead.model_validate(service.get_camera(db, camera_id))
 
 
 @router.patch("/{camera_id}")
 def update_camera(
-    camera_id: int, data: CameraBodyUpdate, db: Db, actor: Technician
+    camera_id: PathId, data: CameraBodyUpdate, db: Db, actor: Technician
 ) -> CameraBodyRead:
     return CameraBodyRead.model_validate(service.update_camera(db, actor, camera_id, data))

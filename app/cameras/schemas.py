@@ -6,7 +6,7 @@ from typing import Self
 
 from pydantic import Field, model_validator
 
-from app.schemas import InputSchema, PageMeta, ReadSchema
+from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
 
 
 class FiducialLayout(StrEnum):
@@ -22,7 +22,7 @@ class CameraBodyFields(InputSchema):
     make: str = Field(min_length=1, max_length=100)
     model: str = Field(min_length=1, max_length=100)
     serial: str = Field(min_length=1, max_length=100)
-    customer_id: int | None = None
+    customer_id: RecordId | None = None
     lens_make: str | None = Field(default=None, max_length=100)
     lens_model: str | None = Field(default=None, max_length=100)
     lens_serial: str | None = Field(default=None, max_length=100)
@@ -51,7 +51,7 @@ class CameraBodyUpdate(InputSchema):
     make: str | None = Field(default=None, min_length=1, max_length=100)
     model: str | None = Field(default=None, min_length=1, max_length=100)
     serial: str | None = Field(default=None, min_length=1, max_length=100)
-    customer_id: int | None = None
+    customer_id: RecordId | None = None
     lens_make: str | None = Field(default=None, max_length=100)
     lens_model: str | None = Field(default=None, max_length=100)
     lens_serial: str | None = Field(default=None, max_length=100)

@@ -6,7 +6,7 @@ from app.auth.dependencies import Technician, Viewer
 from app.customers import service
 from app.customers.schemas import CustomerCreate, CustomerPage, CustomerRead, CustomerUpdate
 from app.deps import Db
-from app.pagination import Limit, Offset, page_of
+from app.pagination import Limit, Offset, PathId, SearchText, page_of
 
 router = APIRouter(prefix="/api/v1/customers", tags=["customers"])
 
@@ -18,7 +18,7 @@ def create_customer(data: CustomerCreate, db: Db, actor: Technician) -> Customer
 
 @router.get("")
 def list_customers(
-    db: Db, _: Viewer, q: str | None = None, limit: Limit = 50, offset: Offset = 0
+    db: Db, _: Viewer, q: SearchText | None = None, limit: Limit = 50, offset: Offset = 0
 ) -> CustomerPage:
     rows = service.list_customers(db, q=q, limit=limit + 1, offset=offset)
     items, next_offset = page_of(rows, limit, offset)
@@ -31,12 +31,12 @@ def list_customers(
 
 
 @router.get("/{customer_id}")
-def get_customer(customer_id: int, db: Db, _: Viewer) -> CustomerRead:
+def get_customer(customer_id: PathId, db: Db, _: Viewer) -> CustomerRead:
     return CustomerRead.model_validate(service.get_customer(db, customer_id))
 
 
 @router.patch("/{customer_id}")
 def update_customer(
-    customer_id: int, data: CustomerUpdate, db: Db, actor: Technician
+    customer_id: PathId, data: CustomerUpdate, db: Db, actor: Technician
 ) -> CustomerRead:
     return CustomerRead.model_validate(service.update_customer(db, actor, customer_id, data))

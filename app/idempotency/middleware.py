@@ -34,7 +34,9 @@ class IdempotencyMiddleware:
         record_id = scope.get("state", {}).get(RECORD_ID)
         if record_id is not None and held and held[0]["type"] == "http.response.start":
             start = held[0]
-            body = b"".join(m.get("body", b"") for m in held[1:] if m["type"] == "http.response.body")
+            body = b"".join(
+                m.get("body", b"") for m in held[1:] if m["type"] == "http.response.body"
+            )
             headers = dict(start.get("headers", []))
             content_type = headers.get(b"content-type", b"").decode() or None
             database: Database = scope["app"].state.database

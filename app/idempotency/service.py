@@ -41,13 +41,9 @@ class Replay(Exception):
         self.response = response
 
 
-def keyed_request(
-    key: str, credential: str, method: str, path: str, body: bytes
-) -> KeyedRequest:
+def keyed_request(key: str, credential: str, method: str, path: str, body: bytes) -> KeyedRequest:
     if not key or len(key) > MAX_KEY_LENGTH:
-        raise InvalidInput.on(
-            HEADER, "length", f"must be 1 to {MAX_KEY_LENGTH} characters long"
-        )
+        raise InvalidInput.on(HEADER, "length", f"must be 1 to {MAX_KEY_LENGTH} characters long")
     return KeyedRequest(
         credential_sha256=hashlib.sha256(credential.encode()).hexdigest(),
         key=key,
@@ -82,7 +78,9 @@ def claim(db: Session, request: KeyedRequest) -> int:
             )
         )
         if existing is None:
-            raise Conflict("The Idempotency-Key was being used at the same moment: retry.") from None
+            raise Conflict(
+                "The Idempotency-Key was being used at the same moment: retry."
+            ) from None
         if (existing.method, existing.path, existing.body_sha256) != (
             request.method,
             request.path,

@@ -14,7 +14,7 @@ from app.instruments.schemas import (
     InstrumentRead,
     InstrumentUpdate,
 )
-from app.pagination import Limit, Offset, page_of
+from app.pagination import Limit, Offset, PathId, page_of
 
 router = APIRouter(prefix="/api/v1/instruments", tags=["instruments"])
 
@@ -55,13 +55,13 @@ def list_instruments(
 
 
 @router.get("/{instrument_id}")
-def get_instrument(instrument_id: int, request: Request, db: Db, _: Viewer) -> InstrumentRead:
+def get_instrument(instrument_id: PathId, request: Request, db: Db, _: Viewer) -> InstrumentRead:
     return service.to_read(service.get_instrument(db, instrument_id), _due_soon_days(request))
 
 
 @router.patch("/{instrument_id}")
 def update_instrument(
-    instrument_id: int, data: InstrumentUpdate, request: Request, db: Db, actor: Admin
+    instrument_id: PathId, data: InstrumentUpdate, request: Request, db: Db, actor: Admin
 ) -> InstrumentRead:
     instrument = service.update_instrument(db, actor, instrument_id, data)
     return service.to_read(instrument, _due_soon_days(request))

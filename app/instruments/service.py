@@ -36,8 +36,14 @@ def calibration_status(
 def to_read(instrument: Instrument, due_soon_days: int) -> InstrumentRead:
     status = calibration_status(instrument, today(), due_soon_days)
     return InstrumentRead.model_validate(
-        {**{c: getattr(instrument, c) for c in InstrumentRead.model_fields if c != "calibration_status"},
-         "calibration_status": status}
+        {
+            **{
+                c: getattr(instrument, c)
+                for c in InstrumentRead.model_fields
+                if c != "calibration_status"
+            },
+            "calibration_status": status,
+        }
     )
 
 

@@ -7,7 +7,7 @@ from fastapi import APIRouter, status
 from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.deps import Db, read_only
-from app.pagination import Limit, Offset, page_of
+from app.pagination import Limit, Offset, PathId, QueryId, SearchText, page_of
 from app.sessions import service
 from app.sessions.models import Result
 from app.sessions.schemas import (
@@ -39,8 +39,8 @@ def create_session(data: SessionCreate, db: Db, actor: Technician) -> SessionRea
 def list_sessions(
     db: Db,
     _: Viewer,
-    camera_serial: str | None = None,
-    camera_id: int | None = None,
+    camera_serial: SearchText | None = None,
+    camera_id: QueryId | None = None,
     status: SessionStatus | None = None,
     performed_from: dt.date | None = None,
     performed_to: dt.date | None = None,
@@ -80,27 +80,27 @@ def list_sessions(
 
 
 @router.get("/{session_id}")
-def get_session(session_id: int, db: Db, _: Viewer) -> SessionRead:
+def get_session(session_id: PathId, db: Db, _: Viewer) -> SessionRead:
     return SessionRead.model_validate(service.get_session(db, session_id))
 
 
 @router.patch("/{session_id}")
 def update_session(
-    session_id: int, data: SessionUpdate, db: Db, actor: Technician
+    session_id: PathId, data: SessionUpdate, db: Db, actor: Technician
 ) -> SessionRead:
     return SessionRead.model_validate(service.update_session(db, actor, session_id, data))
 
 
 @router.post("/{session_id}/reading-sets", status_code=status.HTTP_201_CREATED)
 def add_reading_set(
-    session_id: int, data: ReadingSetCreate, db: Db, actor: Technician
+    session_id: PathId, data: ReadingSetCreate, db: Db, actor: Technician
 ) -> ReadingSetRead:
     reading_set = service.add_reading_set(db, actor, session_id, data)
     return service.to_reading_set_read(reading_set, current=True)
 
 
 @router.get("/{session_id}/reading-sets")
-def list_reading_sets(session_id: int, db: Db, _: Viewer) -> list[ReadingSetRead]:
+def list_reading_sets(session_id: PathId, db: Db, _: Viewer) -> list[ReadingSetRead]:
     """Every revision of every set; ``current`` marks the ones the result uses."""
     return service.reading_set_history(db, session_id)
 
@@ -109,7 +109,7 @@ def list_reading_sets(session_id: int, db: Db, _: Viewer) -> list[ReadingSetRead
     "/{session_id}/reading-sets/{set_number}/revisions", status_code=status.HTTP_201_CREATED
 )
 def revise_reading_set(
-    session_id: int, set_number: int, data: ReadingSetRevise, db: Db, actor: Technician
+    session_id: PathId, set_number: PathId, data: ReadingSetRevise, db: Db, actor: Technician
 ) -> ReadingSetRead:
     """Correct a set: the new revision replaces it in the result, the old stays readable.
     On a submitted session a new result is stored."""
@@ -119,21 +119,21 @@ def revise_reading_set(
 
 @router.post("/{session_id}/preview")
 @read_only
-def preview_session(session_id: int, db: Db, _: Technician) -> FiducialReductionResponse:
+def preview_session(session_id: PathId, db: Db, _: Technician) -> FiducialReductionResponse:
     """Reduce the current readings without storing anything."""
     return service.preview(db, session_id)
 
 
 @router.post("/{session_id}/submit")
-def submit_session(session_id: int, db: Db, actor: Technician) -> ResultRead:
+def submit_session(session_id: PathId, db: Db, actor: Technician) -> ResultRead:
     return _result(service.submit_session(db, actor, session_id))
 
 
 @router.get("/{session_id}/result")
-def get_result(session_id: int, db: Db, _: Viewer) -> ResultRead:
+def get_result(session_id: PathId, db: Db, _: Viewer) -> ResultRead:
     return _result(service.current_result(db, session_id))
 
 
 @router.get("/{session_id}/results")
-def list_results(session_id: int, db: Db, _: Viewer) -> list[ResultRead]:
+def list_results(session_id: PathId, db: Db, _: Viewer) -> list[ResultRead]:
     return [_result(r) for r in service.results_of(db, session_id)]

@@ -16,7 +16,7 @@ from app.calculations.fiducial_schemas import (
 )
 from app.reductions.conformity import Verdict
 from app.reductions.fiducial import Method, Orientation, ReadingUnit
-from app.schemas import InputSchema, PageMeta, ReadSchema
+from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
 
 
 class SessionStatus(StrEnum):
@@ -41,18 +41,18 @@ class SessionFields(InputSchema):
 
 
 class SessionCreate(SessionFields):
-    camera_id: int
+    camera_id: RecordId
     method: Method
-    instrument_id: int = Field(description="The microscope, or the comparator.")
-    master_id: int | None = Field(default=None, description="The right-angle master, if used.")
-    specification_id: int
+    instrument_id: RecordId = Field(description="The microscope, or the comparator.")
+    master_id: RecordId | None = Field(default=None, description="The right-angle master, if used.")
+    specification_id: RecordId
     performed_on: dt.date | None = Field(default=None, description="Defaults to today (UTC).")
 
 
 class SessionUpdate(InputSchema):
-    instrument_id: int | None = None
-    master_id: int | None = None
-    specification_id: int | None = None
+    instrument_id: RecordId | None = None
+    master_id: RecordId | None = None
+    specification_id: RecordId | None = None
     negative_plate_id: str | None = Field(default=None, max_length=100)
     positive_plate_id: str | None = Field(default=None, max_length=100)
     temperature_c: float | None = Field(default=None, ge=-40, le=60)
@@ -124,11 +124,11 @@ class ResultRead(ReadSchema):
 class SessionRead(ReadSchema):
     id: int
     reference: str
-    camera_id: int
+    camera_id: RecordId
     method: Method
-    instrument_id: int
+    instrument_id: RecordId
     master_id: int | None
-    specification_id: int
+    specification_id: RecordId
     negative_plate_id: str | None
     positive_plate_id: str | None
     temperature_c: float | None
@@ -148,7 +148,7 @@ class SessionRead(ReadSchema):
 class SessionSummary(ReadSchema):
     id: int
     reference: str
-    camera_id: int
+    camera_id: RecordId
     camera_serial: str
     method: Method
     status: SessionStatus

@@ -17,8 +17,8 @@ from app.calculations.fiducial_schemas import (
     FiducialReductionRequest,
     FiducialReductionResponse,
     NearFar,
-    ReadingSetIn,
     Readings,
+    ReadingSetIn,
 )
 from app.calculations.fiducial_service import inputs_digest, reduce_request
 from app.cameras.models import CameraBody
@@ -26,10 +26,10 @@ from app.errors import Conflict, InvalidInput, NotFound
 from app.instruments.models import Instrument
 from app.instruments.schemas import InstrumentKind
 from app.instruments.service import today
+from app.records import flush_or_conflict, update_audited
 from app.reductions import fiducial
 from app.reductions.angles import ARCSEC_PER_RAD
 from app.reductions.fiducial import MARKS, Method
-from app.records import flush_or_conflict, update_audited
 from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
 from app.sessions.schemas import (
     EDITABLE_STATUSES,
@@ -57,7 +57,9 @@ def _usable_instrument(
         raise InvalidInput.on(field, "exists", f"there is no instrument {instrument_id}")
     if instrument.kind != kind.value:
         raise InvalidInput.on(
-            field, "instrument_kind", f"{instrument.name} is a {instrument.kind}, not a {kind.value}"
+            field,
+            "instrument_kind",
+            f"{instrument.name} is a {instrument.kind}, not a {kind.value}",
         )
     if not instrument.active:
         raise InvalidInput.on(field, "active", f"{instrument.name} is withdrawn from use")
@@ -294,7 +296,11 @@ def add_reading_set(
     db.add(reading_set)
     flush_or_conflict(db, "Another reading set was added at the same moment: try again.")
     record_event(
-        db, actor, "add_reading_set", "calibration_session", session.id,
+        db,
+        actor,
+        "add_reading_set",
+        "calibration_session",
+        session.id,
         after=reading_set_json(reading_set),
     )
     return reading_set
@@ -327,14 +333,17 @@ def revise_reading_set(
     db.add(revision)
     flush_or_conflict(db, "This set was corrected by someone else at the same moment.")
     record_event(
-        db, actor, "revise_reading_set", "calibration_session", session.id,
-        before=reading_set_json(latest), after=reading_set_json(revision),
+        db,
+        actor,
+        "revise_reading_set",
+        "calibration_session",
+        session.id,
+        before=reading_set_json(latest),
+        after=reading_set_json(revision),
     )
     result = None
     if SessionStatus(session.status) == SessionStatus.SUBMITTED:
-        result = _store_result(
-            db, actor, session, f"correction of set {set_number}: {data.reason}"
-        )
+        result = _store_result(db, actor, session, f"correction of set {set_number}: {data.reason}")
     return revision, result
 
 
@@ -423,7 +432,11 @@ def _store_result(
     db.add(result)
     flush_or_conflict(db, "The session was reduced twice at the same moment: try again.")
     record_event(
-        db, actor, "store_result", "calibration_session", session.id,
+        db,
+        actor,
+        "store_result",
+        "calibration_session",
+        session.id,
         after={
             "result_id": result.id,
             "sequence": sequence,
@@ -457,8 +470,13 @@ def submit_session(db: Session, actor: Principal, session_id: int) -> Result:
     session.submitted_at = result.created_at
     db.flush()
     record_event(
-        db, actor, "submit", "calibration_session", session.id,
-        before=before, after={"status": session.status},
+        db,
+        actor,
+        "submit",
+        "calibration_session",
+        session.id,
+        before=before,
+        after={"status": session.status},
     )
     return result
 
@@ -507,4 +525,3 @@ def reading_set_history(db: Session, session_id: int) -> list[ReadingSetRead]:
     history = all_reading_sets(db, session_id)
     current_ids = {s.id for s in current_sets(history)}
     return [to_reading_set_read(s, current=s.id in current_ids) for s in history]
-

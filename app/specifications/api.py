@@ -4,7 +4,7 @@ from fastapi import APIRouter, status
 
 from app.auth.dependencies import Admin, Viewer
 from app.deps import Db
-from app.pagination import Limit, Offset, page_of
+from app.pagination import Limit, Offset, PathId, page_of
 from app.specifications import service
 from app.specifications.schemas import (
     SpecificationCreate,
@@ -17,9 +17,7 @@ router = APIRouter(prefix="/api/v1/specifications", tags=["specifications"])
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)
-def create_specification(
-    data: SpecificationCreate, db: Db, actor: Admin
-) -> SpecificationRead:
+def create_specification(data: SpecificationCreate, db: Db, actor: Admin) -> SpecificationRead:
     return SpecificationRead.model_validate(service.create_specification(db, actor, data))
 
 
@@ -40,13 +38,13 @@ def list_specifications(
 
 
 @router.get("/{specification_id}")
-def get_specification(specification_id: int, db: Db, _: Viewer) -> SpecificationRead:
+def get_specification(specification_id: PathId, db: Db, _: Viewer) -> SpecificationRead:
     return SpecificationRead.model_validate(service.get_specification(db, specification_id))
 
 
 @router.patch("/{specification_id}")
 def update_specification(
-    specification_id: int, data: SpecificationUpdate, db: Db, actor: Admin
+    specification_id: PathId, data: SpecificationUpdate, db: Db, actor: Admin
 ) -> SpecificationRead:
     spec = service.update_specification(db, actor, specification_id, data)
     return SpecificationRead.model_validate(spec)

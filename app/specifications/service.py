@@ -9,9 +9,7 @@ from app.specifications.models import Specification
 from app.specifications.schemas import SpecificationCreate, SpecificationUpdate
 
 
-def create_specification(
-    db: Session, actor: Principal, data: SpecificationCreate
-) -> Specification:
+def create_specification(db: Session, actor: Principal, data: SpecificationCreate) -> Specification:
     return create_audited(
         db,
         actor,

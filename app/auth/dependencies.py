@@ -15,7 +15,7 @@ from typing import Annotated, Any
 
 from fastapi import Depends, Request
 from itsdangerous import BadSignature, Signer
-from sqlalchemy import select
+from sqlalchemy import Connection, bindparam, select, update
 from sqlalchemy.orm import Session
 
 from app.auth.models import ApiToken, User, WebSession
@@ -67,7 +67,40 @@ async def csrf_guard(request: Request) -> None:
         )
 
 
-def authenticate(request: Request, db: Session) -> Principal | None:
+# Columns, not entities: authentication runs on every request, and selecting plain
+# columns skips the ORM's identity map (measured several times faster).
+_TOKEN_LOOKUP = (
+    select(
+        ApiToken.id,
+        ApiToken.token_sha256,
+        ApiToken.role,
+        ApiToken.revoked_at,
+        ApiToken.last_used_at,
+        User.id,
+        User.email,
+        User.name,
+        User.role,
+        User.active,
+    )
+    .join(User, User.id == ApiToken.user_id)
+    .where(ApiToken.token_sha256 == bindparam("digest"))
+)
+_SESSION_LOOKUP = (
+    select(
+        WebSession.ended_at,
+        WebSession.expires_at,
+        User.id,
+        User.email,
+        User.name,
+        User.role,
+        User.active,
+    )
+    .join(User, User.id == WebSession.user_id)
+    .where(WebSession.token_sha256 == bindparam("digest"))
+)
+
+
+def authenticate(request: Request, db: Session | Connection) -> Principal | None:
     """The principal behind the request's credentials, None when it carries none.
 
     Credentials that are present but wrong are an error, never a silent fall-back to
@@ -86,53 +119,54 @@ def authenticate(request: Request, db: Session) -> Principal | None:
     return None
 
 
-def _from_token(request: Request, db: Session, raw: str, address: str) -> Principal:
+def authenticate_alone(request: Request) -> Principal | None:
+    """authenticate() on a connection of its own, for routes that need no transaction."""
+    with get_database(request).read_engine.connect() as connection:
+        return authenticate(request, connection)
+
+
+def _from_token(request: Request, db: Session | Connection, raw: str, address: str) -> Principal:
     digest = sha256_hex(raw)
-    row = db.execute(
-        select(ApiToken, User)
-        .join(User, User.id == ApiToken.user_id)
-        .where(ApiToken.token_sha256 == digest)
-    ).first()
+    row = db.execute(_TOKEN_LOOKUP, {"digest": digest}).first()
     if row is None:
         raise NotAuthenticated("The API token is not valid.")
-    token, user = row
-    if not same(token.token_sha256, digest) or token.revoked_at is not None or not user.active:
+    token_id, stored, token_role, revoked_at, last_used_at, user_id, email, name, role, active = row
+    if not same(stored, digest) or revoked_at is not None or not active:
         raise NotAuthenticated("The API token has been revoked or its owner deactivated.")
-    _touch_token(request, db, token)
-    role = min(Role(token.role), Role(user.role), key=lambda r: r.rank)
-    return Principal(user.id, user.email, user.name, role, "token", token.id, address)
+    _touch_token(request, db, token_id, last_used_at)
+    effective = min(Role(token_role), Role(role), key=lambda r: r.rank)
+    return Principal(user_id, email, name, effective, "token", token_id, address)
 
 
-def _touch_token(request: Request, db: Session, token: ApiToken) -> None:
+def _touch_token(
+    request: Request, db: Session | Connection, token_id: int, last_used_at: dt.datetime | None
+) -> None:
     now = utcnow()
-    if token.last_used_at is not None and now - token.last_used_at < LAST_USED_RESOLUTION:
+    if last_used_at is not None and now - last_used_at < LAST_USED_RESOLUTION:
         return
-    if is_write_request(request):
-        token.last_used_at = now
+    touch = update(ApiToken).where(ApiToken.id == token_id).values(last_used_at=now)
+    if isinstance(db, Session) and is_write_request(request):
+        db.execute(touch)
         return
-    # A read request holds a read transaction: write the hint in a short one of its own.
+    # A read transaction must not write: the hint goes in a short transaction of its own.
     with get_database(request).transaction() as write_db:
-        fresh = write_db.get(ApiToken, token.id)
-        if fresh is not None:
-            fresh.last_used_at = now
+        write_db.execute(touch)
 
 
-def _from_cookie(request: Request, db: Session, cookie: str, address: str) -> Principal | None:
+def _from_cookie(
+    request: Request, db: Session | Connection, cookie: str, address: str
+) -> Principal | None:
     try:
         raw = session_signer(_secret(request)).unsign(cookie).decode()
     except BadSignature:
         return None
-    row = db.execute(
-        select(WebSession, User)
-        .join(User, User.id == WebSession.user_id)
-        .where(WebSession.token_sha256 == sha256_hex(raw))
-    ).first()
+    row = db.execute(_SESSION_LOOKUP, {"digest": sha256_hex(raw)}).first()
     if row is None:
         return None
-    session, user = row
-    if session.ended_at is not None or session.expires_at <= utcnow() or not user.active:
+    ended_at, expires_at, user_id, email, name, role, active = row
+    if ended_at is not None or expires_at <= utcnow() or not active:
         return None
-    return Principal(user.id, user.email, user.name, Role(user.role), "cookie", None, address)
+    return Principal(user_id, email, name, Role(role), "cookie", None, address)
 
 
 def require(minimum: Role) -> Callable[..., Principal]:

@@ -410,9 +410,14 @@ class _Sets:
 
 
 def _finite(field: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    # Plain floats and ints first: the abstract-class check costs more than the rest of
+    # the validation, and every reading passes through here.
+    if type(value) is float or type(value) is int:
+        number = float(value)
+    elif isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise FiducialInputError(field, f"{field} must be a number")
-    number = float(value)
+    else:
+        number = float(value)
     if not math.isfinite(number):
         raise FiducialInputError(field, f"{field} must be a finite number, not {number!r}")
     return number

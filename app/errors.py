@@ -15,7 +15,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse, RedirectResponse, Response
 from pydantic import BaseModel
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 PROBLEM_JSON = "application/problem+json"
@@ -178,6 +178,18 @@ def install_error_handlers(app: FastAPI) -> None:
 
             return render_error_page(request, 422, InvalidInput.title, detail, errors)
         return problem(422, InvalidInput.title, detail, slug=InvalidInput.slug, errors=errors)
+
+    @app.exception_handler(IntegrityError)
+    async def _integrity(request: Request, exc: IntegrityError) -> Response:
+        # Writers lock what they extend, so this is a race the locks did not foresee;
+        # the transaction was rolled back whole, and a retry will see the other write.
+        return problem(
+            409,
+            Conflict.title,
+            "Someone else changed this record at the same moment; nothing was saved. "
+            "Reload and try again.",
+            slug=Conflict.slug,
+        )
 
     @app.exception_handler(OperationalError)
     async def _database_unavailable(request: Request, exc: OperationalError) -> Response:

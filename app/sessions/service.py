@@ -26,7 +26,7 @@ from app.errors import Conflict, InvalidInput, NotFound
 from app.instruments.models import Instrument
 from app.instruments.schemas import InstrumentKind
 from app.instruments.service import today
-from app.records import flush_or_conflict, update_audited
+from app.records import update_audited
 from app.reductions import fiducial
 from app.reductions.angles import ARCSEC_PER_RAD
 from app.reductions.fiducial import MARKS, Method
@@ -294,7 +294,8 @@ def add_reading_set(
         session, actor, data, set_number=number, revision=1, replaces=None, reason=None
     )
     db.add(reading_set)
-    flush_or_conflict(db, "Another reading set was added at the same moment: try again.")
+    # The session row is locked (or SQLite holds the write lock): no concurrent clash.
+    db.flush()
     record_event(
         db,
         actor,
@@ -331,7 +332,8 @@ def revise_reading_set(
         reason=data.reason,
     )
     db.add(revision)
-    flush_or_conflict(db, "This set was corrected by someone else at the same moment.")
+    # The session row is locked (or SQLite holds the write lock): no concurrent clash.
+    db.flush()
     record_event(
         db,
         actor,
@@ -430,7 +432,8 @@ def _store_result(
         created_by_id=actor.user_id,
     )
     db.add(result)
-    flush_or_conflict(db, "The session was reduced twice at the same moment: try again.")
+    # The session row is locked (or SQLite holds the write lock): no concurrent clash.
+    db.flush()
     record_event(
         db,
         actor,

@@ -1,0 +1,116 @@
+"""`make bench`: every benchmark, as ratios against baselines measured in the same run;
+the figures go to the terminal and to bench/RESULTS.md with the date and the machine.
+
+    python -m bench [--only NAME ...] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from app.migrate import upgrade
+from bench import http_benchmarks, horizon_benchmark
+from bench.harness import Row, machine, server, today
+from bench.postgres import postgres_database
+
+RESULTS = Path(__file__).resolve().parent / "RESULTS.md"
+
+
+def _sqlite_url(directory: Path, name: str) -> str:
+    return f"sqlite:///{directory / name}"
+
+
+def bench_fiducial(directory: Path, quick: bool) -> list[Row]:
+    url = _sqlite_url(directory, "fiducial.db")
+    upgrade(url)
+    seeded = http_benchmarks.seed(url)
+    with server(url) as running:
+        return http_benchmarks.fiducial_endpoint(running, seeded, rounds=1 if quick else 2)
+
+
+def bench_submit(directory: Path, quick: bool) -> list[Row]:
+    rows = []
+    url = _sqlite_url(directory, "submit.db")
+    upgrade(url)
+    seeded = http_benchmarks.seed(url)
+    with server(url) as running:
+        rows += http_benchmarks.persisted_submit(running, seeded, "SQLite")
+    with postgres_database("submit") as pg_url:
+        upgrade(pg_url)
+        seeded = http_benchmarks.seed(pg_url)
+        with server(pg_url) as running:
+            rows += http_benchmarks.persisted_submit(running, seeded, "PostgreSQL")
+    return rows
+
+
+def bench_lists(directory: Path, quick: bool) -> list[Row]:
+    count = 10_000 if quick else 100_000
+    url = _sqlite_url(directory, "lists.db")
+    upgrade(url)
+    seeded = http_benchmarks.seed(url)
+    camera_id = http_benchmarks.fill_sessions(seeded, url, count)
+    with server(url) as running:
+        return http_benchmarks.session_lists(running, seeded, camera_id, count)
+
+
+def bench_horizon(directory: Path, quick: bool) -> list[Row]:
+    return horizon_benchmark.horizon_batch(100_000 if quick else 1_000_000)
+
+
+BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
+    "fiducial": bench_fiducial,
+    "submit": bench_submit,
+    "lists": bench_lists,
+    "horizon": bench_horizon,
+}
+
+
+def render(rows: list[Row], quick: bool) -> str:
+    lines = [
+        "# Benchmark results",
+        "",
+        f"Measured {today()} on {machine()}, by `make bench`"
+        + (" (--quick: smaller sizes, not the targets' own)." if quick else "."),
+        "Each figure is compared with a baseline measured in the same run on the same "
+        "server; the ratio is measured ÷ baseline.",
+        "",
+        "| benchmark | measured | baseline | ratio | target | met |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {row.benchmark} | {row.measured} | {row.baseline} | {row.ratio:.2f} | "
+            f"{row.target} | {'yes' if row.met else 'NO'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(prog="python -m bench")
+    parser.add_argument("--only", nargs="*", choices=sorted(BENCHMARKS))
+    parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
+    args = parser.parse_args()
+    rows: list[Row] = []
+    with tempfile.TemporaryDirectory(prefix="camcal-bench-") as tmp:
+        for name in args.only or BENCHMARKS:
+            print(f"== {name}", flush=True)
+            produced = BENCHMARKS[name](Path(tmp), args.quick)
+            for row in produced:
+                print(f"  {row.benchmark}: {row.measured} vs {row.baseline} "
+                      f"-> {row.ratio:.2f} (target {row.target}) {'ok' if row.met else 'NOT MET'}",
+                      flush=True)
+            rows += produced
+    text = render(rows, args.quick)
+    if not args.only:
+        RESULTS.write_text(text)
+        print(f"\nwritten to {RESULTS}")
+    else:
+        print("\n" + text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

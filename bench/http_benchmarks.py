@@ -1,0 +1,142 @@
+"""HTTP benchmarks: the real server under wrk, each against the bare typed endpoint run on
+the same server in the same run."""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import tempfile
+from pathlib import Path
+
+from sqlalchemy import insert, select
+
+from app.auth.passwords import hash_password
+from app.calculations.fiducial_schemas import PAPER_REQUEST
+from app.db import Database
+from app.sessions.models import CalibrationSession
+from bench.harness import LUA, Load, Row, Server, run_wrk
+from bench.seed import Seeded, seed_lab
+
+SECONDS = 8
+
+
+def _body_file(body: object) -> Path:
+    handle = tempfile.NamedTemporaryFile("w", suffix=".json", delete=False)
+    with handle:
+        json.dump(body, handle)
+    return Path(handle.name)
+
+
+def _best(loads: list[Load]) -> Load:
+    # The quietest of the repeats: interference from the rest of the machine only ever
+    # slows a run down, so the fastest is the best estimate of each side.
+    return max(loads, key=lambda load: load.requests_per_s)
+
+
+def _bare(server: Server, connections: int, threads: int) -> Load:
+    return run_wrk(
+        f"{server.url}/bench/bare", connections=connections, threads=threads, seconds=SECONDS
+    )
+
+
+def seed(database_url: str) -> Seeded:
+    return seed_lab(database_url, hash_password("bench password, not secret"))
+
+
+def fiducial_endpoint(server: Server, seeded: Seeded, rounds: int = 2) -> list[Row]:
+    body = _body_file(PAPER_REQUEST)
+    env = {"BENCH_BODY_FILE": str(body), "BENCH_TOKEN": seeded.token}
+    bare, reduced = [], []
+    for _ in range(rounds):
+        bare.append(_bare(server, 32, 2))
+        reduced.append(
+            run_wrk(
+                f"{server.url}/api/v1/reductions/fiducial",
+                connections=32, threads=2, seconds=SECONDS,
+                script=LUA / "post_json.lua", env=env,
+            )
+        )
+    b, r = _best(bare), _best(reduced)
+    throughput = r.requests_per_s / b.requests_per_s
+    latency = r.p99_ms / b.p99_ms
+    return [
+        Row("stateless fiducial, 32 connections: throughput",
+            f"{r.requests_per_s:.0f} req/s ({r.errors} errors)", f"{b.requests_per_s:.0f} req/s",
+            throughput, "≥ 0.70", throughput >= 0.7 and r.errors == 0),
+        Row("stateless fiducial, 32 connections: p99",
+            f"{r.p99_ms:.1f} ms", f"{b.p99_ms:.1f} ms", latency, "≤ 2.0", latency <= 2.0),
+    ]
+
+
+def persisted_submit(server: Server, seeded: Seeded, label: str) -> list[Row]:
+    env = {
+        "BENCH_TOKEN": seeded.token,
+        "BENCH_CAMERA": str(seeded.camera_id),
+        "BENCH_INSTRUMENT": str(seeded.instrument_id),
+        "BENCH_SPEC": str(seeded.specification_id),
+    }
+    b = _bare(server, 16, 16)
+    flow = run_wrk(
+        f"{server.url}/api/v1/sessions", connections=16, threads=16, seconds=SECONDS,
+        script=LUA / "submit_flow.lua", env=env,
+    )
+    ratio = flow.requests_per_s / b.requests_per_s
+    return [
+        Row(f"persisted submit on {label}, 16 clients (create, add set, submit)",
+            f"{flow.requests_per_s:.0f} req/s = {flow.requests_per_s / 3:.0f} submissions/s, "
+            f"{flow.errors} errors",
+            f"{b.requests_per_s:.0f} req/s", ratio, "≥ 0.25, no error",
+            ratio >= 0.25 and flow.errors == 0),
+    ]
+
+
+def fill_sessions(seeded: Seeded, database_url: str, count: int) -> int:
+    """``count`` sessions, all on the seeded camera body: the worst case for its history
+    as well as for the whole list. Returns that camera's id."""
+    database = Database(database_url)
+    today = dt.date.today()
+    start = dt.datetime.now(dt.UTC) - dt.timedelta(days=count // 100)
+    with database.transaction() as db:
+        existing = db.scalar(select(CalibrationSession.id).limit(1))
+        if existing is None:
+            rows = [
+                {
+                    "camera_id": seeded.camera_id,
+                    "method": "superposition",
+                    "instrument_id": seeded.instrument_id,
+                    "specification_id": seeded.specification_id,
+                    "performed_on": today,
+                    "status": "submitted" if i % 3 else "draft",
+                    "performed_by_id": seeded.user_id,
+                    "notes": "",
+                    "recalibration_requested": False,
+                    "created_at": start + dt.timedelta(minutes=i),
+                    "updated_at": start + dt.timedelta(minutes=i),
+                }
+                for i in range(count)
+            ]
+            for chunk in range(0, count, 10_000):
+                db.execute(insert(CalibrationSession), rows[chunk : chunk + 10_000])
+    database.dispose()
+    return seeded.camera_id
+
+
+def session_lists(server: Server, seeded: Seeded, camera_id: int, count: int) -> list[Row]:
+    env = {"BENCH_TOKEN": seeded.token}
+    b = _bare(server, 8, 2)
+    rows = []
+    for name, path in (
+        ("session list, first page", "/api/v1/sessions?limit=50"),
+        ("a camera's history, first page", f"/api/v1/sessions?camera_id={camera_id}&limit=50"),
+    ):
+        load = run_wrk(
+            f"{server.url}{path}", connections=8, threads=2, seconds=SECONDS,
+            script=LUA / "get_auth.lua", env=env,
+        )
+        rows.append(
+            Row(f"{name}, {count:,} sessions, 8 connections: p99",
+                f"{load.p99_ms:.1f} ms ({load.requests_per_s:.0f} req/s, {load.errors} errors)",
+                f"{b.p99_ms:.1f} ms bare", load.p99_ms / b.p99_ms, "p99 ≤ 50 ms",
+                load.p99_ms <= 50 and load.errors == 0)
+        )
+    return rows

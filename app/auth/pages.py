@@ -146,8 +146,3 @@ def change_password(
             status_code=422,
         )
     return RedirectResponse("/account?saved=true", status_code=303)
-
-
-@router.get("/")
-def home(request: Request, actor: Viewer) -> HTMLResponse:
-    return render(request, "home.html", {}, principal=actor)

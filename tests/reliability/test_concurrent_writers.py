@@ -47,10 +47,14 @@ def test_concurrent_submissions(live_server: LiveServer) -> None:
     def writer() -> None:
         local: Counter[int] = Counter()
         mine: list[int] = []
-        with httpx.Client(base_url=live_server.url, headers=live_server.headers(), timeout=60) as client:
+        with httpx.Client(
+            base_url=live_server.url, headers=live_server.headers(), timeout=60
+        ) as client:
             for _ in range(SUBMISSIONS):
                 session = _post(client, "/api/v1/sessions", session_body, local).json()
-                _post(client, f"/api/v1/sessions/{session['id']}/reading-sets", PAPER_MEASURING, local)
+                _post(
+                    client, f"/api/v1/sessions/{session['id']}/reading-sets", PAPER_MEASURING, local
+                )
                 result = _post(client, f"/api/v1/sessions/{session['id']}/submit", {}, local)
                 assert result.status_code == 200, result.text
                 mine.append(session["id"])

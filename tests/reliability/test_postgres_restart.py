@@ -29,9 +29,18 @@ ALLOWED = IN_CI or os.environ.get("CAMCAL_TEST_RESTART_POSTGRES") == "1"
 def _restart_postgres() -> None:
     version = sorted(p.name for p in Path("/etc/postgresql").iterdir())[0]
     subprocess.run(
-        [shutil.which("pg_ctlcluster") or "pg_ctlcluster", "--skip-systemctl-redirect",
-         version, "main", "restart", "-m", "fast"],
-        check=True, capture_output=True, timeout=120,
+        [
+            shutil.which("pg_ctlcluster") or "pg_ctlcluster",
+            "--skip-systemctl-redirect",
+            version,
+            "main",
+            "restart",
+            "-m",
+            "fast",
+        ],
+        check=True,
+        capture_output=True,
+        timeout=120,
     )
 
 
@@ -44,7 +53,9 @@ def test_service_recovers_from_a_database_restart(live_server: LiveServer) -> No
     stop = threading.Event()
 
     def writer(n: int) -> None:
-        with httpx.Client(base_url=live_server.url, headers=live_server.headers(), timeout=10) as client:
+        with httpx.Client(
+            base_url=live_server.url, headers=live_server.headers(), timeout=10
+        ) as client:
             i = 0
             while not stop.is_set():
                 name = f"writer {n} customer {i}"

@@ -4,11 +4,13 @@ door): no 5xx, and every response conforms to its declared schema. On both datab
 from __future__ import annotations
 
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 import pytest
 import schemathesis
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+from hypothesis import HealthCheck, given, settings
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import (
     content_type_conformance,
@@ -16,9 +18,6 @@ from schemathesis.specs.openapi.checks import (
     response_schema_conformance,
     status_code_conformance,
 )
-from fastapi import FastAPI
-from fastapi.testclient import TestClient
-from hypothesis import HealthCheck, given, settings
 
 from app.auth.models import User
 from app.auth.principal import Principal
@@ -49,7 +48,9 @@ MINIMUM_REQUESTS = 2000
 @pytest.fixture(
     scope="module", params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)]
 )
-def fuzzed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[FastAPI, str, str]]:
+def fuzzed(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[tuple[FastAPI, str, str]]:
     if request.param == "sqlite":
         url = f"sqlite:///{tmp_path_factory.mktemp('fuzz') / 'fuzz.db'}"
         cleanup = None
@@ -62,12 +63,18 @@ def fuzzed(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFact
     app = create_app(Settings(database_url=url))
     with TestClient(app):
         with app.state.database.transaction() as db:
-            user = User(email="admin@lab.test", name="Admin", role="admin",
-                        password_hash=_password_hash(), active=True)
+            user = User(
+                email="admin@lab.test",
+                name="Admin",
+                role="admin",
+                password_hash=_password_hash(),
+                active=True,
+            )
             db.add(user)
             db.flush()
             _, token = create_token(
-                db, Principal(user.id, user.email, user.name, Role.ADMIN, "cli"),
+                db,
+                Principal(user.id, user.email, user.name, Role.ADMIN, "cli"),
                 TokenCreate(name="fuzz"),
             )
         yield app, token, request.param

@@ -1,0 +1,179 @@
+"""Camera bodies in the browser: search, detail with the calibration history, forms."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from markupsafe import Markup
+
+from app import display  # noqa: F401  (registers the template filters)
+from app.auth.dependencies import Technician, Viewer
+from app.auth.principal import Principal
+from app.calculations.fiducial_schemas import FiducialReductionResponse
+from app.cameras import service
+from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate, FiducialLayout
+from app.customers.service import list_customers
+from app.deps import Db
+from app.errors import Conflict, InvalidInput
+from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
+from app.sessions.drawings import HistoryPoint, history_svg
+from app.sessions.queries import HistoryRow, camera_history
+from app.web import render
+
+router = APIRouter(prefix="/cameras", include_in_schema=False)
+
+FIELDS = tuple(n for n in CameraBodyCreate.model_fields)
+SEARCH_LIMIT = 100
+LABELS = {
+    "make": "Make",
+    "model": "Model",
+    "serial": "Serial number",
+    "customer_id": "Customer",
+    "lens_make": "Lens make",
+    "lens_model": "Lens model",
+    "lens_serial": "Lens serial",
+    "calibrated_focal_length_mm": "Calibrated focal length",
+    "format_width_mm": "Format width",
+    "format_height_mm": "Format height",
+    "fiducial_layout": "Fiducial layout",
+    "fiducial_distance_mm": "Distance between opposite marks (s)",
+    "s_ac_mm": "Diagonal N–S (s_ac)",
+    "s_bd_mm": "Diagonal W–E (s_bd)",
+    "received_on": "Received on",
+    "notes": "Notes",
+}
+
+
+@router.get("")
+def camera_list(request: Request, db: Db, actor: Viewer, q: str = "") -> HTMLResponse:
+    cameras = service.list_cameras(
+        db, serial=q.strip() or None, customer_id=None, limit=SEARCH_LIMIT, offset=0
+    )
+    return render(
+        request,
+        "cameras/list.html",
+        {"cameras": cameras, "q": q},
+        principal=actor,
+        block="results",
+    )
+
+
+def _form_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    *,
+    values: Mapping[str, Any],
+    errors: Mapping[str, str] | None = None,
+    camera_id: int | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    customers = list_customers(db, q=None, limit=500, offset=0)
+    return render(
+        request,
+        "cameras/form.html",
+        {
+            "values": values,
+            "errors": errors or {},
+            "labels": LABELS,
+            "camera_id": camera_id,
+            "customers": [(str(c.id), c.name) for c in customers],
+            "layouts": [(v.value, v.value.replace("_", " and ")) for v in FiducialLayout],
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/new")
+def new_camera(request: Request, db: Db, actor: Technician) -> HTMLResponse:
+    return _form_page(request, db, actor, values={"fiducial_layout": "side"})
+
+
+def _parse(fields: Mapping[str, str]) -> CameraBodyCreate:
+    return validate(CameraBodyCreate, filled(fields, FIELDS))
+
+
+@router.post("")
+def create_camera(request: Request, db: Db, actor: Technician, fields: FormFields) -> Response:
+    try:
+        camera = service.create_camera(db, actor, _parse(fields))
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        return _form_page(request, db, actor, values=fields, errors=_errors(exc), status_code=422)
+    return RedirectResponse(f"/cameras/{camera.id}?saved=1", status_code=303)
+
+
+def _history(db: Db, camera_id: int) -> tuple[list[HistoryRow], Markup]:
+    rows = camera_history(db, camera_id)
+    points = []
+    for row in rows:
+        if row.result is None:
+            continue
+        detail = FiducialReductionResponse.model_validate(row.result.detail)
+        points.append(
+            HistoryPoint(
+                label=row.session.performed_on.isoformat(),
+                theta_arcsec=detail.theta_arcsec,
+                expanded_arcsec=detail.expanded_uncertainty_arcsec,
+                # The tolerance the result was judged by, not today's specification.
+                tolerance_arcsec=detail.tolerance_arcsec,
+                verdict=row.result.verdict,
+            )
+        )
+    return rows, Markup(history_svg(points))
+
+
+@router.get("/{camera_id}")
+def camera_detail(
+    request: Request, db: Db, actor: Viewer, camera_id: int, saved: bool = False
+) -> HTMLResponse:
+    camera = service.get_camera(db, camera_id)
+    rows, chart = _history(db, camera_id)
+    return render(
+        request,
+        "cameras/detail.html",
+        {"camera": camera, "rows": rows, "chart": chart, "saved": saved, "labels": LABELS},
+        principal=actor,
+    )
+
+
+@router.get("/{camera_id}/edit")
+def edit_camera(request: Request, db: Db, actor: Technician, camera_id: int) -> HTMLResponse:
+    camera = service.get_camera(db, camera_id)
+    values = {n: "" if getattr(camera, n) is None else str(getattr(camera, n)) for n in FIELDS}
+    return _form_page(request, db, actor, values=values, camera_id=camera_id)
+
+
+@router.post("/{camera_id}")
+def update_camera(
+    request: Request, db: Db, actor: Technician, camera_id: int, fields: FormFields
+) -> Response:
+    service.get_camera(db, camera_id)
+    try:
+        # The edit form shows every field, so it is validated as a whole record and a
+        # field left blank is cleared.
+        complete = _parse(fields)
+        service.update_camera(db, actor, camera_id, CameraBodyUpdate(**complete.model_dump()))
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        return _form_page(
+            request,
+            db,
+            actor,
+            values=fields,
+            errors=_errors(exc),
+            camera_id=camera_id,
+            status_code=422,
+        )
+    return RedirectResponse(f"/cameras/{camera_id}?saved=1", status_code=303)
+
+
+def _errors(exc: InvalidInput | Conflict) -> dict[str, str]:
+    # The only conflict these forms can meet is a duplicate serial.
+    if isinstance(exc, Conflict):
+        return {"serial": exc.detail}
+    return errors_by_field(exc)

@@ -1,0 +1,32 @@
+"""The home page: my open sessions, sessions waiting for review, instruments falling due."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse
+
+from app import display  # noqa: F401  (registers the template filters)
+from app.auth.dependencies import Viewer
+from app.dashboard import service
+from app.deps import Db
+from app.instruments.service import today
+from app.sessions.queries import user_names
+from app.web import render
+
+router = APIRouter(include_in_schema=False)
+
+
+@router.get("/")
+def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
+    mine = service.open_sessions_of(db, actor.user_id)
+    waiting = service.sessions_awaiting_review(db)
+    instruments = service.instruments_needing_attention(
+        db, today(), request.app.state.settings.instrument_due_soon_days
+    )
+    names = user_names(db, (line.session.performed_by_id for line in waiting))
+    return render(
+        request,
+        "dashboard/index.html",
+        {"mine": mine, "waiting": waiting, "instruments": instruments, "names": names},
+        principal=actor,
+    )

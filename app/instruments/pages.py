@@ -1,0 +1,222 @@
+"""Instruments in the browser: the list with calibration status in colour, a detail page,
+and the admin's forms."""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections.abc import Mapping
+from typing import Any
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+
+from app import display  # noqa: F401  (registers the template filters)
+from app.auth.dependencies import Admin, Viewer
+from app.auth.principal import Principal
+from app.deps import Db
+from app.errors import Conflict, FieldError, InvalidInput
+from app.forms import (
+    FormFields,
+    checkbox,
+    discard_changes,
+    errors_by_field,
+    filled,
+    validate,
+)
+from app.instruments import service
+from app.instruments.schemas import (
+    REQUIRED_BY_KIND,
+    InstrumentCreate,
+    InstrumentKind,
+    InstrumentUpdate,
+)
+from app.web import render
+
+router = APIRouter(prefix="/instruments", include_in_schema=False)
+
+COMMON = ("name", "manufacturer", "serial", "certificate_number", "calibrated_on", "due_on")
+BY_KIND: dict[InstrumentKind, tuple[str, ...]] = {
+    InstrumentKind.MICROSCOPE: ("division_mm", "division_u_mm", "reading_u_div"),
+    InstrumentKind.COMPARATOR: ("coordinate_u_mm",),
+    InstrumentKind.RIGHT_ANGLE_MASTER: ("deviation_arcsec", "deviation_u_arcsec"),
+}
+LABELS = {
+    "kind": "Kind",
+    "name": "Name",
+    "manufacturer": "Manufacturer",
+    "serial": "Serial number",
+    "certificate_number": "Calibration certificate number",
+    "calibrated_on": "Calibrated on",
+    "due_on": "Calibration due on",
+    "division_mm": "Division constant k (mm per division)",
+    "division_u_mm": "Standard uncertainty of k (mm)",
+    "reading_u_div": "Standard uncertainty of one reading (divisions)",
+    "coordinate_u_mm": "Standard uncertainty of one coordinate (mm)",
+    "deviation_arcsec": "Certified deviation ϑ_m of the cross (″)",
+    "deviation_u_arcsec": "Standard uncertainty of ϑ_m (″)",
+    "active": "In use",
+}
+KIND_TEXT = {
+    InstrumentKind.MICROSCOPE: "Measuring microscope",
+    InstrumentKind.COMPARATOR: "Coordinate comparator",
+    InstrumentKind.RIGHT_ANGLE_MASTER: "Right-angle master",
+}
+
+
+def _due_soon_days(request: Request) -> int:
+    days: int = request.app.state.settings.instrument_due_soon_days
+    return days
+
+
+@router.get("")
+def instrument_list(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
+    rows = service.list_instruments(db, kind=None, due_before=None, limit=500, offset=0)
+    days = _due_soon_days(request)
+    return render(
+        request,
+        "instruments/list.html",
+        {"rows": [service.to_read(i, days) for i in rows], "kinds": KIND_TEXT},
+        principal=actor,
+    )
+
+
+def _form_page(
+    request: Request,
+    actor: Principal,
+    *,
+    values: Mapping[str, Any],
+    errors: Mapping[str, str] | None = None,
+    instrument_id: int | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    return render(
+        request,
+        "instruments/form.html",
+        {
+            "values": values,
+            "errors": errors or {},
+            "labels": LABELS,
+            "instrument_id": instrument_id,
+            "kinds": [(k.value, text) for k, text in KIND_TEXT.items()],
+            "kind_text": KIND_TEXT,
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+def _kind(fields: Mapping[str, str]) -> InstrumentKind:
+    try:
+        return InstrumentKind(fields.get("kind", ""))
+    except ValueError:
+        raise InvalidInput.on("kind", "enum", "Choose what kind of instrument this is.") from None
+
+
+def _parse(fields: Mapping[str, str], kind: InstrumentKind) -> InstrumentCreate:
+    """The form as an InstrumentCreate; the schema's record-level checks are repeated here
+    field by field so that each message lands next to its field."""
+    own: list[FieldError] = [
+        FieldError(name, "required", f"A {KIND_TEXT[kind].lower()} needs this.")
+        for name in REQUIRED_BY_KIND[kind]
+        if not fields.get(name)
+    ]
+    try:
+        calibrated = dt.date.fromisoformat(fields.get("calibrated_on", ""))
+        due = dt.date.fromisoformat(fields.get("due_on", ""))
+        if due < calibrated:
+            own.append(
+                FieldError("due_on", "after", "The due date is before the calibration date.")
+            )
+    except ValueError:
+        pass  # the schema names the unreadable date
+    data = {**filled(fields, COMMON + BY_KIND[kind]), "kind": kind.value}
+    try:
+        created = validate(InstrumentCreate, data)
+    except InvalidInput as exc:
+        field_errors = [e for e in exc.errors if e.field != "__form__" or not own]
+        raise InvalidInput("The form has errors.", errors=own + field_errors) from exc
+    if own:
+        raise InvalidInput("The form has errors.", errors=own)
+    return created
+
+
+@router.get("/new")
+def new_instrument(request: Request, actor: Admin) -> HTMLResponse:
+    return _form_page(request, actor, values={"kind": InstrumentKind.MICROSCOPE.value})
+
+
+@router.post("")
+def create_instrument(request: Request, db: Db, actor: Admin, fields: FormFields) -> Response:
+    try:
+        instrument = service.create_instrument(db, actor, _parse(fields, _kind(fields)))
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        return _form_page(request, actor, values=fields, errors=_errors(exc), status_code=422)
+    return RedirectResponse(f"/instruments/{instrument.id}?saved=1", status_code=303)
+
+
+@router.get("/{instrument_id}")
+def instrument_detail(
+    request: Request, db: Db, actor: Viewer, instrument_id: int, saved: bool = False
+) -> HTMLResponse:
+    instrument = service.to_read(service.get_instrument(db, instrument_id), _due_soon_days(request))
+    return render(
+        request,
+        "instruments/detail.html",
+        {
+            "i": instrument,
+            "labels": LABELS,
+            "kinds": KIND_TEXT,
+            "saved": saved,
+            "shown": COMMON + BY_KIND[instrument.kind],
+        },
+        principal=actor,
+    )
+
+
+@router.get("/{instrument_id}/edit")
+def edit_instrument(request: Request, db: Db, actor: Admin, instrument_id: int) -> HTMLResponse:
+    instrument = service.get_instrument(db, instrument_id)
+    names = ("kind", "active", *COMMON, *BY_KIND[InstrumentKind(instrument.kind)])
+    values = {
+        n: "" if getattr(instrument, n) is None else str(getattr(instrument, n)) for n in names
+    }
+    values["active"] = "on" if instrument.active else ""
+    return _form_page(request, actor, values=values, instrument_id=instrument_id)
+
+
+@router.post("/{instrument_id}")
+def update_instrument(
+    request: Request, db: Db, actor: Admin, instrument_id: int, fields: FormFields
+) -> Response:
+    instrument = service.get_instrument(db, instrument_id)
+    kind = InstrumentKind(instrument.kind)
+    # Kind and serial identify the instrument and are not edited; the form shows them.
+    posted = {**fields, "kind": kind.value, "serial": instrument.serial}
+    try:
+        complete = _parse(posted, kind)
+        changes = complete.model_dump(include=set(COMMON + BY_KIND[kind]) - {"serial"})
+        service.update_instrument(
+            db,
+            actor,
+            instrument_id,
+            InstrumentUpdate(**changes, active=checkbox(fields, "active")),
+        )
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        return _form_page(
+            request,
+            actor,
+            values=posted,
+            errors=_errors(exc),
+            instrument_id=instrument_id,
+            status_code=422,
+        )
+    return RedirectResponse(f"/instruments/{instrument_id}?saved=1", status_code=303)
+
+
+def _errors(exc: InvalidInput | Conflict) -> dict[str, str]:
+    # The only conflict these forms can meet is a duplicate serial.
+    if isinstance(exc, Conflict):
+        return {"serial": exc.detail}
+    return errors_by_field(exc)

@@ -1,0 +1,514 @@
+"""SVG drawings for the session pages, computed from the geometry of spec/fiducial.md.
+
+Pure functions: plain numbers in, an SVG string out; no database, no web framework.
+
+Plate coordinates are the spec's: x to the right, y up, marks N, W, S, E counterclockwise
+with N on +x. SVG's y axis points down, so every point goes through :func:`_svg` once,
+and nothing else flips signs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from html import escape
+
+from app.reductions.fiducial import MARKS
+
+Point = tuple[float, float]
+
+MARK_POSITION: dict[str, Point] = {
+    "N": (1.0, 0.0),
+    "W": (0.0, 1.0),
+    "S": (-1.0, 0.0),
+    "E": (0.0, -1.0),
+}
+"""Unit direction of each mark from the centre O of the frame (N on +x)."""
+
+
+def ccw_direction(mark: str) -> Point:
+    """The counterclockwise direction at ``mark``: its position turned by +90°.
+
+    This reproduces the spec's table: q1 at N along +y, q2 at W along −x, q3 at S along
+    −y, q4 at E along +x.
+    """
+    x, y = MARK_POSITION[mark]
+    return (-y, x)
+
+
+def reading_name(mark: str) -> str:
+    """``q1`` … ``q4``: the reading taken at negative ``mark``."""
+    return f"q{MARKS.index(mark) + 1}"
+
+
+def towards(mark: str) -> str:
+    """The neighbouring mark the counterclockwise direction at ``mark`` points to."""
+    return MARKS[(MARKS.index(mark) + 1) % 4]
+
+
+def clockwise_neighbour(mark: str) -> str:
+    return MARKS[(MARKS.index(mark) - 1) % 4]
+
+
+def positive_over(orientation: str, mark: str) -> str:
+    """Which positive mark lies over negative ``mark`` when positive ``orientation`` lies
+    over negative N. A turn of the plate keeps the marks' cyclic order, so the label moves
+    by the same number of places at every mark: with E over N (the counterclockwise
+    quarter turn) positive N lies over W, W over S and S over E, as in Barth's Figure 3.
+    """
+    return MARKS[(MARKS.index(mark) + MARKS.index(orientation)) % 4]
+
+
+def _svg(p: Point, origin: Point, scale: float) -> Point:
+    return (origin[0] + p[0] * scale, origin[1] - p[1] * scale)
+
+
+def _f(v: float) -> str:
+    return f"{v:.1f}"
+
+
+def _attrs(attrs: dict[str, str | float]) -> str:
+    parts = []
+    for key, value in attrs.items():
+        text = _f(value) if isinstance(value, float) else str(value)
+        parts.append(f'{key.rstrip("_").replace("_", "-")}="{escape(text)}"')
+    return " ".join(parts)
+
+
+def _tag(name: str, attrs: dict[str, str | float], body: str | None = None) -> str:
+    if body is None:
+        return f"<{name} {_attrs(attrs)}/>"
+    return f"<{name} {_attrs(attrs)}>{body}</{name}>"
+
+
+def _text(x: float, y: float, content: str, **attrs: str | float) -> str:
+    return _tag("text", {"x": x, "y": y, **attrs}, escape(content))
+
+
+def _line(a: Point, b: Point, **attrs: str | float) -> str:
+    return _tag("line", {"x1": a[0], "y1": a[1], "x2": b[0], "y2": b[1], **attrs})
+
+
+def _circle(c: Point, r: float, **attrs: str | float) -> str:
+    return _tag("circle", {"cx": c[0], "cy": c[1], "r": r, **attrs})
+
+
+def _document(width: int, height: int, title: str, desc: str, body: Iterable[str], css: str) -> str:
+    """An accessible inline SVG: role img, a title and a description for screen readers."""
+    ident = css.replace(" ", "-")
+    markup = "".join(body).replace("url(#arrow)", f"url(#{ident}-arrow)")
+    return (
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {width} {height}" '
+        f'class="drawing {escape(css)}" role="img" aria-labelledby="{ident}-t {ident}-d">'
+        f'<title id="{ident}-t">{escape(title)}</title><desc id="{ident}-d">{escape(desc)}</desc>'
+        f'<defs><marker id="{ident}-arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="9" '
+        'markerHeight="9" markerUnits="userSpaceOnUse" orient="auto-start-reverse">'
+        '<path d="M0,0 L10,5 L0,10 z" '
+        'fill="context-stroke"/></marker></defs>' + markup + "</svg>"
+    )
+
+
+def _arc_path(centre: Point, radius: float, start_deg: float, end_deg: float) -> str:
+    """An arc in plate angles (counterclockwise positive), drawn in SVG coordinates."""
+    a0, a1 = math.radians(start_deg), math.radians(end_deg)
+    x0, y0 = centre[0] + radius * math.cos(a0), centre[1] - radius * math.sin(a0)
+    x1, y1 = centre[0] + radius * math.cos(a1), centre[1] - radius * math.sin(a1)
+    large = 1 if abs(end_deg - start_deg) > 180 else 0
+    sweep = 0 if end_deg > start_deg else 1  # SVG sweep 0 = counterclockwise on screen
+    return f"M{_f(x0)},{_f(y0)} A{_f(radius)},{_f(radius)} 0 {large} {sweep} {_f(x1)},{_f(y1)}"
+
+
+def _frame_overview(mark: str, body: list[str]) -> None:
+    """The plate with its four marks, this one ringed, its counterclockwise direction."""
+    o, half = (96.0, 108.0), 62.0
+    body.append(
+        _tag(
+            "rect",
+            {
+                "x": o[0] - half,
+                "y": o[1] - half,
+                "width": 2 * half,
+                "height": 2 * half,
+                "class": "plate",
+            },
+        )
+    )
+    for m in MARKS:
+        here = m == mark
+        body.append(
+            _circle(
+                _svg(MARK_POSITION[m], o, half - 9),
+                5.5 if here else 3.5,
+                class_="mark here" if here else "mark",
+            )
+        )
+        at = _svg(MARK_POSITION[m], o, half + 13)
+        body.append(
+            _text(
+                at[0],
+                at[1] + 5,
+                m,
+                class_="label strong" if here else "label",
+                text_anchor="middle",
+            )
+        )
+    body.append(_circle(o, 2.0, class_="centre"))
+    body.append(_text(o[0] + 5, o[1] + 14, "O", class_="small"))
+    ring = _svg(MARK_POSITION[mark], o, half - 9)
+    ccw = ccw_direction(mark)
+    body.append(_circle(ring, 11.0, class_="ring"))
+    tip = (ring[0] + ccw[0] * 30, ring[1] - ccw[1] * 30)
+    body.append(_line(ring, tip, class_="ccw-arrow", marker_end="url(#arrow)"))
+    body.append(
+        _tag(
+            "path",
+            {"d": _arc_path(o, 26.0, -40.0, 220.0), "class": "sense", "marker-end": "url(#arrow)"},
+        )
+    )
+    body.append(
+        _text(o[0], o[1] + half + 34, "counterclockwise:", class_="small", text_anchor="middle")
+    )
+    body.append(
+        _text(o[0], o[1] + half + 48, "N → W → S → E", class_="small strong", text_anchor="middle")
+    )
+
+
+def _dot_label(
+    body: list[str], at: Point, lines: tuple[str, str], css: str, vertical: bool, above: bool
+) -> None:
+    """Two short lines beside a dot: to its right when the reading axis is vertical,
+    above or below it when the axis is horizontal, so no two labels can meet."""
+    if vertical:
+        x, y, anchor = at[0] + 15, at[1] - 2, "start"
+    else:
+        x, anchor = at[0], "middle"
+        y = at[1] - 28 if above else at[1] + 24
+    body.append(_text(x, y, lines[0], class_=f"small strong {css}", text_anchor=anchor))
+    body.append(_text(x, y + 12, lines[1], class_=f"small {css}", text_anchor=anchor))
+
+
+def _microscope_field(mark: str, body: list[str]) -> None:
+    """The view at this mark: negative image centred, the positive image a little
+    counterclockwise (reading +), and the clockwise side (reading −) drawn faintly."""
+    o, r, offset = (318.0, 112.0), 88.0, 50.0
+    ccw = ccw_direction(mark)
+    q = reading_name(mark)
+    vertical = ccw[0] == 0
+
+    def along(d: float) -> Point:
+        return (o[0] + ccw[0] * d, o[1] - ccw[1] * d)
+
+    body.append(_circle(o, r, class_="field"))
+    body.append(_line(along(-(r - 4)), along(r - 4), class_="axis"))
+    body.append(_line(o, along(offset - 12), class_="reading pos-ccw", marker_end="url(#arrow)"))
+    body.append(_line(o, along(-(offset - 12)), class_="reading pos-cw", marker_end="url(#arrow)"))
+    body.append(_circle(along(-offset), 9.0, class_="positive cw-ghost"))
+    body.append(_circle(along(offset), 9.0, class_="positive pos-ccw"))
+    body.append(_circle(o, 9.5, class_="negative"))
+    _dot_label(body, along(offset), ("positive", f"{q} > 0"), "pos-ccw", vertical, True)
+    _dot_label(body, along(-offset), ("clockwise", f"{q} < 0"), "cw-label", vertical, True)
+    _dot_label(body, o, ("negative", mark), "", vertical, False)
+    ahead, behind = towards(mark), clockwise_neighbour(mark)
+    for sign, text, css in ((1, f"+ towards {ahead}", "strong"), (-1, f"− towards {behind}", "")):
+        end = along(sign * (r + 10))
+        if vertical:
+            y = end[1] + (5 if end[1] > o[1] else 0)
+            body.append(_text(end[0], y, text, class_=f"label {css}", text_anchor="middle"))
+        else:
+            # Beside a horizontal axis there is no room: say it under the circle, on the
+            # side it belongs to, and mark the axis ends with the sign alone.
+            sign_at = along(sign * (r - 12))
+            body.append(
+                _text(
+                    sign_at[0],
+                    sign_at[1] - 6,
+                    "+" if sign > 0 else "−",
+                    class_=f"label {css}",
+                    text_anchor="middle",
+                )
+            )
+            body.append(
+                _text(
+                    o[0] + (end[0] - o[0]) * 0.55,
+                    o[1] + r + 18,
+                    text,
+                    class_=f"label {css}",
+                    text_anchor="middle",
+                )
+            )
+
+
+def mark_guide_svg(mark: str) -> str:
+    """Where to look and which way to read at negative ``mark``.
+
+    Left: the frame with the four marks, this one ringed, and the counterclockwise sense.
+    Right: the microscope field at this mark: the negative image at the centre, the
+    positive image a little counterclockwise of it, the reading direction (+), and, drawn
+    faintly, the clockwise side where a reading counts negative (the page shows that image
+    instead when the technician says the image was found there).
+    """
+    body: list[str] = []
+    _frame_overview(mark, body)
+    _microscope_field(mark, body)
+    q, ccw = reading_name(mark), ccw_direction(mark)
+    direction = {(0.0, 1.0): "+y", (-1.0, 0.0): "−x", (0.0, -1.0): "−y", (1.0, 0.0): "+x"}[
+        (ccw[0] + 0.0, ccw[1] + 0.0)
+    ]
+    return _document(
+        420,
+        232,
+        f"Reading {q} at negative {mark}",
+        f"At negative {mark} the positive image should lie a little counterclockwise, "
+        f"towards {towards(mark)} ({direction}). Read the distance from the centre of the "
+        f"negative image to the positive image along that direction; an image found towards "
+        f"{clockwise_neighbour(mark)} is on the clockwise side and its reading counts negative.",
+        body,
+        f"guide guide-{mark}",
+    )
+
+
+def nice_factor(raw: float) -> float:
+    """The largest 1, 2 or 5 × 10ⁿ not above ``raw`` (at least 1): a readable scale."""
+    if raw <= 1:
+        return 1.0
+    exponent = math.floor(math.log10(raw))
+    for step in (5.0, 2.0, 1.0):
+        candidate = step * 10.0**exponent
+        if candidate <= raw:
+            return candidate
+    return 10.0**exponent
+
+
+CROSS_DEVIATION_DEG = 12.0
+"""How far the drawn W arm leaves the right angle: big enough to see, small enough to
+still read as a cross."""
+
+
+def exaggeration_for(theta_arcsec: float) -> float:
+    if abs(theta_arcsec) < 0.05:
+        return 1.0
+    return nice_factor(CROSS_DEVIATION_DEG * 3600.0 / abs(theta_arcsec))
+
+
+def cross_svg(theta_arcsec: float, first_quadrant: str) -> str:
+    """The measured fiducial cross, the deviation from 90° exaggerated so the eye sees it.
+
+    NS is drawn along x (N on +x); the W arm at ``90° − ϑ·X`` counterclockwise from N, E
+    opposite it, and the exact right angle dashed. ϑ > 0 closes the first quadrant N–O–W.
+    """
+    factor = exaggeration_for(theta_arcsec)
+    shown_deg = theta_arcsec * factor / 3600.0
+    o, arm = (170.0, 142.0), 116.0
+    w_angle = math.radians(90.0 - shown_deg)
+    w = (math.cos(w_angle), math.sin(w_angle))
+    body: list[str] = [
+        _line(_svg((-1, 0), o, arm), _svg((1, 0), o, arm), class_="arm"),
+        _line(_svg((0, -1), o, arm), _svg((0, 1), o, arm), class_="reference"),
+        _tag("path", {"d": _arc_path(o, 46.0, 0.0, 90.0 - shown_deg), "class": "quadrant"}),
+        _line(_svg((-w[0], -w[1]), o, arm), _svg(w, o, arm), class_="arm measured"),
+    ]
+    for name, p in (("N", (1.0, 0.0)), ("S", (-1.0, 0.0)), ("W", w), ("E", (-w[0], -w[1]))):
+        body.append(_circle(_svg(p, o, arm), 4.0, class_="mark"))
+        at = _svg(p, o, arm + 16)
+        body.append(_text(at[0], at[1] + 5, name, class_="label strong", text_anchor="middle"))
+    label_at = _svg((math.cos(w_angle / 2), math.sin(w_angle / 2)), o, 62)
+    body.append(_text(label_at[0], label_at[1], "90° − ϑ", class_="small strong"))
+    if factor > 1:
+        note = f"deviation drawn ×{factor:,.0f}: {shown_deg:+.1f}° on paper".replace("-", "−")
+    else:
+        note = "no deviation visible at any sensible scale"
+    body.append(_text(10, 304, f"first quadrant N–O–W = {first_quadrant}", class_="small"))
+    body.append(_text(10, 320, note, class_="small muted"))
+    body.append(_text(10, 336, "dashed: the exact right angle", class_="small muted"))
+    sense = "smaller" if theta_arcsec > 0 else "larger" if theta_arcsec < 0 else "equal to"
+    return _document(
+        340,
+        344,
+        "The measured fiducial cross",
+        f"The first quadrant N–O–W is {first_quadrant}, {sense} than 90°"
+        + (f"; the deviation is drawn {factor:,.0f} times larger." if factor > 1 else "."),
+        body,
+        "cross",
+    )
+
+
+def _gauge_range(theta: float, expanded: float, tolerance: float) -> float:
+    return max(tolerance, abs(theta) + expanded) * 1.15
+
+
+def gauge_svg(
+    theta_arcsec: float, expanded_arcsec: float, tolerance_arcsec: float, guard_band: bool
+) -> str:
+    """ϑ with its interval ±U on a scale, against the tolerance band ±T (and, for the
+    guarded rule, the acceptance limits ±(T − U))."""
+    width, left, right = 360.0, 20.0, 340.0
+    span = _gauge_range(theta_arcsec, expanded_arcsec, tolerance_arcsec)
+
+    def x(v: float) -> float:
+        return left + (v + span) / (2 * span) * (right - left)
+
+    body = [
+        _tag(
+            "rect",
+            {
+                "x": x(-tolerance_arcsec),
+                "y": 20.0,
+                "width": x(tolerance_arcsec) - x(-tolerance_arcsec),
+                "height": 26.0,
+                "class": "band",
+            },
+        ),
+        _line((left, 46.0), (right, 46.0), class_="axis"),
+        _line((x(0), 16.0), (x(0), 50.0), class_="zero"),
+    ]
+    if guard_band and tolerance_arcsec > expanded_arcsec:
+        for v in (-(tolerance_arcsec - expanded_arcsec), tolerance_arcsec - expanded_arcsec):
+            body.append(_line((x(v), 20.0), (x(v), 46.0), class_="guard"))
+    for v in (-tolerance_arcsec, tolerance_arcsec):
+        body.append(
+            _text(x(v), 64.0, f"{v:+.0f}″".replace("-", "−"), class_="small", text_anchor="middle")
+        )
+    body.append(_text(x(0), 64.0, "0", class_="small", text_anchor="middle"))
+    lo, hi = x(theta_arcsec - expanded_arcsec), x(theta_arcsec + expanded_arcsec)
+    body.append(_line((lo, 33.0), (hi, 33.0), class_="interval"))
+    body.append(_line((lo, 27.0), (lo, 39.0), class_="interval"))
+    body.append(_line((hi, 27.0), (hi, 39.0), class_="interval"))
+    body.append(_circle((x(theta_arcsec), 33.0), 5.0, class_="value"))
+    body.append(
+        _text(
+            x(theta_arcsec),
+            13.0,
+            f"ϑ = {theta_arcsec:+.1f}″".replace("-", "−"),
+            class_="small strong",
+            text_anchor="middle",
+        )
+    )
+    return _document(
+        int(width),
+        72,
+        "ϑ against the tolerance",
+        f"ϑ = {theta_arcsec:+.1f}″ with U = {expanded_arcsec:.1f}″; the tolerance band is "
+        f"±{tolerance_arcsec:g}″.",
+        body,
+        "gauge",
+    )
+
+
+@dataclass(frozen=True)
+class HistoryPoint:
+    label: str
+    theta_arcsec: float
+    expanded_arcsec: float
+    tolerance_arcsec: float
+    verdict: str
+
+
+def history_svg(points: Sequence[HistoryPoint]) -> str:
+    """ϑ of each past session with ±U, inside each session's own tolerance band ±T.
+
+    A band per point rather than one for all: a session judged by the older 30″
+    specification keeps its own narrower band.
+    """
+    width, height = 640, 250
+    left, right, top, bottom = 56.0, 624.0, 16.0, 200.0
+    if not points:
+        return _document(
+            width,
+            80,
+            "No results yet",
+            "No session of this camera has a stored result yet.",
+            [_text(20, 40, "No results yet.", class_="label")],
+            "history",
+        )
+    span = max(_gauge_range(p.theta_arcsec, p.expanded_arcsec, p.tolerance_arcsec) for p in points)
+    step = (right - left) / len(points)
+
+    def y(v: float) -> float:
+        return top + (span - v) / (2 * span) * (bottom - top)
+
+    body: list[str] = []
+    for i, p in enumerate(points):
+        x0 = left + i * step
+        body.append(
+            _tag(
+                "rect",
+                {
+                    "x": x0,
+                    "y": y(p.tolerance_arcsec),
+                    "width": step,
+                    "height": y(-p.tolerance_arcsec) - y(p.tolerance_arcsec),
+                    "class": "band",
+                },
+            )
+        )
+    body.append(_line((left, y(0)), (right, y(0)), class_="zero"))
+    body.append(_line((left, top), (left, bottom), class_="axis"))
+    ticks = sorted({0.0, *(t for p in points for t in (p.tolerance_arcsec, -p.tolerance_arcsec))})
+    for t in ticks:
+        body.append(
+            _text(
+                left - 6,
+                y(t) + 4,
+                f"{t:+.0f}″".replace("-", "−") if t else "0″",
+                class_="small",
+                text_anchor="end",
+            )
+        )
+    for i, p in enumerate(points):
+        cx = left + (i + 0.5) * step
+        lo, hi = y(p.theta_arcsec - p.expanded_arcsec), y(p.theta_arcsec + p.expanded_arcsec)
+        body.append(_line((cx, lo), (cx, hi), class_="interval"))
+        body.append(_line((cx - 5, lo), (cx + 5, lo), class_="interval"))
+        body.append(_line((cx - 5, hi), (cx + 5, hi), class_="interval"))
+        body.append(_circle((cx, y(p.theta_arcsec)), 5.0, class_=f"value {p.verdict}"))
+        body.append(_text(cx, bottom + 18, p.label, class_="small", text_anchor="middle"))
+        body.append(
+            _text(
+                cx,
+                bottom + 34,
+                f"{p.theta_arcsec:+.1f}″".replace("-", "−"),
+                class_="small strong",
+                text_anchor="middle",
+            )
+        )
+    desc = "; ".join(
+        f"{p.label}: ϑ = {p.theta_arcsec:+.1f}″ ± {p.expanded_arcsec:.1f}″ "
+        f"(tolerance ±{p.tolerance_arcsec:g}″, {p.verdict.replace('_', ' ')})"
+        for p in points
+    )
+    return _document(width, height, "ϑ across past sessions", desc, body, "history")
+
+
+def comparator_layout_svg() -> str:
+    """Where the comparator's coordinates of the four marks are expected: N on +x, then
+    W, S, E counterclockwise, in a right-handed frame (x right, y up)."""
+    o, r = (120.0, 110.0), 70.0
+    body = [
+        _line(
+            _svg((-1.35, 0), o, r), _svg((1.35, 0), o, r), class_="axis", marker_end="url(#arrow)"
+        ),
+        _line(
+            _svg((0, -1.35), o, r), _svg((0, 1.35), o, r), class_="axis", marker_end="url(#arrow)"
+        ),
+        _text(o[0] + 1.35 * r + 4, o[1] + 16, "+x", class_="small"),
+        _text(o[0] - 8, o[1] - 1.35 * r + 8, "+y", class_="small", text_anchor="end"),
+        _tag(
+            "path",
+            {"d": _arc_path(o, 30.0, 10.0, 260.0), "class": "sense", "marker-end": "url(#arrow)"},
+        ),
+    ]
+    for m in MARKS:
+        p = _svg(MARK_POSITION[m], o, r)
+        body.append(_circle(p, 5.0, class_="mark here"))
+        # Beside each mark, clear of the axes and their arrowheads.
+        body.append(_text(p[0] + 10, p[1] - 9, m, class_="label strong"))
+    return _document(
+        250,
+        220,
+        "Expected layout of the marks",
+        "N lies on +x, W on +y, S on −x and E on −y: counterclockwise in a right-handed "
+        "frame with x to the right and y up.",
+        body,
+        "layout",
+    )

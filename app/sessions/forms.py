@@ -1,0 +1,274 @@
+"""The reading-set forms of the session pages: posted fields → ReadingSetCreate.
+
+The technician types every reading as a distance without a sign and ticks "clockwise
+side" for an image found there; the sign is applied here, in one place, so a reading can
+never be negated twice (a typed minus sign is refused with an explanation).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+from app.calculations.fiducial_schemas import NearFar
+from app.errors import InvalidInput
+from app.forms import FORM_ERROR, errors_by_field, validate
+from app.reductions.fiducial import MARKS, Method, Orientation, ReadingUnit
+from app.sessions.schemas import ReadingSetCreate, ReadingSetRead
+
+
+class SetKind(StrEnum):
+    """What a reading-set form is for; each kind has its own step in the wizard."""
+
+    CONTROL = "control"
+    MEASURING = "measuring"
+    MASTER = "master"
+    COORDINATES = "coordinates"
+
+
+ORIENTATIONS: dict[SetKind, tuple[Orientation, ...]] = {
+    # The first is the one the spec's procedure describes; it is preselected.
+    SetKind.CONTROL: (Orientation.N, Orientation.S),
+    SetKind.MEASURING: (Orientation.E, Orientation.W),
+    SetKind.MASTER: (Orientation.N,),
+    SetKind.COORDINATES: (),
+}
+
+MODE_SINGLE = "single"
+MODE_PAIR = "pair"
+REASON = "reason"
+NUMBER = re.compile(r"^[+-]?(\d+([.,]\d*)?|[.,]\d+)$")
+
+
+def value_field(mark: str) -> str:
+    return f"value_{mark}"
+
+
+def near_field(mark: str) -> str:
+    return f"near_{mark}"
+
+
+def far_field(mark: str) -> str:
+    return f"far_{mark}"
+
+
+def clockwise_field(mark: str) -> str:
+    return f"cw_{mark}"
+
+
+def coordinate_field(mark: str, axis: str) -> str:
+    return f"{axis}_{mark}"
+
+
+def kinds_for(method: Method) -> tuple[SetKind, ...]:
+    if method is Method.SUPERPOSITION:
+        return (SetKind.CONTROL, SetKind.MEASURING)
+    if method is Method.RIGHT_ANGLE_MASTER:
+        return (SetKind.MASTER,)
+    return (SetKind.COORDINATES,)
+
+
+def kind_of(method: Method, orientation: Orientation | None) -> SetKind:
+    """The kind of a stored set: what it was entered as."""
+    if method is Method.COMPARATOR:
+        return SetKind.COORDINATES
+    if method is Method.RIGHT_ANGLE_MASTER:
+        return SetKind.MASTER
+    return SetKind.CONTROL if orientation in ORIENTATIONS[SetKind.CONTROL] else SetKind.MEASURING
+
+
+@dataclass
+class ParsedSet:
+    """A reading-set form as far as it can be read.
+
+    ``data`` is set only when the form is complete and every field is valid. ``missing``
+    names the marks not yet entered (the live preview waits for them rather than
+    complaining); ``errors`` maps form fields to plain-language messages.
+    """
+
+    data: ReadingSetCreate | None = None
+    errors: dict[str, str] = field(default_factory=dict)
+    missing: list[str] = field(default_factory=list)
+    reason: str | None = None
+    pair: bool = False
+
+
+def _number(fields: Mapping[str, str], name: str, errors: dict[str, str]) -> float | None:
+    raw = fields.get(name, "")
+    if raw == "":
+        return None
+    if not NUMBER.match(raw):
+        errors[name] = "Enter a number, for example 14.35."
+        return None
+    return float(raw.replace(",", "."))
+
+
+def _distance(fields: Mapping[str, str], name: str, errors: dict[str, str]) -> float | None:
+    value = _number(fields, name, errors)
+    if value is not None and value < 0:
+        errors[name] = (
+            "Type the distance without a sign. If the positive image lies on the clockwise "
+            "side, tick “clockwise side” below: that makes the stored reading negative."
+        )
+        return None
+    return value
+
+
+def _orientation(
+    fields: Mapping[str, str], kind: SetKind, errors: dict[str, str]
+) -> Orientation | None:
+    allowed = ORIENTATIONS[kind]
+    raw = fields.get("orientation", "") or (allowed[0].value if len(allowed) == 1 else "")
+    if raw not in {o.value for o in allowed}:
+        errors["orientation"] = "Choose how the positive plate lies (one of the options)."
+        return None
+    return Orientation(raw)
+
+
+def _unit(fields: Mapping[str, str], errors: dict[str, str]) -> ReadingUnit:
+    raw = fields.get("unit", "") or ReadingUnit.DIV.value
+    if raw not in {u.value for u in ReadingUnit}:
+        errors["unit"] = "Choose divisions or millimetres."
+        return ReadingUnit.DIV
+    return ReadingUnit(raw)
+
+
+def _reason(fields: Mapping[str, str], needed: bool, errors: dict[str, str]) -> str | None:
+    if not needed:
+        return None
+    reason = fields.get(REASON, "")
+    if len(reason) < 3:
+        errors[REASON] = "Say why this set is corrected (a few words; it goes in the record)."
+    return reason
+
+
+def _plate_reading(
+    fields: Mapping[str, str], mark: str, pair: bool, errors: dict[str, str]
+) -> float | NearFar | None:
+    sign = -1.0 if fields.get(clockwise_field(mark)) else 1.0
+    if not pair:
+        value = _distance(fields, value_field(mark), errors)
+        return None if value is None else sign * value
+    near = _distance(fields, near_field(mark), errors)
+    far = _distance(fields, far_field(mark), errors)
+    if near is None or far is None:
+        return None
+    if far <= near:
+        errors[far_field(mark)] = (
+            "The far edge is further from the negative image than the near edge, so far must "
+            "be larger than near. If the dot covers the centre, read one value instead."
+        )
+        return None
+    return NearFar(near=sign * near, far=sign * far)
+
+
+def parse_plate_set(fields: Mapping[str, str], kind: SetKind, *, revision: bool) -> ParsedSet:
+    """The four readings N, W, S, E, signed; as a single value or near/far edges."""
+    errors: dict[str, str] = {}
+    orientation = _orientation(fields, kind, errors)
+    unit = _unit(fields, errors)
+    pair = fields.get("mode", MODE_SINGLE) == MODE_PAIR
+    reason = _reason(fields, revision, errors)
+    readings: dict[str, float | NearFar] = {}
+    missing: list[str] = []
+    for mark in MARKS:
+        names = (near_field(mark), far_field(mark)) if pair else (value_field(mark),)
+        if all(fields.get(n, "") == "" for n in names):
+            missing.append(mark)
+            continue
+        value = _plate_reading(fields, mark, pair, errors)
+        if value is not None:
+            readings[mark] = value
+    parsed = ParsedSet(errors=errors, missing=missing, reason=reason, pair=pair)
+    if errors or missing or orientation is None:
+        return parsed
+    parsed.data = _validated(
+        {"orientation": orientation, "unit": unit, "readings": readings}, parsed
+    )
+    return parsed
+
+
+def parse_coordinates(fields: Mapping[str, str], *, revision: bool) -> ParsedSet:
+    """Comparator coordinates (x, y) in mm of N, W, S and E; signs as the comparator gives
+    them, so a minus sign is expected here."""
+    errors: dict[str, str] = {}
+    reason = _reason(fields, revision, errors)
+    coordinates: dict[str, tuple[float, float]] = {}
+    missing: list[str] = []
+    for mark in MARKS:
+        names = (coordinate_field(mark, "x"), coordinate_field(mark, "y"))
+        if all(fields.get(n, "") == "" for n in names):
+            missing.append(mark)
+            continue
+        x, y = (_number(fields, n, errors) for n in names)
+        for name, value in zip(names, (x, y), strict=True):
+            if value is None and name not in errors:
+                errors[name] = "Enter both coordinates of this mark."
+        if x is not None and y is not None:
+            coordinates[mark] = (x, y)
+    parsed = ParsedSet(errors=errors, missing=missing, reason=reason)
+    if errors or missing:
+        return parsed
+    parsed.data = _validated({"unit": ReadingUnit.MM, "coordinates_mm": coordinates}, parsed)
+    return parsed
+
+
+def _validated(body: dict[str, Any], parsed: ParsedSet) -> ReadingSetCreate | None:
+    try:
+        return validate(ReadingSetCreate, body)
+    except InvalidInput as exc:
+        parsed.errors.update(errors_by_field(exc, {"readings": FORM_ERROR}))
+        return None
+
+
+def form_from_set(reading_set: ReadingSetRead) -> dict[str, str]:
+    """A stored set as form fields: what a correction starts from."""
+    fields: dict[str, str] = {"unit": reading_set.unit.value}
+    if reading_set.orientation is not None:
+        fields["orientation"] = reading_set.orientation.value
+    if reading_set.coordinates_mm is not None:
+        for mark, (x, y) in reading_set.coordinates_mm.items():
+            fields[coordinate_field(mark, "x")] = f"{x:g}"
+            fields[coordinate_field(mark, "y")] = f"{y:g}"
+        return fields
+    pair = any(isinstance(v, NearFar) for v in (reading_set.readings or {}).values())
+    fields["mode"] = MODE_PAIR if pair else MODE_SINGLE
+    for mark, value in (reading_set.readings or {}).items():
+        if isinstance(value, NearFar):
+            negative = value.near < 0 or value.far < 0
+            fields[near_field(mark)] = f"{abs(value.near):g}"
+            fields[far_field(mark)] = f"{abs(value.far):g}"
+        else:
+            negative = value < 0
+            fields[value_field(mark)] = f"{abs(value):g}"
+        if negative:
+            fields[clockwise_field(mark)] = "on"
+    return fields
+
+
+READING_PATH = re.compile(r"^sets\[(\d+)\]\.readings(?:\.([NWSE])|\[(\d)\])(?:\.(near|far))?$")
+COORDINATE_PATH = re.compile(r"^coordinates_mm(?:\.([NWSE])|\[(\d)\])?$")
+
+
+def form_field_for(path: str, set_index: int, fields: Mapping[str, str]) -> str | None:
+    """The form field a reduction error is about, when it is about the set on the form.
+
+    Reductions name fields like ``sets[2].readings.N`` or ``sets[2].readings[0].near``;
+    the form has ``value_N``, ``near_N``, ``far_N`` and ``x_N``.
+    """
+    match = READING_PATH.match(path)
+    if match:
+        if int(match.group(1)) != set_index:
+            return None
+        mark = match.group(2) or MARKS[int(match.group(3))]
+        if fields.get("mode") == MODE_PAIR:
+            return far_field(mark) if match.group(4) == "far" else near_field(mark)
+        return value_field(mark)
+    match = COORDINATE_PATH.match(path)
+    if match:
+        mark = match.group(1) or (MARKS[int(match.group(2))] if match.group(2) else None)
+        return coordinate_field(mark, "x") if mark else FORM_ERROR
+    return None

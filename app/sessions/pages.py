@@ -1,0 +1,283 @@
+"""Calibration sessions in the browser: the list, the new-session wizard's first step,
+the session's own page (its steps and sets), submit, and the result.
+
+The reading-set steps are in set_pages.py.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from markupsafe import Markup
+
+from app import display  # noqa: F401  (registers the template filters)
+from app.auth.dependencies import Technician, Viewer
+from app.auth.principal import Principal
+from app.calculations.fiducial_schemas import FiducialReductionResponse
+from app.cameras.service import list_cameras
+from app.deps import Db
+from app.errors import Conflict, InvalidInput
+from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
+from app.instruments.models import Instrument
+from app.instruments.schemas import InstrumentKind
+from app.instruments.service import list_instruments, today
+from app.reductions.conformity import DecisionRule
+from app.reductions.fiducial import Method
+from app.sessions import service
+from app.sessions.drawings import cross_svg, gauge_svg
+from app.sessions.forms import SetKind
+from app.sessions.preview import preview_stored
+from app.sessions.queries import user_names
+from app.sessions.schemas import SessionCreate, SessionStatus
+from app.sessions.views import session_view
+from app.specifications.service import list_specifications
+from app.web import is_htmx, render
+
+router = APIRouter(prefix="/sessions", include_in_schema=False)
+
+SETUP_FIELDS = (
+    "camera_id",
+    "method",
+    "instrument_id",
+    "master_id",
+    "specification_id",
+    "negative_plate_id",
+    "positive_plate_id",
+    "temperature_c",
+    "humidity_pct",
+    "performed_on",
+    "notes",
+)
+LABELS = {
+    "camera_id": "Camera body",
+    "method": "Method",
+    "instrument_id": "Instrument",
+    "master_id": "Right-angle master",
+    "specification_id": "Specification",
+    "negative_plate_id": "Negative (flash) plate",
+    "positive_plate_id": "Positive (contact) plate",
+    "temperature_c": "Temperature",
+    "humidity_pct": "Relative humidity",
+    "performed_on": "Performed on",
+    "notes": "Notes",
+}
+DEFAULT_SPECIFICATION_PREFIX = "MIL-C-1365A"
+LIST_LIMIT = 200
+
+
+@router.get("")
+def session_list(
+    request: Request, db: Db, actor: Viewer, status: str = "", camera: str = ""
+) -> HTMLResponse:
+    chosen = SessionStatus(status) if status in {s.value for s in SessionStatus} else None
+    rows = service.list_sessions(
+        db,
+        camera_serial=camera.strip() or None,
+        camera_id=None,
+        status=chosen,
+        performed_from=None,
+        performed_to=None,
+        limit=LIST_LIMIT,
+        offset=0,
+    )
+    names = user_names(db, (s.performed_by_id for s, _ in rows))
+    return render(
+        request,
+        "sessions/list.html",
+        {
+            "rows": rows,
+            "names": names,
+            "status": status,
+            "camera": camera,
+            "statuses": list(SessionStatus),
+        },
+        principal=actor,
+    )
+
+
+def _instrument_choices(
+    instruments: list[Instrument], kind: InstrumentKind
+) -> tuple[list[tuple[str, str, bool]], list[str]]:
+    """Options for a select (value, text, disabled) and, for each one that cannot be
+    chosen, the reason in plain words."""
+    on = today()
+    options: list[tuple[str, str, bool]] = []
+    refused: list[str] = []
+    for i in instruments:
+        if i.kind != kind.value:
+            continue
+        if not i.active:
+            options.append((str(i.id), f"{i.name} ({i.serial}) — withdrawn", True))
+            refused.append(f"{i.name} (serial {i.serial}) is withdrawn from use.")
+        elif i.due_on < on:
+            options.append(
+                (str(i.id), f"{i.name} ({i.serial}) — calibration overdue since {i.due_on}", True)
+            )
+            refused.append(
+                f"{i.name} (serial {i.serial}) cannot be chosen: its calibration (certificate "
+                f"{i.certificate_number}) was due on {i.due_on.isoformat()}. An instrument out "
+                "of calibration makes the result untraceable; have it recalibrated and its new "
+                "certificate entered on the Instruments page."
+            )
+        else:
+            options.append((str(i.id), f"{i.name} ({i.serial}), due {i.due_on}", False))
+    return options, refused
+
+
+def _wizard_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    *,
+    values: Mapping[str, Any],
+    errors: Mapping[str, str] | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    method_raw = str(values.get("method") or Method.SUPERPOSITION.value)
+    method = Method(method_raw) if method_raw in {m.value for m in Method} else Method.SUPERPOSITION
+    instruments = list_instruments(db, kind=None, due_before=None, limit=500, offset=0)
+    options, refused = _instrument_choices(instruments, service.INSTRUMENT_KIND_FOR_METHOD[method])
+    masters, masters_refused = _instrument_choices(instruments, InstrumentKind.RIGHT_ANGLE_MASTER)
+    specs = list_specifications(db, include_inactive=False, limit=200, offset=0)
+    values = dict(values)
+    values["method"] = method.value
+    if not values.get("specification_id") and specs:
+        default = next(
+            (s for s in specs if s.name.startswith(DEFAULT_SPECIFICATION_PREFIX)), specs[0]
+        )
+        values["specification_id"] = str(default.id)
+    values.setdefault("performed_on", today().isoformat())
+    cameras = list_cameras(db, serial=None, customer_id=None, limit=500, offset=0)
+    return render(
+        request,
+        "sessions/new.html",
+        {
+            "values": values,
+            "errors": errors or {},
+            "labels": LABELS,
+            "method": method,
+            "methods": list(Method),
+            "cameras": [(str(c.id), f"{c.serial} — {c.make} {c.model}") for c in cameras],
+            "instruments": options,
+            "refused": refused,
+            "masters": masters,
+            "masters_refused": masters_refused,
+            "oob": is_htmx(request),
+            "specifications": [
+                (
+                    str(s.id),
+                    f"{s.name} (±{s.tolerance_arcsec:g}″, {s.decision_rule.replace('_', ' ')})",
+                )
+                for s in specs
+            ],
+        },
+        principal=actor,
+        status_code=status_code,
+        block="setup",
+    )
+
+
+@router.get("/new")
+def new_session(request: Request, db: Db, actor: Technician) -> HTMLResponse:
+    values = {k: v for k, v in request.query_params.items() if k in SETUP_FIELDS}
+    return _wizard_page(request, db, actor, values=values)
+
+
+@router.post("")
+def create_session(request: Request, db: Db, actor: Technician, fields: FormFields) -> Response:
+    data = filled(fields, SETUP_FIELDS)
+    if data.get("method") != Method.RIGHT_ANGLE_MASTER.value:
+        data.pop("master_id", None)
+    try:
+        session = service.create_session(db, actor, validate(SessionCreate, data))
+    except InvalidInput as exc:
+        discard_changes(db)
+        return _wizard_page(
+            request, db, actor, values=fields, errors=errors_by_field(exc), status_code=422
+        )
+    return RedirectResponse(f"/sessions/{session.id}", status_code=303)
+
+
+def _session_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    session_id: int,
+    *,
+    error: str | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    view = session_view(db, session_id)
+    return render(
+        request,
+        "sessions/detail.html",
+        {
+            "v": view,
+            "preview": preview_stored(db, view.session),
+            "error": error,
+            "saved_set": request.query_params.get("saved_set"),
+            "revised_set": request.query_params.get("revised_set"),
+            "kinds": SetKind,
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/{session_id}")
+def session_detail(request: Request, db: Db, actor: Viewer, session_id: int) -> HTMLResponse:
+    return _session_page(request, db, actor, session_id)
+
+
+@router.post("/{session_id}/submit")
+def submit_session(request: Request, db: Db, actor: Technician, session_id: int) -> Response:
+    try:
+        service.submit_session(db, actor, session_id)
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        message = "; ".join(e.message for e in exc.errors) if exc.errors else exc.detail
+        return _session_page(
+            request,
+            db,
+            actor,
+            session_id,
+            error=message,
+            status_code=422 if isinstance(exc, InvalidInput) else 409,
+        )
+    return RedirectResponse(f"/sessions/{session_id}/result?submitted=1", status_code=303)
+
+
+@router.get("/{session_id}/result")
+def session_result(request: Request, db: Db, actor: Viewer, session_id: int) -> HTMLResponse:
+    view = session_view(db, session_id)
+    results = service.results_of(db, session_id)
+    if not results:
+        return render(request, "sessions/no_result.html", {"v": view}, principal=actor)
+    latest = results[-1]
+    detail = FiducialReductionResponse.model_validate(latest.detail)
+    names = {**view.names, **user_names(db, (r.created_by_id for r in results))}
+    return render(
+        request,
+        "sessions/result.html",
+        {
+            "v": view,
+            "result": latest,
+            "results": results,
+            "r": detail,
+            "names": names,
+            "cross": Markup(cross_svg(detail.theta_arcsec, detail.first_quadrant_dms)),
+            "gauge": Markup(
+                gauge_svg(
+                    detail.theta_arcsec,
+                    detail.expanded_uncertainty_arcsec,
+                    detail.tolerance_arcsec,
+                    detail.decision_rule == DecisionRule.GUARD_BAND,
+                )
+            ),
+            "submitted": request.query_params.get("submitted"),
+        },
+        principal=actor,
+    )

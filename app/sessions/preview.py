@@ -1,0 +1,153 @@
+"""The live preview of a reading-set form: the session's stored sets and constants plus
+the set being typed, reduced by the same code that stores results — and nothing written.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from sqlalchemy.orm import Session
+
+from app.calculations.fiducial_schemas import (
+    FiducialReductionRequest,
+    FiducialReductionResponse,
+    Readings,
+    ReadingSetIn,
+    SetOut,
+    WarningOut,
+)
+from app.calculations.fiducial_service import reduce_request
+from app.errors import InvalidInput
+from app.reductions.fiducial import CONTROL_ORIENTATIONS, Method, Orientation
+from app.sessions import service
+from app.sessions.forms import MODE_PAIR, MODE_SINGLE, ParsedSet, form_field_for
+from app.sessions.models import CalibrationSession
+
+
+@dataclass
+class Preview:
+    """What the preview panel shows.
+
+    ``this_set`` is the typed set's own value; ``session`` the whole session with it (None
+    while that cannot be reduced yet, e.g. a control set alone); ``field_errors`` are
+    reduction errors about the typed set's fields; ``problems`` the rest, in plain words.
+    """
+
+    this_set: SetOut | None = None
+    session: FiducialReductionResponse | None = None
+    warnings: list[WarningOut] = field(default_factory=list)
+    field_errors: dict[str, str] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)
+    missing: list[str] = field(default_factory=list)
+    waiting_for_measuring: bool = False
+
+
+def _as_input(parsed: ParsedSet) -> ReadingSetIn:
+    data = parsed.data
+    assert data is not None and data.readings is not None and data.orientation is not None
+    return ReadingSetIn(
+        orientation=data.orientation,
+        unit=data.unit,
+        readings=Readings.model_validate(data.readings.model_dump()),
+    )
+
+
+def _typed_request(
+    db: Session, session: CalibrationSession, parsed: ParsedSet, replaces: int | None
+) -> tuple[FiducialReductionRequest, int]:
+    """The stored request with the typed set in it, and the typed set's index there."""
+    request = service.reduction_request(db, session)
+    assert parsed.data is not None
+    if Method(session.method) == Method.COMPARATOR:
+        return request.model_copy(update={"coordinates_mm": parsed.data.coordinates_mm}), 0
+    numbers = [s.set_number for s in service.current_sets(service.all_reading_sets(db, session.id))]
+    sets = list(request.sets)
+    typed = _as_input(parsed)
+    if replaces is not None and replaces in numbers:
+        index = numbers.index(replaces)
+        sets[index] = typed
+    else:
+        index = len(sets)
+        sets.append(typed)
+    return request.model_copy(update={"sets": sets}), index
+
+
+def _only_controls(request: FiducialReductionRequest) -> bool:
+    return request.method == Method.SUPERPOSITION and all(
+        s.orientation in CONTROL_ORIENTATIONS for s in request.sets
+    )
+
+
+def _probe_controls(request: FiducialReductionRequest) -> tuple[FiducialReductionResponse, str]:
+    """Control sets alone cannot be reduced (the session's ϑ needs a measuring set), but
+    each set's own value does not depend on the others. So reduce them beside a copy of
+    the last one read as a measuring set, and keep only the controls' figures; the copy's
+    label is returned so its warnings can be dropped."""
+    probe = request.sets[-1].model_copy(update={"orientation": Orientation.E})
+    response = reduce_request(request.model_copy(update={"sets": [*request.sets, probe]}))
+    return response, f"Set {len(request.sets) + 1}"
+
+
+def _not_about(label: str, warnings: list[WarningOut]) -> list[WarningOut]:
+    return [w for w in warnings if not w.message.startswith((f"{label}:", f"{label} "))]
+
+
+def preview_typed(
+    db: Session, session: CalibrationSession, parsed: ParsedSet, *, replaces: int | None = None
+) -> Preview:
+    """Reduce the session as it would be with the typed set; never raises for bad input."""
+    preview = Preview(missing=list(parsed.missing))
+    if parsed.data is None:
+        stored = preview_stored(db, session)
+        preview.session, preview.problems = stored.session, []
+        preview.waiting_for_measuring = stored.waiting_for_measuring
+        return preview
+    request, index = _typed_request(db, session, parsed, replaces)
+    try:
+        if _only_controls(request):
+            response, probe_label = _probe_controls(request)
+            preview.waiting_for_measuring = True
+            preview.warnings = _not_about(probe_label, response.warnings)
+        else:
+            response = reduce_request(request)
+            preview.session = response
+            preview.warnings = response.warnings
+    except InvalidInput as exc:
+        _sort_errors(preview, exc, index, parsed)
+        return preview
+    everything = [*response.controls, *response.sets]
+    preview.this_set = next((s for s in everything if s.index == index), None)
+    return preview
+
+
+def _sort_errors(preview: Preview, exc: InvalidInput, index: int, parsed: ParsedSet) -> None:
+    mode = {"mode": MODE_PAIR if parsed.pair else MODE_SINGLE}
+    for error in exc.errors:
+        name = form_field_for(error.field, index, mode)
+        message = error.message[:1].upper() + error.message[1:]
+        if name is None:
+            preview.problems.append(message)
+        else:
+            preview.field_errors.setdefault(name, message)
+    if not exc.errors:
+        preview.problems.append(exc.detail)
+
+
+def preview_stored(db: Session, session: CalibrationSession) -> Preview:
+    """The session's stored sets reduced, as submit would reduce them."""
+    preview = Preview()
+    request = service.reduction_request(db, session)
+    if not request.sets and request.coordinates_mm is None:
+        preview.problems.append("No readings yet.")
+        return preview
+    if _only_controls(request):
+        preview.waiting_for_measuring = True
+        return preview
+    try:
+        response = reduce_request(request)
+    except InvalidInput as exc:
+        preview.problems = [e.message for e in exc.errors] or [exc.detail]
+        return preview
+    preview.session = response
+    preview.warnings = response.warnings
+    return preview

@@ -1,0 +1,325 @@
+"""The reading-set steps of a session: enter a set mark by mark, see it reduced as it is
+typed, save it; correct a saved set as a new revision with a reason.
+
+The live preview is a GET: it reads the session and reduces, it never writes, so it runs
+in a read transaction and does not queue behind writers on SQLite.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from fastapi import APIRouter, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from markupsafe import Markup
+
+from app import display  # noqa: F401  (registers the template filters)
+from app.auth.dependencies import Technician
+from app.auth.principal import Principal
+from app.deps import Db
+from app.errors import Conflict, InvalidInput
+from app.forms import FormFields, discard_changes, errors_by_field, query_fields
+from app.reductions.fiducial import MARKS
+from app.sessions import forms, service
+from app.sessions.drawings import (
+    clockwise_neighbour,
+    comparator_layout_svg,
+    mark_guide_svg,
+    positive_over,
+    reading_name,
+    towards,
+)
+from app.sessions.forms import ORIENTATIONS, ParsedSet, SetKind
+from app.sessions.preview import Preview, preview_typed
+from app.sessions.schemas import ReadingSetRevise
+from app.sessions.views import SessionView, SetHistory, session_view
+from app.web import is_htmx, render
+
+router = APIRouter(prefix="/sessions/{session_id}/sets", include_in_schema=False)
+
+# The guides depend only on the mark, so they are drawn once.
+GUIDES = {mark: Markup(mark_guide_svg(mark)) for mark in MARKS}
+LAYOUT = Markup(comparator_layout_svg())
+FIELD_LABELS = {
+    "orientation": "Which positive mark lies over negative N",
+    "unit": "Readings in",
+    **{forms.value_field(m): f"Reading {reading_name(m)} at {m}" for m in MARKS},
+    **{forms.near_field(m): f"Near edge at {m}" for m in MARKS},
+    **{forms.far_field(m): f"Far edge at {m}" for m in MARKS},
+    **{forms.coordinate_field(m, a): f"{m}: {a}" for m in MARKS for a in "xy"},
+    forms.REASON: "Reason",
+}
+CHECK = "check"
+"""The ``intent`` of the "Check without saving" button: the no-JavaScript preview."""
+
+
+def _kind(view: SessionView, raw: str | None) -> SetKind:
+    for kind in view.kinds:
+        if kind.value == raw:
+            return kind
+    return view.kinds[0]
+
+
+def _parse(kind: SetKind, fields: Mapping[str, str], revision: bool) -> ParsedSet:
+    if kind is SetKind.COORDINATES:
+        return forms.parse_coordinates(fields, revision=revision)
+    return forms.parse_plate_set(fields, kind, revision=revision)
+
+
+def _mark_text(kind: SetKind) -> dict[str, dict[str, Any]]:
+    """Per mark: reading name, neighbours, and which positive mark lies there for each
+    orientation this kind allows (the page shows the one that is chosen)."""
+    return {
+        mark: {
+            "q": reading_name(mark),
+            "towards": towards(mark),
+            "clockwise": clockwise_neighbour(mark),
+            "positive": {o.value: positive_over(o.value, mark) for o in ORIENTATIONS[kind]},
+        }
+        for mark in MARKS
+    }
+
+
+def _set_page(
+    request: Request,
+    view: SessionView,
+    actor: Principal,
+    *,
+    kind: SetKind,
+    values: Mapping[str, str],
+    preview: Preview,
+    errors: Mapping[str, str] | None = None,
+    revise: int | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    shown_errors = {**preview.field_errors, **(errors or {})}
+    return render(
+        request,
+        "sessions/set_form.html",
+        {
+            "v": view,
+            "kind": kind,
+            "values": values,
+            "errors": shown_errors,
+            "preview": preview,
+            "revise": revise,
+            "orientations": ORIENTATIONS[kind],
+            "marks": MARKS,
+            "mark_text": _mark_text(kind),
+            "guides": GUIDES,
+            "layout": LAYOUT,
+            "oob": is_htmx(request),
+            "all_fields": _all_fields(kind),
+            "labels": FIELD_LABELS,
+        },
+        principal=actor,
+        status_code=status_code,
+        block="preview",
+    )
+
+
+def _all_fields(kind: SetKind) -> list[str]:
+    """Every field that can carry an error: the preview clears or fills each one."""
+    if kind is SetKind.COORDINATES:
+        names = [forms.coordinate_field(m, a) for m in MARKS for a in "xy"]
+    else:
+        names = [
+            f(m) for m in MARKS for f in (forms.value_field, forms.near_field, forms.far_field)
+        ]
+        names += ["orientation", "unit"]
+    return [*names, forms.REASON]
+
+
+def _defaults(view: SessionView, kind: SetKind) -> dict[str, str]:
+    if kind is SetKind.COORDINATES:
+        return {"unit": "mm"}
+    return {"orientation": ORIENTATIONS[kind][0].value, "unit": "div", "mode": forms.MODE_SINGLE}
+
+
+def _refuse_if_closed(view: SessionView, revise: int | None) -> None:
+    if revise is None and not view.editable:
+        raise Conflict(
+            f"{view.session.reference} is {view.status.value}: no more sets can be added. "
+            "Correct a set with a revision instead."
+        )
+    if revise is not None and not view.correctable:
+        raise Conflict(
+            f"{view.session.reference} is approved: its sets can no longer be corrected."
+        )
+
+
+@router.get("/new")
+def new_set(
+    request: Request, db: Db, actor: Technician, session_id: int, kind: str = ""
+) -> HTMLResponse:
+    view = session_view(db, session_id)
+    _refuse_if_closed(view, None)
+    chosen = _kind(view, kind)
+    parsed = ParsedSet(missing=list(MARKS))
+    return _set_page(
+        request,
+        view,
+        actor,
+        kind=chosen,
+        values=_defaults(view, chosen),
+        preview=preview_typed(db, view.session, parsed),
+    )
+
+
+@router.get("/preview")
+def preview_set(request: Request, db: Db, actor: Technician, session_id: int) -> HTMLResponse:
+    """The preview panel for htmx; without JavaScript the whole form, filled in, with it
+    (the form's "Check without saving" button)."""
+    view = session_view(db, session_id)
+    fields = query_fields(request)
+    revise = int(fields["revise"]) if fields.get("revise", "").isdigit() else None
+    kind = _kind(view, fields.get("kind"))
+    parsed = _parse(kind, fields, revise is not None)
+    preview = preview_typed(db, view.session, parsed, replaces=revise)
+    # While typing, a missing reason is not yet an error worth showing.
+    errors = {k: v for k, v in parsed.errors.items() if k != forms.REASON or not is_htmx(request)}
+    return _set_page(
+        request,
+        view,
+        actor,
+        kind=kind,
+        values=fields,
+        preview=preview,
+        errors=errors,
+        revise=revise,
+    )
+
+
+def _complete(parsed: ParsedSet, kind: SetKind, fields: Mapping[str, str]) -> dict[str, str]:
+    """The errors that stop a save: the parser's, and a word for each mark left empty."""
+    errors = dict(parsed.errors)
+    for mark in parsed.missing:
+        if kind is SetKind.COORDINATES:
+            name, text = forms.coordinate_field(mark, "x"), f"Enter the coordinates of {mark}."
+        elif fields.get("mode") == forms.MODE_PAIR:
+            name, text = forms.near_field(mark), f"Enter the near and far edges at {mark}."
+        else:
+            name, text = forms.value_field(mark), f"Enter the reading at {mark}."
+        errors.setdefault(name, text)
+    return errors
+
+
+def _check_and_preview(
+    db: Db, view: SessionView, kind: SetKind, fields: Mapping[str, str], revise: int | None
+) -> tuple[ParsedSet, Preview, dict[str, str]]:
+    parsed = _parse(kind, fields, revise is not None)
+    preview = preview_typed(db, view.session, parsed, replaces=revise)
+    errors = {**_complete(parsed, kind, fields), **preview.field_errors}
+    return parsed, preview, errors
+
+
+@router.post("")
+def add_set(
+    request: Request, db: Db, actor: Technician, session_id: int, fields: FormFields
+) -> Response:
+    view = session_view(db, session_id)
+    _refuse_if_closed(view, None)
+    kind = _kind(view, fields.get("kind"))
+    parsed, preview, errors = _check_and_preview(db, view, kind, fields, None)
+    if fields.get("intent") == CHECK:
+        return _set_page(
+            request, view, actor, kind=kind, values=fields, preview=preview, errors=parsed.errors
+        )
+    if not errors and parsed.data is not None:
+        try:
+            reading_set = service.add_reading_set(db, actor, session_id, parsed.data)
+        except InvalidInput as exc:
+            discard_changes(db)
+            errors = errors_by_field(exc)
+        else:
+            return RedirectResponse(
+                f"/sessions/{session_id}?saved_set={reading_set.set_number}#sets", status_code=303
+            )
+    return _set_page(
+        request,
+        view,
+        actor,
+        kind=kind,
+        values=fields,
+        preview=preview,
+        errors=errors,
+        status_code=422,
+    )
+
+
+def _current(view: SessionView, set_number: int) -> SetHistory:
+    found = next((s for s in view.sets if s.number == set_number), None)
+    if found is None:
+        raise InvalidInput.on(
+            "set_number", "exists", f"{view.session.reference} has no set {set_number}"
+        )
+    return found
+
+
+@router.get("/{set_number}/revise")
+def revise_form(
+    request: Request, db: Db, actor: Technician, session_id: int, set_number: int
+) -> HTMLResponse:
+    view = session_view(db, session_id)
+    _refuse_if_closed(view, set_number)
+    history = _current(view, set_number)
+    values = forms.form_from_set(history.current)
+    parsed = _parse(history.kind, values, False)
+    return _set_page(
+        request,
+        view,
+        actor,
+        kind=history.kind,
+        values=values,
+        revise=set_number,
+        preview=preview_typed(db, view.session, parsed, replaces=set_number),
+    )
+
+
+@router.post("/{set_number}/revisions")
+def revise_set(
+    request: Request,
+    db: Db,
+    actor: Technician,
+    session_id: int,
+    set_number: int,
+    fields: FormFields,
+) -> Response:
+    view = session_view(db, session_id)
+    _refuse_if_closed(view, set_number)
+    kind = _current(view, set_number).kind
+    parsed, preview, errors = _check_and_preview(db, view, kind, fields, set_number)
+    if fields.get("intent") == CHECK:
+        return _set_page(
+            request,
+            view,
+            actor,
+            kind=kind,
+            values=fields,
+            preview=preview,
+            errors={k: e for k, e in parsed.errors.items() if k != forms.REASON},
+            revise=set_number,
+        )
+    if not errors and parsed.data is not None and parsed.reason is not None:
+        data = ReadingSetRevise(**parsed.data.model_dump(), reason=parsed.reason)
+        try:
+            service.revise_reading_set(db, actor, session_id, set_number, data)
+        except InvalidInput as exc:
+            discard_changes(db)
+            errors = errors_by_field(exc)
+        else:
+            return RedirectResponse(
+                f"/sessions/{session_id}?revised_set={set_number}#sets", status_code=303
+            )
+    return _set_page(
+        request,
+        view,
+        actor,
+        kind=kind,
+        values=fields,
+        preview=preview,
+        errors=errors,
+        revise=set_number,
+        status_code=422,
+    )

@@ -1,0 +1,251 @@
+"""Browser tests: the real server (uvicorn in a subprocess, on a migrated SQLite file)
+driven by Debian's Chromium through Playwright.
+
+Chromium missing: the tests skip on a developer's machine and fail in CI (CI=true), where
+they must run. Every step saves a screenshot under test-artifacts/screenshots/.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+PASSWORD = "a long enough password"
+ROOT = Path(__file__).resolve().parents[2]
+SCREENSHOTS = ROOT / "test-artifacts" / "screenshots"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+IN_CI = os.environ.get("CI", "").lower() == "true"
+STARTUP_S = 30.0
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+def _camcal(env: dict[str, str], *args: str, stdin: str | None = None) -> str:
+    done = subprocess.run(
+        [sys.executable, "-m", "app.cli", *args],
+        input=stdin,
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=ROOT,
+        check=False,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+@dataclass
+class Server:
+    """The running service, and an admin's API token to set up records quickly."""
+
+    url: str
+    token: str
+    _serial: int = 0
+
+    def api(self, method: str, path: str, json: Any = None) -> Any:
+        response = httpx.request(
+            method,
+            self.url + path,
+            json=json,
+            headers={"Authorization": f"Bearer {self.token}"},
+            timeout=10,
+        )
+        assert response.is_success, response.text
+        return response.json()
+
+    def unique(self, prefix: str) -> str:
+        self._serial += 1
+        return f"{prefix}-{self._serial}"
+
+    def camera(self) -> dict[str, Any]:
+        return dict(
+            self.api(
+                "POST",
+                "/api/v1/cameras",
+                {
+                    "make": "Wild",
+                    "model": "RC8",
+                    "serial": self.unique("RC8"),
+                    "format_width_mm": 230.0,
+                    "format_height_mm": 230.0,
+                    "fiducial_distance_mm": 226.0,
+                },
+            )
+        )
+
+    def microscope(self, *, overdue: bool = False, name: str = "Microscope") -> dict[str, Any]:
+        today = dt.date.today()
+        calibrated = today - dt.timedelta(days=400 if overdue else 100)
+        due = today - dt.timedelta(days=20) if overdue else today + dt.timedelta(days=265)
+        serial = self.unique("M")
+        return dict(
+            self.api(
+                "POST",
+                "/api/v1/instruments",
+                {
+                    "kind": "microscope",
+                    "name": f"{name} {serial}",
+                    "serial": serial,
+                    "certificate_number": f"CAL-{serial}",
+                    "calibrated_on": calibrated.isoformat(),
+                    "due_on": due.isoformat(),
+                    "division_mm": 0.0454,
+                    "division_u_mm": 0.00005,
+                    "reading_u_div": 0.05,
+                },
+            )
+        )
+
+
+def _wait_until_up(url: str, process: subprocess.Popen[str]) -> None:
+    deadline = time.monotonic() + STARTUP_S
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(f"the server exited with {process.returncode}")
+        try:
+            if httpx.get(url + "/health", timeout=1).status_code == 200:
+                return
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    raise RuntimeError(f"the server did not answer within {STARTUP_S:g} s")
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    directory = tmp_path_factory.mktemp("browser-server")
+    env = {
+        **os.environ,
+        "CAMCAL_DATABASE_URL": f"sqlite:///{directory / 'camcal.db'}",
+        "CAMCAL_LAB_NAME": "Test calibration laboratory",
+    }
+    _camcal(env, "migrate")
+    for role in ("technician", "admin", "viewer"):
+        _camcal(
+            env,
+            "create-user",
+            f"{role}@lab.test",
+            "--role",
+            role,
+            "--name",
+            f"{role.title()} Person",
+            stdin=PASSWORD + "\n",
+        )
+    token = _camcal(env, "create-token", "admin@lab.test", "--name", "browser tests").strip()
+    port = _free_port()
+    log = (directory / "server.log").open("w")
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "uvicorn",
+            "app.main:create_app",
+            "--factory",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+        ],
+        cwd=ROOT,
+        env=env,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    url = f"http://127.0.0.1:{port}"
+    try:
+        _wait_until_up(url, process)
+        yield Server(url, token.splitlines()[0])
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+        log.close()
+
+
+@pytest.fixture(scope="session")
+def chromium_path() -> str:
+    path = shutil.which("chromium")
+    if path is None:
+        message = "Debian's chromium is not installed (apt-get install chromium)"
+        if IN_CI:
+            pytest.fail(message + ": in CI the browser tests must run")
+        pytest.skip(message)
+    return path
+
+
+@pytest.fixture(scope="session")
+def browser(chromium_path: str) -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as playwright:
+        launched = playwright.chromium.launch(executable_path=chromium_path, args=CHROMIUM_ARGS)
+        try:
+            yield launched
+        finally:
+            launched.close()
+
+
+class Shots:
+    """Numbered screenshots of one test, so the folder reads in the order of the steps."""
+
+    def __init__(self, test_name: str) -> None:
+        self.prefix = re.sub(r"[^a-z0-9]+", "-", test_name.lower()).strip("-")
+        self.count = 0
+        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+
+    def __call__(self, page: Any, step: str) -> Path:
+        self.count += 1
+        path = SCREENSHOTS / f"{self.prefix}-{self.count:02d}-{step}.png"
+        page.screenshot(path=str(path), full_page=True)
+        return path
+
+
+@pytest.fixture
+def shot(request: pytest.FixtureRequest) -> Shots:
+    return Shots(request.node.name.removeprefix("test_"))
+
+
+def new_page(browser: Any, *, javascript: bool = True, width: int = 1280) -> Any:
+    context = browser.new_context(
+        java_script_enabled=javascript, viewport={"width": width, "height": 900}
+    )
+    context.set_default_timeout(10_000)
+    return context.new_page()
+
+
+def sign_in(page: Any, server: Server, role: str) -> None:
+    page.goto(server.url + "/login")
+    page.get_by_label("E-mail").fill(f"{role}@lab.test")
+    page.get_by_label("Password").fill(PASSWORD)
+    page.get_by_role("button", name="Sign in").click()
+    page.wait_for_url(server.url + "/")

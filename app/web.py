@@ -12,8 +12,9 @@ from fastapi.responses import HTMLResponse, Response
 from jinja2_fragments.fastapi import Jinja2Blocks
 
 from app import __version__
-from app.auth.dependencies import SESSION_COOKIE, csrf_token_for
+from app.auth.dependencies import csrf_token_for
 from app.auth.principal import Principal
+from app.deps import SESSION_COOKIE
 from app.errors import FieldError
 
 TEMPLATES_DIR = Path(__file__).resolve().parent.parent / "templates"
@@ -52,7 +53,7 @@ def render(
         "lab_name": request.app.state.settings.lab_name,
         **context,
     }
-    response: HTMLResponse = templates.TemplateResponse(
+    response = templates.TemplateResponse(
         request,
         template,
         full_context,
@@ -60,6 +61,7 @@ def render(
         block_name=block if block and is_htmx(request) else None,
     )
     response.headers["Vary"] = "HX-Request"
+    assert isinstance(response, HTMLResponse)
     return response
 
 

@@ -10,14 +10,13 @@ from itsdangerous import BadSignature
 
 from app.auth import service
 from app.auth.dependencies import (
-    SESSION_COOKIE,
     Public,
     Viewer,
     client_address,
     session_signer,
 )
 from app.auth.secrets import same
-from app.deps import Db
+from app.deps import SESSION_COOKIE, Db
 from app.errors import InvalidInput
 from app.web import LOGIN_CSRF_COOKIE, new_login_csrf, render
 
@@ -96,7 +95,6 @@ def login(
     response = RedirectResponse(_safe_next(next), status_code=303)
     signed = session_signer(request.app.state.signing_secret).sign(outcome.session_token)
     response.set_cookie(
-        SESSION_COOKIE,
         signed.decode(),
         max_age=settings.session_lifetime_s,
         httponly=True,

@@ -7,7 +7,7 @@ import secrets
 from dataclasses import dataclass
 
 from sqlalchemy import func, select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import InstrumentedAttribute, Session
 
 from app.audit.service import record_event, snapshot
 from app.auth.models import ApiToken, LoginAttempt, User, WebSession
@@ -161,11 +161,13 @@ class SignIn:
         return self.session_token is not None
 
 
-def _recent_failures(db: Session, column: object, value: str, since: dt.datetime) -> int:
+def _recent_failures(
+    db: Session, column: InstrumentedAttribute[str], value: str, since: dt.datetime
+) -> int:
     count = db.scalar(
         select(func.count())
         .select_from(LoginAttempt)
-        .where(column == value, LoginAttempt.succeeded.is_(False), LoginAttempt.at >= since)  # type: ignore[operator]
+        .where(column == value, LoginAttempt.succeeded.is_(False), LoginAttempt.at >= since)
     )
     return int(count or 0)
 

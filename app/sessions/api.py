@@ -8,6 +8,7 @@ from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.deps import Db, read_only
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText, page_of
+from app.reductions.fiducial import Method
 from app.sessions import service
 from app.sessions.models import Result
 from app.sessions.schemas import (
@@ -65,8 +66,8 @@ def list_sessions(
                 reference=s.reference,
                 camera_id=s.camera_id,
                 camera_serial=serial,
-                method=s.method,  # type: ignore[arg-type]
-                status=s.status,  # type: ignore[arg-type]
+                method=Method(s.method),
+                status=SessionStatus(s.status),
                 performed_on=s.performed_on,
                 performed_by_id=s.performed_by_id,
                 created_at=s.created_at,

@@ -397,6 +397,7 @@ def _reading_values(reading_set: ReadingSet) -> dict[str, float | NearFar]:
 
 
 def _reading_set_in(reading_set: ReadingSet) -> ReadingSetIn:
+    assert reading_set.orientation is not None, "plate readings always carry an orientation"
     return ReadingSetIn(
         orientation=fiducial.Orientation(reading_set.orientation),
         unit=fiducial.ReadingUnit(reading_set.unit),

@@ -8,7 +8,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import select, text
 
 from app.audit.models import AuditEvent
-from app.auth.dependencies import SESSION_COOKIE
+from app.deps import SESSION_COOKIE
 from app.auth.roles import Role
 from tests.api.conftest import PASSWORD, Lab
 

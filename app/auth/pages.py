@@ -95,6 +95,7 @@ def login(
     response = RedirectResponse(_safe_next(next), status_code=303)
     signed = session_signer(request.app.state.signing_secret).sign(outcome.session_token)
     response.set_cookie(
+        SESSION_COOKIE,
         signed.decode(),
         max_age=settings.session_lifetime_s,
         httponly=True,

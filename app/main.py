@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from dataclasses import dataclass
 from typing import Any
 
 from fastapi import APIRouter, FastAPI
@@ -22,12 +23,18 @@ from app.auth.secrets import load_signing_secret
 from app.calculations.api import router as reductions_router
 from app.cameras.api import router as cameras_router
 from app.cameras.pages import router as camera_pages
+from app.certificates.api import reviews_router, verify_router
+from app.certificates.api import router as certificates_router
+from app.certificates.pages import router as certificate_pages
 from app.config import Settings, get_settings
 from app.customers.api import router as customers_router
 from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
 from app.errors import ERROR_RESPONSES, install_error_handlers
+from app.horizon.api import router as horizon_router
+from app.horizon.pages import router as horizon_pages
+from app.horizon.reductions_api import router as horizon_reductions_router
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
@@ -63,9 +70,19 @@ def _access(dependant: Dependant) -> list[str]:
     return found
 
 
-def declare_access(router: APIRouter) -> None:
+@dataclass(frozen=True)
+class AccessRule:
+    method: str
+    path: str
+    access: str
+    in_openapi: bool
+
+
+def declare_access(router: APIRouter) -> list[AccessRule]:
     """Write each route's access rule into the OpenAPI document, and refuse to start with
-    a route that declares none: no route can be open by accident."""
+    a route that declares none: no route can be open by accident. Returns the rules, pages
+    included, for the permission table."""
+    rules = []
     for route in router.routes:
         if not isinstance(route, APIRoute):
             continue
@@ -75,6 +92,12 @@ def declare_access(router: APIRouter) -> None:
         extra: dict[str, Any] = dict(route.openapi_extra or {})
         extra[ACCESS_KEY] = access[0]
         route.openapi_extra = extra
+        path = router.prefix + route.path if not route.path.startswith(router.prefix) else route.path
+        rules += [
+            AccessRule(method, path, access[0], route.include_in_schema)
+            for method in sorted(route.methods)
+        ]
+    return rules
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -97,6 +120,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     app.state.settings = settings
+    access_rules: list[AccessRule] = []
+    app.state.access_rules = access_rules
     install_idempotency(app)
     install_error_handlers(app)
     for router in (
@@ -109,6 +134,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         specifications_router,
         sessions_router,
         reductions_router,
+        horizon_reductions_router,
+        horizon_router,
+        reviews_router,
+        certificates_router,
+        verify_router,
         auth_pages,
         dashboard_pages,
         camera_pages,
@@ -116,8 +146,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         specification_pages,
         session_pages,
         set_pages,
+        certificate_pages,
+        horizon_pages,
     ):
-        declare_access(router)
+        access_rules += declare_access(router)
         app.include_router(router, responses=ERROR_RESPONSES)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     return app

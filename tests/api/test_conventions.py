@@ -1,34 +1,37 @@
-"""CONVENTIONS.md's permission table is the OpenAPI document's, row for row."""
+"""CONVENTIONS.md's permission table is the app's, row for row: every API operation and
+every browser page, with the role it needs."""
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
-from app.main import ACCESS_KEY
-from tests.api.conftest import Lab
+from app.main import create_app
 
 CONVENTIONS = Path(__file__).resolve().parents[2] / "CONVENTIONS.md"
-ROW = re.compile(r"^\| (GET|POST|PATCH|PUT|DELETE) \| `([^`]+)` \| (.+) \|$")
+START, END = "<!-- permission-table:start -->", "<!-- permission-table:end -->"
 
 
-def documented() -> set[tuple[str, str, str]]:
+def permission_table() -> str:
+    rules = sorted(create_app().state.access_rules, key=lambda r: (r.path, r.method))
+    lines = ["| method | path | who | kind |", "|---|---|---|---|"]
+    lines += [
+        f"| {r.method} | `{r.path}` | {r.access} | {'API' if r.in_openapi else 'page'} |"
+        for r in rules
+    ]
+    return "\n".join(lines)
+
+
+def documented() -> str:
+    return CONVENTIONS.read_text().split(START)[1].split(END)[0].strip()
+
+
+def test_permission_table_matches_the_app() -> None:
+    table = permission_table()
+    assert documented() == table, "update CONVENTIONS.md's permission table to:\n" + table
+
+
+if __name__ == "__main__":
     text = CONVENTIONS.read_text()
-    table = text.split("<!-- permission-table:start -->")[1].split("<!-- permission-table:end -->")[0]
-    rows = set()
-    for line in table.splitlines():
-        match = ROW.match(line.strip())
-        if match:
-            rows.add((match.group(1), match.group(2), match.group(3)))
-    return rows
-
-
-def test_permission_table_matches_the_app(sqlite_lab: Lab) -> None:
-    spec = sqlite_lab.client.get("/openapi.json").json()
-    actual = {
-        (method.upper(), path, operation[ACCESS_KEY])
-        for path, methods in spec["paths"].items()
-        for method, operation in methods.items()
-    }
-    table = "\n".join(f"| {m} | `{p}` | {a} |" for m, p, a in sorted(actual, key=lambda r: (r[1], r[0])))
-    assert documented() == actual, "update CONVENTIONS.md's permission table:\n" + table
+    head, rest = text.split(START)
+    CONVENTIONS.write_text(head + START + "\n" + permission_table() + "\n" + END + rest.split(END)[1])
+    print("CONVENTIONS.md's permission table rewritten from the app")

@@ -88,3 +88,21 @@ def test_no_route_changes_or_deletes_audit_events(lab: Lab) -> None:
         for path in ("/api/v1/audit-events", "/api/v1/audit-events/1"):
             status = lab.client.request(method, path, headers=lab.auth(Role.ADMIN)).status_code
             assert status in (404, 405), (method, path, status)
+
+
+def test_the_page_permission_table(lab: Lab) -> None:
+    """The browser routes (not in OpenAPI) obey the same table, for cookies and tokens."""
+    pages = [r for r in lab.client.app.state.access_rules if not r.in_openapi]  # type: ignore[attr-defined]
+    assert len(pages) > 20
+    for rule in pages:
+        if rule.access == "public":
+            assert _call(lab, rule.method, rule.path, {}) not in (401, 403), rule
+            continue
+        minimum = Role(rule.access.split(",")[0])
+        assert _call(lab, rule.method, rule.path, {}) == 401, (rule, "anonymous")
+        for role in Role:
+            status = _call(lab, rule.method, rule.path, lab.auth(role))
+            if role.at_least(minimum):
+                assert status not in (401, 403), (rule, role, status)
+            else:
+                assert status == 403, (rule, role, status)

@@ -92,10 +92,12 @@ def declare_access(router: APIRouter) -> list[AccessRule]:
         extra: dict[str, Any] = dict(route.openapi_extra or {})
         extra[ACCESS_KEY] = access[0]
         route.openapi_extra = extra
-        path = router.prefix + route.path if not route.path.startswith(router.prefix) else route.path
+        path = (
+            router.prefix + route.path if not route.path.startswith(router.prefix) else route.path
+        )
         rules += [
             AccessRule(method, path, access[0], route.include_in_schema)
-            for method in sorted(route.methods)
+            for method in sorted(route.methods or ())
         ]
     return rules
 

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from collections.abc import Callable, Sequence
+from typing import Annotated, Self, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator
+
+RowT = TypeVar("RowT")
 
 
 class InputSchema(BaseModel):
@@ -28,6 +31,17 @@ class PageMeta(BaseModel):
     next_offset: int | None = Field(
         description="Offset of the next page, or null on the last page."
     )
+
+    @classmethod
+    def of(
+        cls, rows: Sequence[RowT], limit: int, offset: int, convert: Callable[[RowT], object]
+    ) -> Self:
+        """A page from ``limit + 1`` fetched rows: the extra row only says a next page exists."""
+        items = [convert(row) for row in rows[:limit]]
+        next_offset = offset + limit if len(rows) > limit else None
+        return cls.model_validate(
+            {"items": items, "limit": limit, "offset": offset, "next_offset": next_offset}
+        )
 
 
 # Deliberately loose: labs run internal mail domains (".local", ".lan") that strict

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from app.migrate import upgrade
-from bench import http_benchmarks, horizon_benchmark
+from bench import horizon_benchmark, http_benchmarks
 from bench.harness import Row, machine, server, today
 from bench.postgres import postgres_database
 
@@ -99,9 +99,11 @@ def main() -> int:
             print(f"== {name}", flush=True)
             produced = BENCHMARKS[name](Path(tmp), args.quick)
             for row in produced:
-                print(f"  {row.benchmark}: {row.measured} vs {row.baseline} "
-                      f"-> {row.ratio:.2f} (target {row.target}) {'ok' if row.met else 'NOT MET'}",
-                      flush=True)
+                print(
+                    f"  {row.benchmark}: {row.measured} vs {row.baseline} "
+                    f"-> {row.ratio:.2f} (target {row.target}) {'ok' if row.met else 'NOT MET'}",
+                    flush=True,
+                )
             rows += produced
     text = render(rows, args.quick)
     if not args.only:

@@ -114,30 +114,17 @@ def server(database_url: str, *, workers: int = 2) -> Iterator[Server]:
     """camcal with the bench baseline routes, under uvicorn as deployed (two workers)."""
     port = free_port()
     env = {**os.environ, "CAMCAL_DATABASE_URL": database_url}
-    log = tempfile.NamedTemporaryFile(prefix="camcal-bench-", suffix=".log", delete=False)
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "uvicorn",
-            "bench.bench_app:create_bench_app",
-            "--factory",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-            "--workers",
-            str(workers),
-            "--log-level",
-            "warning",
-            "--no-access-log",
-        ],
-        cwd=ROOT,
-        env=env,
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        start_new_session=True,
-    )
+    log = Path(tempfile.mkstemp(prefix="camcal-bench-", suffix=".log")[1])
+    command = [
+        sys.executable, "-m", "uvicorn", "bench.bench_app:create_bench_app", "--factory",
+        "--host", "127.0.0.1", "--port", str(port), "--workers", str(workers),
+        "--log-level", "warning", "--no-access-log",
+    ]  # fmt: skip
+    with log.open("wb") as log_file:
+        process = subprocess.Popen(
+            command, cwd=ROOT, env=env, stdout=log_file, stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )  # fmt: skip
     url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 60
@@ -148,7 +135,7 @@ def server(database_url: str, *, workers: int = 2) -> Iterator[Server]:
             except httpx.HTTPError:
                 pass
             if time.monotonic() > deadline or process.poll() is not None:
-                raise SystemExit(f"the bench server did not start; see {log.name}")
+                raise SystemExit(f"the bench server did not start; see {log}")
             time.sleep(0.2)
         yield Server(url, database_url, process)
     finally:

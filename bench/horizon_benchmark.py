@@ -48,9 +48,10 @@ def make_flight(n: int, seed: int = 7) -> ExposureBatch:
     dip = np.radians(58.82 * np.sqrt(altitude_m / 0.3048) / 3600)
     points = {}
     for camera in CAMERAS:
-        up_h = vertical @ np.asarray(
-            mount_matrix(camera.azimuth_deg, camera.elevation_deg, camera.roll_deg)
-        ).T
+        up_h = (
+            vertical
+            @ np.asarray(mount_matrix(camera.azimuth_deg, camera.elevation_deg, camera.roll_deg)).T
+        )
         xs = (-25.0, 25.0)
         ys = [_horizon_y(up_h, x, np.sin(dip)) for x in xs]
         points[camera.label] = np.stack(
@@ -96,11 +97,20 @@ def horizon_batch(n: int = 1_000_000, sample: int = 1000) -> list[Row]:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return [
-        Row(f"horizon batch, {n:,} exposures × 2 cameras, in-process",
-            f"{batch_s:.2f} s", f"{loop_per_exposure_s * n:.0f} s one at a time "
-            f"(sampled over {sample})", speedup, "≤ 1 s and ≥ 100× the loop",
-            batch_s <= 1.0 and speedup >= 100),
-        Row("horizon batch, peak memory per exposure",
+        Row(
+            f"horizon batch, {n:,} exposures × 2 cameras, in-process",
+            f"{batch_s:.2f} s",
+            f"{loop_per_exposure_s * n:.0f} s one at a time (sampled over {sample})",
+            speedup,
+            "≤ 1 s and ≥ 100× the loop",
+            batch_s <= 1.0 and speedup >= 100,
+        ),
+        Row(
+            "horizon batch, peak memory per exposure",
             f"{peak / memory_n:.0f} bytes ({peak / 2**20:.0f} MiB for {memory_n:,})",
-            "input arrays: 80 bytes a point", peak / memory_n / 80, "reported", True),
+            "input arrays: 80 bytes a point",
+            peak / memory_n / 80,
+            "reported",
+            True,
+        ),
     ]

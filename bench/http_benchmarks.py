@@ -21,10 +21,9 @@ SECONDS = 8
 
 
 def _body_file(body: object) -> Path:
-    handle = tempfile.NamedTemporaryFile("w", suffix=".json", delete=False)
-    with handle:
-        json.dump(body, handle)
-    return Path(handle.name)
+    path = Path(tempfile.mkstemp(suffix=".json")[1])
+    path.write_text(json.dumps(body))
+    return path
 
 
 def _best(loads: list[Load]) -> Load:
@@ -52,19 +51,33 @@ def fiducial_endpoint(server: Server, seeded: Seeded, rounds: int = 2) -> list[R
         reduced.append(
             run_wrk(
                 f"{server.url}/api/v1/reductions/fiducial",
-                connections=32, threads=2, seconds=SECONDS,
-                script=LUA / "post_json.lua", env=env,
+                connections=32,
+                threads=2,
+                seconds=SECONDS,
+                script=LUA / "post_json.lua",
+                env=env,
             )
         )
     b, r = _best(bare), _best(reduced)
     throughput = r.requests_per_s / b.requests_per_s
     latency = r.p99_ms / b.p99_ms
     return [
-        Row("stateless fiducial, 32 connections: throughput",
-            f"{r.requests_per_s:.0f} req/s ({r.errors} errors)", f"{b.requests_per_s:.0f} req/s",
-            throughput, "≥ 0.70", throughput >= 0.7 and r.errors == 0),
-        Row("stateless fiducial, 32 connections: p99",
-            f"{r.p99_ms:.1f} ms", f"{b.p99_ms:.1f} ms", latency, "≤ 2.0", latency <= 2.0),
+        Row(
+            "stateless fiducial, 32 connections: throughput",
+            f"{r.requests_per_s:.0f} req/s ({r.errors} errors)",
+            f"{b.requests_per_s:.0f} req/s",
+            throughput,
+            "≥ 0.70",
+            throughput >= 0.7 and r.errors == 0,
+        ),
+        Row(
+            "stateless fiducial, 32 connections: p99",
+            f"{r.p99_ms:.1f} ms",
+            f"{b.p99_ms:.1f} ms",
+            latency,
+            "≤ 2.0",
+            latency <= 2.0,
+        ),
     ]
 
 
@@ -77,16 +90,24 @@ def persisted_submit(server: Server, seeded: Seeded, label: str) -> list[Row]:
     }
     b = _bare(server, 16, 16)
     flow = run_wrk(
-        f"{server.url}/api/v1/sessions", connections=16, threads=16, seconds=SECONDS,
-        script=LUA / "submit_flow.lua", env=env,
+        f"{server.url}/api/v1/sessions",
+        connections=16,
+        threads=16,
+        seconds=SECONDS,
+        script=LUA / "submit_flow.lua",
+        env=env,
     )
     ratio = flow.requests_per_s / b.requests_per_s
     return [
-        Row(f"persisted submit on {label}, 16 clients (create, add set, submit)",
+        Row(
+            f"persisted submit on {label}, 16 clients (create, add set, submit)",
             f"{flow.requests_per_s:.0f} req/s = {flow.requests_per_s / 3:.0f} submissions/s, "
             f"{flow.errors} errors",
-            f"{b.requests_per_s:.0f} req/s", ratio, "≥ 0.25, no error",
-            ratio >= 0.25 and flow.errors == 0),
+            f"{b.requests_per_s:.0f} req/s",
+            ratio,
+            "≥ 0.25, no error",
+            ratio >= 0.25 and flow.errors == 0,
+        ),
     ]
 
 
@@ -130,13 +151,21 @@ def session_lists(server: Server, seeded: Seeded, camera_id: int, count: int) ->
         ("a camera's history, first page", f"/api/v1/sessions?camera_id={camera_id}&limit=50"),
     ):
         load = run_wrk(
-            f"{server.url}{path}", connections=8, threads=2, seconds=SECONDS,
-            script=LUA / "get_auth.lua", env=env,
+            f"{server.url}{path}",
+            connections=8,
+            threads=2,
+            seconds=SECONDS,
+            script=LUA / "get_auth.lua",
+            env=env,
         )
         rows.append(
-            Row(f"{name}, {count:,} sessions, 8 connections: p99",
+            Row(
+                f"{name}, {count:,} sessions, 8 connections: p99",
                 f"{load.p99_ms:.1f} ms ({load.requests_per_s:.0f} req/s, {load.errors} errors)",
-                f"{b.p99_ms:.1f} ms bare", load.p99_ms / b.p99_ms, "p99 ≤ 50 ms",
-                load.p99_ms <= 50 and load.errors == 0)
+                f"{b.p99_ms:.1f} ms bare",
+                load.p99_ms / b.p99_ms,
+                "p99 ≤ 50 ms",
+                load.p99_ms <= 50 and load.errors == 0,
+            )
         )
     return rows

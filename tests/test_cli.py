@@ -52,8 +52,17 @@ def test_reduce_a_json_request_and_a_csv_of_sets(tmp_path: Path) -> None:
         "orientation,unit,N,W,S,E\nN,div,15.15,14.35,7.10,7.85\nW,div,14.40,10.35,6.05,10.40\n"
     )
     csv_run = _run(
-        ["reduce", "fiducial", str(sets), "--s-mm", "226", "--division-mm", "0.0454",
-         "--format", "json"],
+        [
+            "reduce",
+            "fiducial",
+            str(sets),
+            "--s-mm",
+            "226",
+            "--division-mm",
+            "0.0454",
+            "--format",
+            "json",
+        ],
         tmp_path / "unused.db",
     )
     assert csv_run.returncode == 0, csv_run.stderr

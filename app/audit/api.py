@@ -7,7 +7,7 @@ from app.audit.schemas import AuditEventPage, AuditEventRead
 from app.auth.dependencies import Viewer
 from app.auth.roles import Role
 from app.deps import Db
-from app.pagination import Limit, Offset, SearchText, page_of
+from app.pagination import Limit, Offset, SearchText
 
 router = APIRouter(prefix="/api/v1/audit-events", tags=["audit"])
 
@@ -37,10 +37,4 @@ def list_audit_events(
         limit=limit + 1,
         offset=offset,
     )
-    items, next_offset = page_of(rows, limit, offset)
-    return AuditEventPage(
-        items=[AuditEventRead.model_validate(e) for e in items],
-        limit=limit,
-        offset=offset,
-        next_offset=next_offset,
-    )
+    return AuditEventPage.of(rows, limit, offset, AuditEventRead.model_validate)

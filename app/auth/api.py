@@ -16,7 +16,7 @@ from app.auth.schemas import (
     UserUpdate,
 )
 from app.deps import Db
-from app.pagination import Limit, Offset, PathId, page_of
+from app.pagination import Limit, Offset, PathId
 
 router = APIRouter(prefix="/api/v1", tags=["identity"])
 
@@ -41,13 +41,7 @@ def create_user(data: UserCreate, db: Db, actor: Admin) -> UserRead:
 @router.get("/users")
 def list_users(db: Db, _: Admin, limit: Limit = 50, offset: Offset = 0) -> UserPage:
     rows = service.list_users(db, limit=limit + 1, offset=offset)
-    items, next_offset = page_of(rows, limit, offset)
-    return UserPage(
-        items=[UserRead.model_validate(u) for u in items],
-        limit=limit,
-        offset=offset,
-        next_offset=next_offset,
-    )
+    return UserPage.of(rows, limit, offset, UserRead.model_validate)
 
 
 @router.get("/users/{user_id}")

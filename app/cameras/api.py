@@ -6,7 +6,7 @@ from app.auth.dependencies import Technician, Viewer
 from app.cameras import service
 from app.cameras.schemas import CameraBodyCreate, CameraBodyPage, CameraBodyRead, CameraBodyUpdate
 from app.deps import Db
-from app.pagination import Limit, Offset, PathId, QueryId, SearchText, page_of
+from app.pagination import Limit, Offset, PathId, QueryId, SearchText
 
 router = APIRouter(prefix="/api/v1/cameras", tags=["cameras"])
 
@@ -28,13 +28,7 @@ def list_cameras(
     rows = service.list_cameras(
         db, serial=serial, customer_id=customer_id, limit=limit + 1, offset=offset
     )
-    items, next_offset = page_of(rows, limit, offset)
-    return CameraBodyPage(
-        items=[CameraBodyRead.model_validate(c) for c in items],
-        limit=limit,
-        offset=offset,
-        next_offset=next_offset,
-    )
+    return CameraBodyPage.of(rows, limit, offset, CameraBodyRead.model_validate)
 
 
 @router.get("/{camera_id}")

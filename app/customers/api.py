@@ -6,7 +6,7 @@ from app.auth.dependencies import Technician, Viewer
 from app.customers import service
 from app.customers.schemas import CustomerCreate, CustomerPage, CustomerRead, CustomerUpdate
 from app.deps import Db
-from app.pagination import Limit, Offset, PathId, SearchText, page_of
+from app.pagination import Limit, Offset, PathId, SearchText
 
 router = APIRouter(prefix="/api/v1/customers", tags=["customers"])
 
@@ -21,13 +21,7 @@ def list_customers(
     db: Db, _: Viewer, q: SearchText | None = None, limit: Limit = 50, offset: Offset = 0
 ) -> CustomerPage:
     rows = service.list_customers(db, q=q, limit=limit + 1, offset=offset)
-    items, next_offset = page_of(rows, limit, offset)
-    return CustomerPage(
-        items=[CustomerRead.model_validate(c) for c in items],
-        limit=limit,
-        offset=offset,
-        next_offset=next_offset,
-    )
+    return CustomerPage.of(rows, limit, offset, CustomerRead.model_validate)
 
 
 @router.get("/{customer_id}")

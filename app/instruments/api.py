@@ -14,7 +14,7 @@ from app.instruments.schemas import (
     InstrumentRead,
     InstrumentUpdate,
 )
-from app.pagination import Limit, Offset, PathId, page_of
+from app.pagination import Limit, Offset, PathId
 
 router = APIRouter(prefix="/api/v1/instruments", tags=["instruments"])
 
@@ -44,14 +44,8 @@ def list_instruments(
     rows = service.list_instruments(
         db, kind=kind, due_before=due_before, limit=limit + 1, offset=offset
     )
-    items, next_offset = page_of(rows, limit, offset)
     days = _due_soon_days(request)
-    return InstrumentPage(
-        items=[service.to_read(i, days) for i in items],
-        limit=limit,
-        offset=offset,
-        next_offset=next_offset,
-    )
+    return InstrumentPage.of(rows, limit, offset, lambda i: service.to_read(i, days))
 
 
 @router.get("/{instrument_id}")

@@ -7,10 +7,10 @@ from fastapi import APIRouter, status
 from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.deps import Db, read_only
-from app.pagination import Limit, Offset, PathId, QueryId, SearchText, page_of
+from app.pagination import Limit, Offset, PathId, QueryId, SearchText
 from app.reductions.fiducial import Method
 from app.sessions import service
-from app.sessions.models import Result
+from app.sessions.models import CalibrationSession, Result
 from app.sessions.schemas import (
     ReadingSetCreate,
     ReadingSetRead,
@@ -58,25 +58,21 @@ def list_sessions(
         limit=limit + 1,
         offset=offset,
     )
-    items, next_offset = page_of(rows, limit, offset)
-    return SessionPage(
-        items=[
-            SessionSummary(
-                id=s.id,
-                reference=s.reference,
-                camera_id=s.camera_id,
-                camera_serial=serial,
-                method=Method(s.method),
-                status=SessionStatus(s.status),
-                performed_on=s.performed_on,
-                performed_by_id=s.performed_by_id,
-                created_at=s.created_at,
-            )
-            for s, serial in items
-        ],
-        limit=limit,
-        offset=offset,
-        next_offset=next_offset,
+    return SessionPage.of(rows, limit, offset, _summary)
+
+
+def _summary(row: tuple[CalibrationSession, str]) -> SessionSummary:
+    session, serial = row
+    return SessionSummary(
+        id=session.id,
+        reference=session.reference,
+        camera_id=session.camera_id,
+        camera_serial=serial,
+        method=Method(session.method),
+        status=SessionStatus(session.status),
+        performed_on=session.performed_on,
+        performed_by_id=session.performed_by_id,
+        created_at=session.created_at,
     )
 
 

@@ -4,7 +4,7 @@ from fastapi import APIRouter, status
 
 from app.auth.dependencies import Admin, Viewer
 from app.deps import Db
-from app.pagination import Limit, Offset, PathId, page_of
+from app.pagination import Limit, Offset, PathId
 from app.specifications import service
 from app.specifications.schemas import (
     SpecificationCreate,
@@ -28,13 +28,7 @@ def list_specifications(
     rows = service.list_specifications(
         db, include_inactive=include_inactive, limit=limit + 1, offset=offset
     )
-    items, next_offset = page_of(rows, limit, offset)
-    return SpecificationPage(
-        items=[SpecificationRead.model_validate(s) for s in items],
-        limit=limit,
-        offset=offset,
-        next_offset=next_offset,
-    )
+    return SpecificationPage.of(rows, limit, offset, SpecificationRead.model_validate)
 
 
 @router.get("/{specification_id}")

@@ -10,6 +10,7 @@ from typing import Any
 
 import pytest
 from fastapi.testclient import TestClient
+
 from app.auth.models import User
 from app.auth.passwords import hash_password
 from app.auth.principal import Principal

@@ -33,5 +33,7 @@ def test_permission_table_matches_the_app() -> None:
 if __name__ == "__main__":
     text = CONVENTIONS.read_text()
     head, rest = text.split(START)
-    CONVENTIONS.write_text(head + START + "\n" + permission_table() + "\n" + END + rest.split(END)[1])
+    CONVENTIONS.write_text(
+        head + START + "\n" + permission_table() + "\n" + END + rest.split(END)[1]
+    )
     print("CONVENTIONS.md's permission table rewritten from the app")

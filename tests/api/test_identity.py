@@ -8,8 +8,8 @@ from fastapi.testclient import TestClient
 from sqlalchemy import select, text
 
 from app.audit.models import AuditEvent
-from app.deps import SESSION_COOKIE
 from app.auth.roles import Role
+from app.deps import SESSION_COOKIE
 from tests.api.conftest import PASSWORD, Lab
 
 CSRF_FIELD = re.compile(r'name="csrf_token" value="([^"]+)"')
@@ -40,9 +40,7 @@ def _events(lab: Lab, action: str) -> list[AuditEvent]:
 
 def test_browser_sign_in_sets_a_hardened_cookie(lab: Lab) -> None:
     assert _sign_in(lab.client, "technician@lab.test") == 303
-    cookie_header = next(
-        h for h in lab.client.cookies.jar if h.name == SESSION_COOKIE
-    )
+    cookie_header = next(h for h in lab.client.cookies.jar if h.name == SESSION_COOKIE)
     assert cookie_header.has_nonstandard_attr("HttpOnly")
     me = lab.client.get("/api/v1/me").json()
     assert me["email"] == "technician@lab.test" and me["via"] == "cookie"
@@ -74,8 +72,12 @@ def test_sign_in_is_throttled_per_account_even_with_the_right_password(lab: Lab)
 def test_cookie_writes_need_the_csrf_token(lab: Lab) -> None:
     assert _sign_in(lab.client, "technician@lab.test") == 303
     camera = {
-        "make": "Zeiss", "model": "RMK A", "serial": "RMK-9", "format_width_mm": 230.0,
-        "format_height_mm": 230.0, "fiducial_distance_mm": 226.0,
+        "make": "Zeiss",
+        "model": "RMK A",
+        "serial": "RMK-9",
+        "format_width_mm": 230.0,
+        "format_height_mm": 230.0,
+        "fiducial_distance_mm": 226.0,
     }
     refused = lab.client.post("/api/v1/cameras", json=camera)
     assert refused.status_code == 403
@@ -108,9 +110,10 @@ def test_tokens_are_shown_once_capped_by_role_and_revocable(lab: Lab) -> None:
     raw = made.json()["token"]
     listed = lab.get("/api/v1/tokens", role=Role.TECHNICIAN).json()
     assert all("token" not in t for t in listed), "the token itself is never shown again"
-    assert lab.client.get("/api/v1/me", headers={"Authorization": f"Bearer {raw}"}).json()[
-        "role"
-    ] == "technician"
+    assert (
+        lab.client.get("/api/v1/me", headers={"Authorization": f"Bearer {raw}"}).json()["role"]
+        == "technician"
+    )
     used = lab.get("/api/v1/tokens", role=Role.TECHNICIAN).json()
     assert next(t for t in used if t["name"] == "LIMS")["last_used_at"] is not None
 
@@ -118,17 +121,15 @@ def test_tokens_are_shown_once_capped_by_role_and_revocable(lab: Lab) -> None:
     assert too_high.status_code == 422
     assert too_high.json()["errors"][0]["field"] == "role"
 
-    other = lab.client.delete(
-        f"/api/v1/tokens/{made.json()['id']}", headers=lab.auth(Role.VIEWER)
-    )
+    other = lab.client.delete(f"/api/v1/tokens/{made.json()['id']}", headers=lab.auth(Role.VIEWER))
     assert other.status_code == 404, "nobody else's token can be revoked (or probed)"
     revoked = lab.client.delete(
         f"/api/v1/tokens/{made.json()['id']}", headers=lab.auth(Role.TECHNICIAN)
     )
     assert revoked.status_code == 200 and revoked.json()["revoked_at"]
-    assert lab.client.get(
-        "/api/v1/me", headers={"Authorization": f"Bearer {raw}"}
-    ).status_code == 401
+    assert (
+        lab.client.get("/api/v1/me", headers={"Authorization": f"Bearer {raw}"}).status_code == 401
+    )
     assert _events(lab, "token_created") and _events(lab, "token_revoked")
 
 

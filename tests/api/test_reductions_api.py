@@ -12,8 +12,16 @@ from tests.api.conftest import Lab, make_lab
 from tests.conftest import DatabaseUnderTest
 
 REQUIRED_FIELDS = {
-    "theta_rad", "theta_arcsec", "first_quadrant_dms", "expanded_uncertainty_arcsec",
-    "coverage_factor", "verdict", "controls", "sets", "rotation_offset_arcmin", "warnings",
+    "theta_rad",
+    "theta_arcsec",
+    "first_quadrant_dms",
+    "expanded_uncertainty_arcsec",
+    "coverage_factor",
+    "verdict",
+    "controls",
+    "sets",
+    "rotation_offset_arcmin",
+    "warnings",
 }
 
 
@@ -25,7 +33,7 @@ def test_the_papers_two_sets(sqlite_lab: Lab) -> None:
     response = _reduce(sqlite_lab, PAPER_REQUEST)
     assert response.status_code == 200
     body = response.json()
-    assert REQUIRED_FIELDS <= body.keys()
+    assert body.keys() >= REQUIRED_FIELDS
     assert round(body["theta_arcsec"], 1) == 6.2
     assert round(body["theta_rad"] * 1e6, 1) == 30.1
     assert body["first_quadrant_dms"] == "89° 59′ 53.8″"

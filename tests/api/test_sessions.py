@@ -152,8 +152,7 @@ def test_bad_reading_sets_are_refused_whole(lab: Lab) -> None:
     assert response.status_code == 422
     assert response.json()["errors"][0]["field"] == "orientation"
     nan = (
-        b'{"orientation": "W", "unit": "div", '
-        b'"readings": {"N": NaN, "W": 1.0, "S": 1.0, "E": 1.0}}'
+        b'{"orientation": "W", "unit": "div", "readings": {"N": NaN, "W": 1.0, "S": 1.0, "E": 1.0}}'
     )
     response = lab.client.post(
         path, content=nan, headers={**lab.auth(Role.TECHNICIAN), "content-type": "application/json"}

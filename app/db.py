@@ -15,10 +15,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from sqlalchemy import JSON, DateTime, Engine, MetaData, create_engine, event
+from sqlalchemy import JSON, DateTime, Engine, MetaData, create_engine, event, make_url
 from sqlalchemy.engine import Dialect
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 from sqlalchemy.types import TypeDecorator
+
+from app import sqlite_write_lock
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -84,6 +86,10 @@ def _configure_sqlite(engine: Engine, *, begin: str) -> None:
 def make_engine(url: str, *, write: bool) -> Engine:
     if is_sqlite(url):
         engine = create_engine(url, connect_args={"check_same_thread": False}, pool_size=8)
+        database_file = make_url(url).database
+        if write and database_file and database_file != ":memory:":
+            # Registered before the BEGIN below, so the lock is held when SQLite's is asked.
+            sqlite_write_lock.install(engine, sqlite_write_lock.lock_path_for(database_file))
         _configure_sqlite(engine, begin="BEGIN IMMEDIATE" if write else "BEGIN")
         return engine
     return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=10)

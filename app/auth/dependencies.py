@@ -100,7 +100,9 @@ _SESSION_LOOKUP = (
 )
 
 
-def authenticate(request: Request, db: Session | Connection) -> Principal | None:
+def authenticate(
+    request: Request, db: Session | Connection, request_db: Session | None = None
+) -> Principal | None:
     """The principal behind the request's credentials, None when it carries none.
 
     Credentials that are present but wrong are an error, never a silent fall-back to
@@ -112,20 +114,30 @@ def authenticate(request: Request, db: Session | Connection) -> Principal | None
         scheme, _, raw = header.partition(" ")
         if scheme.lower() != "bearer" or not raw.strip():
             raise NotAuthenticated("Send the API token as 'Authorization: Bearer TOKEN'.")
-        return _from_token(request, db, raw.strip(), address)
+        return _from_token(request, db, raw.strip(), address, request_db)
     cookie = request.cookies.get(SESSION_COOKIE)
     if cookie is not None:
         return _from_cookie(request, db, cookie, address)
     return None
 
 
-def authenticate_alone(request: Request) -> Principal | None:
-    """authenticate() on a connection of its own, for routes that need no transaction."""
+def authenticate_alone(request: Request, request_db: Session | None = None) -> Principal | None:
+    """authenticate() on a connection of its own, outside the request's transaction.
+
+    ``request_db``, the request's own transaction, takes the token's last-used hint on a
+    write request: a second write transaction would wait for the first one's lock.
+    """
     with get_database(request).read_engine.connect() as connection:
-        return authenticate(request, connection)
+        return authenticate(request, connection, request_db)
 
 
-def _from_token(request: Request, db: Session | Connection, raw: str, address: str) -> Principal:
+def _from_token(
+    request: Request,
+    db: Session | Connection,
+    raw: str,
+    address: str,
+    request_db: Session | None,
+) -> Principal:
     digest = sha256_hex(raw)
     row = db.execute(_TOKEN_LOOKUP, {"digest": digest}).first()
     if row is None:
@@ -133,7 +145,7 @@ def _from_token(request: Request, db: Session | Connection, raw: str, address: s
     token_id, stored, token_role, revoked_at, last_used_at, user_id, email, name, role, active = row
     if not same(stored, digest) or revoked_at is not None or not active:
         raise NotAuthenticated("The API token has been revoked or its owner deactivated.")
-    _touch_token(request, db, token_id, last_used_at)
+    _touch_token(request, request_db or db, token_id, last_used_at)
     effective = min(Role(token_role), Role(role), key=lambda r: r.rank)
     return Principal(user_id, email, name, effective, "token", token_id, address)
 
@@ -175,7 +187,9 @@ def require(minimum: Role) -> Callable[..., Principal]:
     def dependency(
         request: Request, db: Db, _csrf: Annotated[None, Depends(csrf_guard)]
     ) -> Principal:
-        principal = authenticate(request, db)
+        # On a connection of its own, so that a write request's transaction (on SQLite,
+        # the database's write lock) begins with the route's first statement, not here.
+        principal = authenticate_alone(request, db)
         if principal is None:
             raise NotAuthenticated("Sign in, or send an API token, to use this.")
         if not principal.role.at_least(minimum):

@@ -284,12 +284,16 @@ def add_reading_set(
     session = get_session(db, session_id, for_update=True)
     _require_editable(session, "adding reading sets")
     _check_kind(session, data)
-    existing = current_sets(all_reading_sets(db, session_id))
-    if _is_coordinates(data) and existing:
+    # The highest set number is all this needs: loading the sets and their readings
+    # would cost more than the rest of the request.
+    last = db.scalar(
+        select(func.max(ReadingSet.set_number)).where(ReadingSet.session_id == session_id)
+    )
+    if _is_coordinates(data) and last is not None:
         raise Conflict(
             f"{session.reference} already holds its coordinate set; correct it with a revision."
         )
-    number = (max((s.set_number for s in existing), default=0)) + 1
+    number = (last or 0) + 1
     reading_set = _new_set(
         session, actor, data, set_number=number, revision=1, replaces=None, reason=None
     )

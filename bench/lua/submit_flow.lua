@@ -8,6 +8,12 @@ local set_body = '{"orientation": "W", "unit": "div", "readings": {"N": 14.40, "
 local headers = {["Content-Type"] = "application/json", ["Authorization"] = "Bearer " .. token}
 local step = 0
 local session = nil
+failures = ""
+
+local threads = {}
+function setup(thread)
+  table.insert(threads, thread)
+end
 
 request = function()
   if step == 0 or session == nil then
@@ -20,6 +26,7 @@ end
 
 response = function(status, response_headers, body)
   if status >= 300 then
+    failures = failures .. status .. " step " .. step .. ": " .. string.sub(body, 1, 160) .. "\n"
     step = 0
     session = nil
     return
@@ -31,5 +38,14 @@ response = function(status, response_headers, body)
     step = 2
   else
     step = 0
+  end
+end
+
+function done(summary, latency, requests)
+  for _, thread in ipairs(threads) do
+    local failed = thread:get("failures")
+    if failed ~= "" then
+      io.write(failed)
+    end
   end
 end

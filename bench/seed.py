@@ -15,8 +15,8 @@ from app.auth.schemas import TokenCreate
 from app.auth.service import create_token
 from app.cameras.models import CameraBody
 from app.db import Database
-from app.models import Base  # noqa: F401  (every model mapped before the first flush)
 from app.instruments.models import Instrument
+from app.models import Base  # noqa: F401  (every model mapped before the first flush)
 from app.specifications.models import Specification
 
 

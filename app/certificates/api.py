@@ -1,0 +1,292 @@
+"""REST routes: review decisions on sessions, certificates and their three forms, and the
+public verification of a certificate by its number."""
+
+from __future__ import annotations
+
+import base64
+import datetime as dt
+import hashlib
+from collections.abc import Sequence
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, File, Request, UploadFile, status
+from fastapi.responses import Response
+from sqlalchemy.orm import Session
+
+from app.auth.dependencies import Public, Reviewer, Viewer
+from app.certificates import reviews, service
+from app.certificates.assemble import LabIdentity
+from app.certificates.models import Certificate
+from app.certificates.schemas import (
+    AmendRequest,
+    ApproveRequest,
+    CertificateForm,
+    CertificatePage,
+    CertificateRead,
+    FormLinks,
+    ReturnRequest,
+    ReviewRead,
+    RevokeRequest,
+    VerificationRead,
+)
+from app.deps import Db, read_only
+from app.errors import InvalidInput
+from app.pagination import Limit, Offset
+from app.reductions.conformity import Verdict
+from app.sessions.models import Result
+
+MAX_UPLOAD_BYTES = 20 * 1024 * 1024
+API = "/api/v1/certificates"
+
+reviews_router = APIRouter(prefix="/api/v1/sessions", tags=["reviews"])
+router = APIRouter(prefix=API, tags=["certificates"])
+# Public by design, so it stays out of the OpenAPI document (whose permission walk admits
+# only deliberate public routes); docs/certificates.md describes it.
+verify_router = APIRouter(prefix="/api/v1/verify", tags=["verification"], include_in_schema=False)
+
+
+def lab_identity(request: Request) -> LabIdentity:
+    settings = request.app.state.settings
+    return LabIdentity(settings.lab_name, settings.lab_address, settings.public_base_url)
+
+
+def links(number: str, lab: LabIdentity) -> FormLinks:
+    return FormLinks(
+        pdf=f"{API}/{number}/pdf",
+        csv=f"{API}/{number}/csv",
+        xml=f"{API}/{number}/xml",
+        verify=lab.verify_url(number),
+    )
+
+
+def to_read(
+    certificate: Certificate, result: Result, numbers: dict[int, str], lab: LabIdentity
+) -> CertificateRead:
+    change = certificate.status_change
+    return CertificateRead(
+        number=certificate.number,
+        base_number=certificate.base_number,
+        revision=certificate.revision,
+        status=service.status_of(certificate),
+        status_reason=change.reason if change else None,
+        status_changed_at=change.changed_at if change else None,
+        supersedes=numbers.get(certificate.supersedes_id) if certificate.supersedes_id else None,
+        superseded_by=numbers.get(change.superseded_by_id)
+        if change and change.superseded_by_id
+        else None,
+        amendment_reason=certificate.amendment_reason,
+        session_id=certificate.session_id,
+        result_id=certificate.result_id,
+        camera_id=certificate.camera_id,
+        camera_serial=certificate.camera_serial,
+        calibrated_on=certificate.calibrated_on,
+        issued_at=certificate.issued_at,
+        issued_by_id=certificate.issued_by_id,
+        performed_by_id=certificate.performed_by_id,
+        page_count=certificate.page_count,
+        theta_rad=result.theta_rad,
+        expanded_uncertainty_rad=result.expanded_uncertainty_rad,
+        coverage_factor=result.coverage_factor,
+        verdict=Verdict(result.verdict),
+        pdf_sha256=certificate.pdf_sha256,
+        csv_sha256=certificate.csv_sha256,
+        dcc_sha256=certificate.dcc_sha256,
+        links=links(certificate.number, lab),
+    )
+
+
+def linked_numbers(db: Session, certificates: Sequence[Certificate]) -> dict[int, str]:
+    """The numbers of the revisions these certificates supersede or are superseded by, in
+    one query."""
+    ids: set[int] = set()
+    for certificate in certificates:
+        if certificate.supersedes_id:
+            ids.add(certificate.supersedes_id)
+        if certificate.status_change and certificate.status_change.superseded_by_id:
+            ids.add(certificate.status_change.superseded_by_id)
+    return service.numbers_by_id(db, ids)
+
+
+def read_one(db: Session, certificate: Certificate, lab: LabIdentity) -> CertificateRead:
+    numbers = linked_numbers(db, [certificate])
+    return to_read(certificate, service.result_of(db, certificate), numbers, lab)
+
+
+@reviews_router.post("/{session_id}/approve", status_code=status.HTTP_201_CREATED)
+def approve_session(
+    session_id: int,
+    request: Request,
+    db: Db,
+    actor: Reviewer,
+    data: Annotated[ApproveRequest | None, Body()] = None,
+) -> CertificateRead:
+    """Approve a submitted session and issue its certificate. Refused to whoever performed
+    the session or entered its readings."""
+    lab = lab_identity(request)
+    comment = data.comment if data else ""
+    certificate = reviews.approve_session(db, actor, session_id, comment, lab)
+    return read_one(db, certificate, lab)
+
+
+@reviews_router.post("/{session_id}/return")
+def return_session(session_id: int, data: ReturnRequest, db: Db, actor: Reviewer) -> ReviewRead:
+    """Return a submitted session to its technician, with what to correct. It becomes
+    editable again and is resubmitted with the ordinary submit."""
+    return ReviewRead.model_validate(reviews.return_session(db, actor, session_id, data.comment))
+
+
+@reviews_router.get("/{session_id}/reviews")
+def list_reviews(session_id: int, db: Db, _: Viewer) -> list[ReviewRead]:
+    return [ReviewRead.model_validate(r) for r in reviews.reviews_of(db, session_id)]
+
+
+@router.get("")
+def list_certificates(
+    request: Request,
+    db: Db,
+    _: Viewer,
+    camera_serial: str | None = None,
+    issued_from: dt.date | None = None,
+    issued_to: dt.date | None = None,
+    session_id: int | None = None,
+    limit: Limit = 50,
+    offset: Offset = 0,
+) -> CertificatePage:
+    """Certificates by the camera serial they certify and the date range of issue (UTC,
+    both ends inclusive), newest first."""
+    rows = service.list_certificates(
+        db,
+        camera_serial=camera_serial,
+        issued_from=issued_from,
+        issued_to=issued_to,
+        session_id=session_id,
+        limit=limit + 1,
+        offset=offset,
+    )
+    lab = lab_identity(request)
+    numbers = linked_numbers(db, [c for c, _ in rows[:limit]])
+    return CertificatePage.of(rows, limit, offset, lambda row: to_read(*row, numbers, lab))
+
+
+@router.get("/{number}")
+def get_certificate(number: str, request: Request, db: Db, _: Viewer) -> CertificateRead:
+    return read_one(db, service.get_certificate(db, number), lab_identity(request))
+
+
+def form_responses(media_type: str) -> dict[int | str, dict[str, Any]]:
+    return {
+        200: {
+            "description": "The stored bytes, as issued; ETag is their SHA-256.",
+            "content": {media_type: {"schema": {"type": "string", "format": "binary"}}},
+        },
+        304: {"description": "If-None-Match named the issued bytes: the copy is current."},
+    }
+
+
+def download(request: Request, db: Session, number: str, form: CertificateForm) -> Response:
+    """The stored bytes, as issued. Their hash is the ETag: a client holding a copy can ask
+    whether it is still the issued one, and gets 304 without the body."""
+    data, sha = service.form_bytes(db, number, form)
+    etag = f'"{sha}"'
+    headers = {
+        "ETag": etag,
+        "Cache-Control": "private, max-age=31536000, immutable",
+        "Repr-Digest": f"sha-256=:{base64.b64encode(bytes.fromhex(sha)).decode()}:",
+        "Content-Disposition": f'attachment; filename="{number}.{form.value}"',
+    }
+    if request.headers.get("if-none-match") == etag:
+        return Response(status_code=304, headers=headers)
+    return Response(data, media_type=service.MEDIA_TYPES[form], headers=headers)
+
+
+@router.get("/{number}/pdf", response_class=Response, responses=form_responses("application/pdf"))
+def download_pdf(number: str, request: Request, db: Db, _: Viewer) -> Response:
+    """The PDF/A-3b document; it carries the CSV and the DCC XML as associated files."""
+    return download(request, db, number, CertificateForm.PDF)
+
+
+@router.get("/{number}/csv", response_class=Response, responses=form_responses("text/csv"))
+def download_csv(number: str, request: Request, db: Db, _: Viewer) -> Response:
+    return download(request, db, number, CertificateForm.CSV)
+
+
+@router.get("/{number}/xml", response_class=Response, responses=form_responses("application/xml"))
+def download_xml(number: str, request: Request, db: Db, _: Viewer) -> Response:
+    """The Digital Calibration Certificate (PTB DCC 3.2.0), validated before issue."""
+    return download(request, db, number, CertificateForm.XML)
+
+
+@router.post("/{number}/amend", status_code=status.HTTP_201_CREATED)
+def amend_certificate(
+    number: str, data: AmendRequest, request: Request, db: Db, actor: Reviewer
+) -> CertificateRead:
+    """Issue the next revision; this one is marked superseded and stays retrievable."""
+    lab = lab_identity(request)
+    certificate = service.amend_certificate(db, actor, number, data.reason, lab)
+    return read_one(db, certificate, lab)
+
+
+@router.post("/{number}/revoke")
+def revoke_certificate(
+    number: str, data: RevokeRequest, request: Request, db: Db, actor: Reviewer
+) -> CertificateRead:
+    certificate = service.revoke_certificate(db, actor, number, data.reason)
+    return read_one(db, certificate, lab_identity(request))
+
+
+def verification(db: Session, number: str, checked: str | None) -> VerificationRead:
+    found = service.verify(db, number, checked)
+    certificate = found.certificate
+    if certificate is None:
+        return VerificationRead(number=number, found=False, checked_sha256=found.checked_sha256)
+    change = certificate.status_change
+    return VerificationRead(
+        number=number,
+        found=True,
+        status=found.status,
+        status_reason=change.reason if change else None,
+        status_changed_on=change.changed_at.date() if change else None,
+        superseded_by=found.successor,
+        supersedes=found.predecessor,
+        issued_on=certificate.issued_at.date(),
+        laboratory=found.laboratory,
+        item=found.item,
+        pdf_sha256=certificate.pdf_sha256,
+        checked_sha256=found.checked_sha256,
+        matches=None if found.checked_sha256 is None else found.matched_form is not None,
+        matched_form=found.matched_form,
+    )
+
+
+def upload_digest(upload: UploadFile) -> str:
+    digest = hashlib.sha256()
+    size = 0
+    while chunk := upload.file.read(1024 * 1024):
+        size += len(chunk)
+        if size > MAX_UPLOAD_BYTES:
+            raise InvalidInput.on("file", "max_size", "a certificate is never this large")
+        digest.update(chunk)
+    return digest.hexdigest()
+
+
+def _checked_digest(sha256: str | None) -> str | None:
+    if sha256 is None:
+        return None
+    text = sha256.strip().lower()
+    if len(text) != 64 or any(ch not in "0123456789abcdef" for ch in text):
+        raise InvalidInput.on("sha256", "hex_digest", "give the 64 hex digits of a SHA-256")
+    return text
+
+
+@verify_router.get("/{number}", dependencies=[Public])
+def verify(number: str, db: Db, sha256: str | None = None) -> VerificationRead:
+    """Whether certificate ``number`` stands; with ``sha256``, whether a file with that
+    digest is one of its forms as issued."""
+    return verification(db, number, _checked_digest(sha256))
+
+
+@verify_router.post("/{number}", dependencies=[Public])
+@read_only
+def verify_upload(number: str, db: Db, file: Annotated[UploadFile, File()]) -> VerificationRead:
+    """Check an uploaded file against the stored hashes of certificate ``number``."""
+    return verification(db, number, upload_digest(file))

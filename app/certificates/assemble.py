@@ -1,0 +1,214 @@
+"""Assembling a certificate's content from the records of an approved session."""
+
+from __future__ import annotations
+
+import datetime as dt
+from dataclasses import dataclass
+
+from sqlalchemy.orm import Session
+
+from app import __version__
+from app.auth.models import User
+from app.auth.principal import Principal
+from app.calculations.fiducial_schemas import FiducialReductionResponse
+from app.cameras.models import CameraBody
+from app.certificates.content import (
+    FULL_REPRODUCTION,
+    METHOD_PROCEDURE,
+    METHOD_TEXT,
+    ONLY_THIS_ITEM,
+    TRACEABILITY_STATEMENT,
+    CertificateContent,
+    InstrumentUsed,
+    Item,
+    Party,
+    Person,
+    Provenance,
+    Recalibration,
+    Supersession,
+    add_months,
+    conformity_from,
+    results_from,
+)
+from app.customers.models import Customer
+from app.errors import Conflict
+from app.instruments.models import Instrument
+from app.sessions.models import CalibrationSession, Result
+from app.specifications.models import Specification
+
+SOFTWARE = "camcal"
+ROLE_BY_KIND = {
+    "microscope": "Measuring microscope",
+    "comparator": "Coordinate comparator",
+    "right_angle_master": "Right-angle master",
+}
+
+
+@dataclass(frozen=True)
+class LabIdentity:
+    """The issuing laboratory, from the settings (the route passes it in)."""
+
+    name: str
+    address: str
+    public_base_url: str
+
+    def verify_url(self, number: str) -> str:
+        return f"{self.public_base_url.rstrip('/')}/verify/{number}"
+
+
+def _mm(value: float) -> str:
+    """Plain decimals, never ``5e-05``: a certificate is read by people."""
+    return f"{value:.7f}".rstrip("0").rstrip(".")
+
+
+def _constant(instrument: Instrument) -> str | None:
+    if instrument.kind == "microscope" and instrument.division_mm is not None:
+        u = f", u(k) = {_mm(instrument.division_u_mm)} mm" if instrument.division_u_mm else ""
+        return f"k = {_mm(instrument.division_mm)} mm per division{u}"
+    if instrument.kind == "comparator" and instrument.coordinate_u_mm is not None:
+        return f"u = {_mm(instrument.coordinate_u_mm)} mm per coordinate"
+    if instrument.kind == "right_angle_master" and instrument.deviation_arcsec is not None:
+        u_master = instrument.deviation_u_arcsec or 0.0
+        return f"certified deviation {instrument.deviation_arcsec:+.1f}″, u = {u_master:.1f}″"
+    return None
+
+
+def _used(instrument: Instrument, performed_on: dt.date) -> InstrumentUsed:
+    # The record holds the instrument's latest calibration. If that calibration is newer
+    # than the measurement, the certificate would name a calibration the measurement did
+    # not rely on: refuse rather than state the wrong traceability.
+    if not instrument.calibrated_on <= performed_on <= instrument.due_on:
+        raise Conflict(
+            f"{instrument.name} (serial {instrument.serial}) is recorded as calibrated on "
+            f"{instrument.calibrated_on.isoformat()} under {instrument.certificate_number}, "
+            f"due {instrument.due_on.isoformat()}; that calibration does not cover the "
+            f"measurement of {performed_on.isoformat()}, so the certificate cannot state "
+            "its traceability."
+        )
+    return InstrumentUsed(
+        role=ROLE_BY_KIND.get(instrument.kind, instrument.kind),
+        name=instrument.name,
+        manufacturer=instrument.manufacturer,
+        serial=instrument.serial,
+        certificate_number=instrument.certificate_number,
+        calibrated_on=instrument.calibrated_on,
+        due_on=instrument.due_on,
+        constant=_constant(instrument),
+    )
+
+
+def instruments_used(db: Session, session: CalibrationSession) -> list[InstrumentUsed]:
+    ids = [session.instrument_id] + ([session.master_id] if session.master_id else [])
+    used = []
+    for instrument_id in ids:
+        instrument = db.get(Instrument, instrument_id)
+        assert instrument is not None, "a session's instruments are foreign keys"
+        used.append(_used(instrument, session.performed_on))
+    return used
+
+
+def _customer(db: Session, camera: CameraBody) -> Party:
+    customer = db.get(Customer, camera.customer_id) if camera.customer_id else None
+    if customer is None:
+        raise Conflict(
+            f"Camera {camera.serial} has no customer: ISO/IEC 17025 §7.8.2.1 requires the "
+            "customer on the certificate. Assign one to the camera, then approve."
+        )
+    return Party(name=customer.name, address=customer.address, email=customer.contact_email)
+
+
+def _item(camera: CameraBody) -> Item:
+    return Item(
+        description=f"Aerial mapping camera {camera.make} {camera.model}",
+        make=camera.make,
+        model=camera.model,
+        serial=camera.serial,
+        lens_make=camera.lens_make,
+        lens_model=camera.lens_model,
+        lens_serial=camera.lens_serial,
+        calibrated_focal_length_mm=camera.calibrated_focal_length_mm,
+        format_width_mm=camera.format_width_mm,
+        format_height_mm=camera.format_height_mm,
+        fiducial_layout=camera.fiducial_layout,
+        fiducial_distance_mm=camera.fiducial_distance_mm,
+    )
+
+
+def _plates(session: CalibrationSession) -> list[str]:
+    plates = []
+    if session.negative_plate_id:
+        plates.append(f"negative (flash) plate {session.negative_plate_id}")
+    if session.positive_plate_id:
+        plates.append(f"positive (contact) plate {session.positive_plate_id}")
+    return plates
+
+
+def _recalibration(session: CalibrationSession) -> Recalibration | None:
+    # ISO/IEC 17025 §7.8.4.3: a recalibration date only when agreed with the customer.
+    months = session.recalibration_interval_months
+    if not session.recalibration_requested or not months:
+        return None
+    return Recalibration(interval_months=months, due_on=add_months(session.performed_on, months))
+
+
+def build_content(
+    db: Session,
+    *,
+    session: CalibrationSession,
+    result: Result,
+    authorizer: Principal,
+    lab: LabIdentity,
+    number: str,
+    base_number: str,
+    revision: int,
+    issued_at: dt.datetime,
+    instruments: list[InstrumentUsed],
+    supersedes: Supersession | None,
+) -> CertificateContent:
+    camera = db.get(CameraBody, session.camera_id)
+    spec = db.get(Specification, session.specification_id)
+    performer = db.get(User, session.performed_by_id)
+    assert camera is not None and spec is not None and performer is not None
+    detail = FiducialReductionResponse.model_validate(result.detail)
+    return CertificateContent(
+        number=number,
+        base_number=base_number,
+        revision=revision,
+        lab=Party(name=lab.name, address=lab.address),
+        customer=_customer(db, camera),
+        item=_item(camera),
+        method=session.method,
+        method_text=METHOD_TEXT[session.method],
+        procedure_text=METHOD_PROCEDURE[session.method],
+        plates=_plates(session),
+        received_on=session.received_on or camera.received_on,
+        calibrated_on=session.performed_on,
+        issued_on=issued_at.astimezone(dt.UTC).date(),
+        issued_at=issued_at,
+        temperature_c=session.temperature_c,
+        humidity_pct=session.humidity_pct,
+        instruments=instruments,
+        results=results_from(
+            detail,
+            theta_rad=result.theta_rad,
+            expanded_uncertainty_rad=result.expanded_uncertainty_rad,
+        ),
+        conformity=conformity_from(detail, spec.name, spec.description),
+        recalibration=_recalibration(session),
+        performed_by=Person(user_id=performer.id, name=performer.name, email=performer.email),
+        authorized_by=Person(
+            user_id=authorizer.user_id, name=authorizer.name, email=authorizer.email
+        ),
+        supersedes=supersedes,
+        verify_url=lab.verify_url(number),
+        provenance=Provenance(
+            session_reference=session.reference,
+            result_id=result.id,
+            result_sequence=result.sequence,
+            algorithm_version=result.algorithm_version,
+            inputs_sha256=result.inputs_sha256,
+            software=SOFTWARE,
+            software_version=__version__,
+        ),
+        statements=[ONLY_THIS_ITEM, FULL_REPRODUCTION, TRACEABILITY_STATEMENT],
+    )

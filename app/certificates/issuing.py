@@ -1,0 +1,126 @@
+"""Rendering a certificate's three forms and storing them, byte for byte, with their hashes."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.audit.service import record_event
+from app.auth.principal import Principal
+from app.certificates.content import CertificateContent
+from app.certificates.csv_form import render_csv
+from app.certificates.dcc import DccInvalidError, render_dcc, validate
+from app.certificates.models import Certificate
+from app.certificates.pdf import EmbeddedFile, render_pdf
+from app.errors import DomainError
+from app.records import flush_or_conflict
+from app.sessions.models import CalibrationSession, Result
+
+
+class CertificateNotIssuableError(DomainError):
+    status = 500
+    slug = "certificate-not-issuable"
+    title = "The certificate could not be produced"
+
+
+@dataclass(frozen=True)
+class Forms:
+    pdf: bytes
+    csv: bytes
+    xml: bytes
+    page_count: int
+
+
+def sha256_hex(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def render_forms(content: CertificateContent) -> Forms:
+    """The CSV, the DCC XML (refused unless it validates) and the PDF/A, which carries the
+    other two inside it as associated files."""
+    csv = render_csv(content)
+    xml = render_dcc(content)
+    try:
+        validate(xml)
+    except DccInvalidError as exc:
+        raise CertificateNotIssuableError(
+            f"The DCC XML of {content.number} does not validate against the DCC 3.2.0 "
+            f"schema ({exc}); nothing was issued."
+        ) from exc
+    pdf = render_pdf(
+        content,
+        [
+            EmbeddedFile(
+                f"{content.number}.xml",
+                xml,
+                "Digital Calibration Certificate (PTB DCC 3.2.0)",
+                "Alternative",
+            ),
+            EmbeddedFile(f"{content.number}.csv", csv, "Results, one row per result", "Data"),
+        ],
+    )
+    if not pdf.data.startswith(b"%PDF-") or pdf.page_count < 1:
+        raise CertificateNotIssuableError(f"The PDF of {content.number} came out empty.")
+    return Forms(pdf=pdf.data, csv=csv, xml=xml, page_count=pdf.page_count)
+
+
+def metadata(certificate: Certificate) -> dict[str, Any]:
+    """What the audit trail records of an issued certificate: everything but the bytes,
+    which the hashes stand for."""
+    return {
+        "number": certificate.number,
+        "revision": certificate.revision,
+        "session_id": certificate.session_id,
+        "result_id": certificate.result_id,
+        "camera_serial": certificate.camera_serial,
+        "supersedes_id": certificate.supersedes_id,
+        "amendment_reason": certificate.amendment_reason,
+        "page_count": certificate.page_count,
+        "pdf_sha256": certificate.pdf_sha256,
+        "csv_sha256": certificate.csv_sha256,
+        "dcc_sha256": certificate.dcc_sha256,
+    }
+
+
+def store_certificate(
+    db: Session,
+    actor: Principal,
+    content: CertificateContent,
+    *,
+    session: CalibrationSession,
+    result: Result,
+    supersedes: Certificate | None,
+) -> Certificate:
+    forms = render_forms(content)
+    certificate = Certificate(
+        number=content.number,
+        base_number=content.base_number,
+        revision=content.revision,
+        session_id=session.id,
+        result_id=result.id,
+        camera_id=session.camera_id,
+        camera_serial=content.item.serial,
+        supersedes_id=supersedes.id if supersedes else None,
+        amendment_reason=content.supersedes.reason if content.supersedes else None,
+        calibrated_on=content.calibrated_on,
+        issued_at=content.issued_at,
+        issued_by_id=actor.user_id,
+        performed_by_id=session.performed_by_id,
+        page_count=forms.page_count,
+        content=content.model_dump(mode="json"),
+        pdf=forms.pdf,
+        pdf_sha256=sha256_hex(forms.pdf),
+        csv=forms.csv,
+        csv_sha256=sha256_hex(forms.csv),
+        dcc_xml=forms.xml,
+        dcc_sha256=sha256_hex(forms.xml),
+    )
+    db.add(certificate)
+    flush_or_conflict(
+        db, f"Certificate {content.number} was issued by someone else at the same moment."
+    )
+    record_event(db, actor, "issue", "certificate", certificate.number, after=metadata(certificate))
+    return certificate

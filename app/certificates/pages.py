@@ -1,0 +1,299 @@
+"""Browser pages: the review queue, certificates (list, page, amend, revoke) and the public
+verification page. Every form posts and redirects (303), so nothing needs JavaScript."""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections.abc import Callable
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Form, Request, UploadFile
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+
+from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
+from app.auth.principal import Principal
+from app.auth.roles import Role
+from app.certificates import numbering, reviews, service
+from app.certificates.api import lab_identity, links, upload_digest, verification
+from app.certificates.pdf import document_context
+from app.certificates.schemas import CertificateStatus
+from app.deps import Db, read_only
+from app.errors import Conflict, DomainError, NotFound, PermissionDenied
+from app.sessions.schemas import SessionStatus
+from app.web import render
+
+router = APIRouter(include_in_schema=False)
+
+STATUS_BADGE = {
+    CertificateStatus.VALID: "status-valid",
+    CertificateStatus.SUPERSEDED: "status-due-soon",
+    CertificateStatus.REVOKED: "status-overdue",
+}
+VERDICT_BADGE = {
+    "pass": "verdict-pass",
+    "fail": "verdict-fail",
+    "conditional_pass": "verdict-conditional-pass",
+    "conditional_fail": "verdict-conditional-fail",
+}
+
+
+def _page_globals() -> dict[str, Any]:
+    return {"status_badge": STATUS_BADGE, "verdict_badge": VERDICT_BADGE}
+
+
+def _queue_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    *,
+    error: str | None = None,
+    done: str | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    return render(
+        request,
+        "certificates/reviews.html",
+        {
+            "waiting": reviews.review_queue(db, status=SessionStatus.SUBMITTED),
+            "returned": reviews.review_queue(db, status=SessionStatus.RETURNED),
+            "error": error,
+            "done": done,
+            **_page_globals(),
+        },
+        principal=actor,
+        block="queue",
+        status_code=status_code,
+    )
+
+
+@router.get("/reviews")
+def review_queue(
+    request: Request, db: Db, actor: Reviewer, returned: str | None = None
+) -> HTMLResponse:
+    done = f"{returned} was returned to its technician." if returned else None
+    return _queue_page(request, db, actor, done=done)
+
+
+def _on_domain_error(
+    request: Request, db: Db, actor: Principal, action: Callable[[], Response]
+) -> Response:
+    """Run a review action; a refusal re-renders the queue saying why, with its status."""
+    try:
+        return action()
+    except (PermissionDenied, Conflict, NotFound) as exc:
+        db.rollback()
+        return _queue_page(request, db, actor, error=exc.detail, status_code=exc.status)
+
+
+@router.post("/reviews/{session_id}/approve")
+def approve(
+    session_id: int,
+    request: Request,
+    db: Db,
+    actor: Reviewer,
+    comment: Annotated[str, Form(max_length=2000)] = "",
+) -> Response:
+    def act() -> Response:
+        certificate = reviews.approve_session(
+            db, actor, session_id, comment.strip(), lab_identity(request)
+        )
+        return RedirectResponse(f"/certificates/{certificate.number}?issued=1", status_code=303)
+
+    return _on_domain_error(request, db, actor, act)
+
+
+@router.post("/reviews/{session_id}/return")
+def return_to_technician(
+    session_id: int,
+    request: Request,
+    db: Db,
+    actor: Reviewer,
+    comment: Annotated[str, Form(max_length=2000)] = "",
+) -> Response:
+    if len(comment.strip()) < 3:
+        return _queue_page(
+            request,
+            db,
+            actor,
+            error="Say what the technician must correct: a return needs a comment.",
+            status_code=422,
+        )
+
+    def act() -> Response:
+        review = reviews.return_session(db, actor, session_id, comment.strip())
+        reference = f"CS-{review.session_id:06d}"
+        return RedirectResponse(f"/reviews?returned={reference}", status_code=303)
+
+    return _on_domain_error(request, db, actor, act)
+
+
+@router.get("/certificates")
+def certificate_list(
+    request: Request,
+    db: Db,
+    actor: Viewer,
+    camera_serial: str | None = None,
+    issued_from: dt.date | None = None,
+    issued_to: dt.date | None = None,
+) -> HTMLResponse:
+    rows = service.list_certificates(
+        db,
+        camera_serial=camera_serial or None,
+        issued_from=issued_from,
+        issued_to=issued_to,
+        limit=200,
+        offset=0,
+    )
+    return render(
+        request,
+        "certificates/list.html",
+        {
+            "rows": [(c, r, service.status_of(c)) for c, r in rows],
+            "may_review": actor.role.at_least(Role.REVIEWER),
+            "filters": {
+                "camera_serial": camera_serial or "",
+                "issued_from": issued_from.isoformat() if issued_from else "",
+                "issued_to": issued_to.isoformat() if issued_to else "",
+            },
+            **_page_globals(),
+        },
+        principal=actor,
+        block="results",
+    )
+
+
+def _certificate_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    number: str,
+    *,
+    notice: str | None = None,
+    error: str | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    certificate, content = service.content_of(db, number)
+    return render(
+        request,
+        "certificates/show.html",
+        {
+            "certificate": certificate,
+            "status": service.status_of(certificate),
+            "revisions": service.revisions_of(db, certificate.base_number),
+            "links": links(number, lab_identity(request)),
+            "may_review": actor.role.at_least(Role.REVIEWER),
+            "notice": notice,
+            "error": error,
+            **document_context(content),
+            **_page_globals(),
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/certificates/{number}")
+def certificate_page(
+    number: str, request: Request, db: Db, actor: Viewer, issued: bool = False
+) -> HTMLResponse:
+    notice = f"Certificate {number} was issued." if issued else None
+    return _certificate_page(request, db, actor, number, notice=notice)
+
+
+def _certificate_action(
+    request: Request, db: Db, actor: Principal, number: str, reason: str, action: Callable[[], str]
+) -> Response:
+    if len(reason.strip()) < 3:
+        return _certificate_page(
+            request, db, actor, number, error="Give the reason.", status_code=422
+        )
+    try:
+        target = action()
+    except (Conflict, PermissionDenied) as exc:
+        db.rollback()
+        return _certificate_page(
+            request, db, actor, number, error=exc.detail, status_code=exc.status
+        )
+    return RedirectResponse(f"/certificates/{target}", status_code=303)
+
+
+@router.post("/certificates/{number}/amend")
+def amend(
+    number: str,
+    request: Request,
+    db: Db,
+    actor: Reviewer,
+    reason: Annotated[str, Form(max_length=2000)] = "",
+) -> Response:
+    def act() -> str:
+        lab = lab_identity(request)
+        return service.amend_certificate(db, actor, number, reason.strip(), lab).number
+
+    return _certificate_action(request, db, actor, number, reason, act)
+
+
+@router.post("/certificates/{number}/revoke")
+def revoke(
+    number: str,
+    request: Request,
+    db: Db,
+    actor: Reviewer,
+    reason: Annotated[str, Form(max_length=2000)] = "",
+) -> Response:
+    def act() -> str:
+        return service.revoke_certificate(db, actor, number, reason.strip()).number
+
+    return _certificate_action(request, db, actor, number, reason, act)
+
+
+def _verify_page(
+    request: Request,
+    db: Db,
+    number: str,
+    checked: str | None,
+    principal: Principal | None,
+    *,
+    status_code: int = 200,
+) -> HTMLResponse:
+    result = verification(db, number, checked)
+    return render(
+        request,
+        "certificates/verify.html",
+        {"v": result, **_page_globals()},
+        principal=principal,
+        status_code=status_code if result.found else 404,
+    )
+
+
+def _viewer_or_none(request: Request, db: Db) -> Principal | None:
+    # Signed-in visitors keep their navigation; anyone else sees the page as the public.
+    try:
+        return optional_principal(request, db)
+    except DomainError:
+        return None
+
+
+@router.get("/verify", dependencies=[Public])
+def verify_form(request: Request, db: Db, number: str | None = None) -> Response:
+    if number and numbering.is_certificate_number(number.strip().upper()):
+        return RedirectResponse(f"/verify/{number.strip().upper()}", status_code=303)
+    return render(
+        request,
+        "certificates/verify.html",
+        {"v": None, "asked": number, **_page_globals()},
+        principal=_viewer_or_none(request, db),
+    )
+
+
+@router.get("/verify/{number}", dependencies=[Public])
+def verify_page(request: Request, db: Db, number: str) -> HTMLResponse:
+    return _verify_page(request, db, number, None, _viewer_or_none(request, db))
+
+
+@router.post("/verify/{number}", dependencies=[Public])
+@read_only
+def verify_upload_page(
+    request: Request, db: Db, number: str, file: Annotated[UploadFile, File()]
+) -> HTMLResponse:
+    checked = upload_digest(file)
+    return _verify_page(request, db, number, checked, _viewer_or_none(request, db))

@@ -1,0 +1,145 @@
+"""Review of submitted sessions: a second person approves (and a certificate is issued) or
+returns the session to the technician with a comment. Services flush; the request commits,
+so an approval whose certificate cannot be produced leaves the session submitted."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.audit.service import record_event
+from app.auth.models import User
+from app.auth.principal import Principal
+from app.cameras.models import CameraBody
+from app.certificates import service
+from app.certificates.assemble import LabIdentity
+from app.certificates.independence import require_independent
+from app.certificates.models import Certificate, SessionReview
+from app.certificates.schemas import ReviewDecision
+from app.errors import Conflict
+from app.sessions.models import CalibrationSession, Result
+from app.sessions.schemas import SessionStatus
+from app.sessions.service import get_session
+
+
+def _require_submitted(session: CalibrationSession, what: str) -> None:
+    if session.status != SessionStatus.SUBMITTED.value:
+        raise Conflict(f"{session.reference} is {session.status}: only a submitted session {what}.")
+
+
+def _review(
+    db: Session,
+    actor: Principal,
+    session: CalibrationSession,
+    result: Result,
+    decision: ReviewDecision,
+    comment: str,
+) -> SessionReview:
+    before = {"status": session.status}
+    review = SessionReview(
+        session_id=session.id,
+        result_id=result.id,
+        decision=decision.value,
+        comment=comment,
+        reviewer_id=actor.user_id,
+    )
+    db.add(review)
+    session.status = (
+        SessionStatus.APPROVED.value
+        if decision is ReviewDecision.APPROVED
+        else SessionStatus.RETURNED.value
+    )
+    db.flush()
+    record_event(
+        db,
+        actor,
+        "approve" if decision is ReviewDecision.APPROVED else "return",
+        "calibration_session",
+        session.id,
+        before=before,
+        after={
+            "status": session.status,
+            "review_id": review.id,
+            "result_id": result.id,
+            "comment": comment,
+        },
+    )
+    return review
+
+
+def approve_session(
+    db: Session, actor: Principal, session_id: int, comment: str, lab: LabIdentity
+) -> Certificate:
+    session = get_session(db, session_id, for_update=True)
+    _require_submitted(session, "can be approved")
+    result = require_independent(db, actor, session)
+    _review(db, actor, session, result, ReviewDecision.APPROVED, comment)
+    return service.issue_certificate(db, actor, session, result, lab)
+
+
+def return_session(db: Session, actor: Principal, session_id: int, comment: str) -> SessionReview:
+    session = get_session(db, session_id, for_update=True)
+    _require_submitted(session, "can be returned")
+    result = require_independent(db, actor, session)
+    return _review(db, actor, session, result, ReviewDecision.RETURNED, comment)
+
+
+def reviews_of(db: Session, session_id: int) -> list[SessionReview]:
+    get_session(db, session_id)
+    return list(
+        db.scalars(
+            select(SessionReview)
+            .where(SessionReview.session_id == session_id)
+            .order_by(SessionReview.id)
+        )
+    )
+
+
+@dataclass(frozen=True)
+class QueueEntry:
+    session: CalibrationSession
+    camera: CameraBody
+    performer: User
+    result: Result
+    last_review: SessionReview | None
+
+
+def review_queue(db: Session, *, status: SessionStatus, limit: int = 200) -> list[QueueEntry]:
+    """Sessions in ``status`` (submitted: waiting for review; returned: back with the
+    technician), oldest submission first, each with its current result."""
+    latest = (
+        select(Result.session_id, func.max(Result.sequence).label("sequence"))
+        .group_by(Result.session_id)
+        .subquery()
+    )
+    rows = db.execute(
+        select(CalibrationSession, CameraBody, User, Result)
+        .join(CameraBody, CameraBody.id == CalibrationSession.camera_id)
+        .join(User, User.id == CalibrationSession.performed_by_id)
+        .join(latest, latest.c.session_id == CalibrationSession.id)
+        .join(
+            Result,
+            (Result.session_id == latest.c.session_id) & (Result.sequence == latest.c.sequence),
+        )
+        .where(CalibrationSession.status == status.value)
+        .order_by(CalibrationSession.submitted_at, CalibrationSession.id)
+        .limit(limit)
+    ).all()
+    last = _last_reviews(db, [session.id for session, *_ in rows])
+    return [
+        QueueEntry(session, camera, performer, result, last.get(session.id))
+        for session, camera, performer, result in rows
+    ]
+
+
+def _last_reviews(db: Session, session_ids: list[int]) -> dict[int, SessionReview]:
+    if not session_ids:
+        return {}
+    reviews = db.scalars(
+        select(SessionReview)
+        .where(SessionReview.session_id.in_(session_ids))
+        .order_by(SessionReview.id)
+    )
+    return {review.session_id: review for review in reviews}

@@ -14,6 +14,8 @@ class Settings(BaseSettings):
     database_url: str = "sqlite:///./camcal.db"
     lab_name: str = "camcal calibration laboratory"
     lab_address: str = ""
+    # ISO 3166-1 alpha-2, for the DCC's core data; "ZZ" (user-assigned) until the lab says.
+    lab_country: str = Field(default="ZZ", pattern=r"^[A-Z]{2}$")
     # Where certificates point their verification QR code.
     public_base_url: str = "http://127.0.0.1:8000"
     # Set behind TLS so the session cookie is only sent over HTTPS.

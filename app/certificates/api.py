@@ -47,7 +47,9 @@ verify_router = APIRouter(prefix="/api/v1/verify", tags=["verification"], includ
 
 def lab_identity(request: Request) -> LabIdentity:
     settings = request.app.state.settings
-    return LabIdentity(settings.lab_name, settings.lab_address, settings.public_base_url)
+    return LabIdentity(
+        settings.lab_name, settings.lab_address, settings.public_base_url, settings.lab_country
+    )
 
 
 def links(number: str, lab: LabIdentity) -> FormLinks:

@@ -51,6 +51,7 @@ class LabIdentity:
     name: str
     address: str
     public_base_url: str
+    country: str = "ZZ"
 
     def verify_url(self, number: str) -> str:
         return f"{self.public_base_url.rstrip('/')}/verify/{number}"
@@ -174,7 +175,7 @@ def build_content(
         number=number,
         base_number=base_number,
         revision=revision,
-        lab=Party(name=lab.name, address=lab.address),
+        lab=Party(name=lab.name, address=lab.address, country=lab.country),
         customer=_customer(db, camera),
         item=_item(camera),
         method=session.method,

@@ -83,6 +83,7 @@ class Party(BaseModel):
     name: str
     address: str
     email: str | None = None
+    country: str | None = None
 
 
 class Person(BaseModel):

@@ -38,7 +38,7 @@ SI_NS = "https://ptb.de/si"
 DS_NS = "http://www.w3.org/2000/09/xmldsig#"
 SCHEMA_VERSION = "3.2.0"
 LANG = "en"
-# ISO 3166-1 user-assigned code: the lab's country is not among the settings yet.
+# ISO 3166-1 user-assigned code, for snapshots made before the lab's country was recorded.
 UNSTATED_COUNTRY = "ZZ"
 COVERAGE_PROBABILITY = "0.95"
 
@@ -175,7 +175,7 @@ def _software(parent: ET.Element, content: CertificateContent) -> None:
 
 def _core_data(parent: ET.Element, content: CertificateContent) -> None:
     core = _el(parent, _d("coreData"))
-    _el(core, _d("countryCodeISO3166_1"), UNSTATED_COUNTRY)
+    _el(core, _d("countryCodeISO3166_1"), content.lab.country or UNSTATED_COUNTRY)
     _el(core, _d("usedLangCodeISO639_1"), LANG)
     _el(core, _d("mandatoryLangCodeISO639_1"), LANG)
     _el(core, _d("uniqueIdentifier"), content.number)

@@ -88,6 +88,13 @@ def list_events(
     return list(db.scalars(query))
 
 
+def trail_of(
+    db: Session, entity_type: str, entity_id: object, limit: int = 200
+) -> list[AuditEvent]:
+    """A record's history, newest first, for its page."""
+    return list_events(db, entity_type=entity_type, entity_id=str(entity_id), limit=limit)
+
+
 class AuditEventIsImmutable(RuntimeError):
     pass
 

@@ -10,6 +10,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
 from app import display  # noqa: F401  (registers the template filters)
+from app.audit.service import trail_of
 from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
@@ -19,6 +20,7 @@ from app.customers.service import list_customers
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
+from app.pagination import PathId
 from app.sessions.drawings import HistoryPoint, history_svg
 from app.sessions.queries import HistoryRow, camera_history
 from app.web import render
@@ -107,7 +109,7 @@ def create_camera(request: Request, db: Db, actor: Technician, fields: FormField
     return RedirectResponse(f"/cameras/{camera.id}?saved=1", status_code=303)
 
 
-def _history(db: Db, camera_id: int) -> tuple[list[HistoryRow], Markup]:
+def _history(db: Db, camera_id: PathId) -> tuple[list[HistoryRow], Markup]:
     rows = camera_history(db, camera_id)
     points = []
     for row in rows:
@@ -129,20 +131,27 @@ def _history(db: Db, camera_id: int) -> tuple[list[HistoryRow], Markup]:
 
 @router.get("/{camera_id}")
 def camera_detail(
-    request: Request, db: Db, actor: Viewer, camera_id: int, saved: bool = False
+    request: Request, db: Db, actor: Viewer, camera_id: PathId, saved: bool = False
 ) -> HTMLResponse:
     camera = service.get_camera(db, camera_id)
     rows, chart = _history(db, camera_id)
     return render(
         request,
         "cameras/detail.html",
-        {"camera": camera, "rows": rows, "chart": chart, "saved": saved, "labels": LABELS},
+        {
+            "camera": camera,
+            "rows": rows,
+            "chart": chart,
+            "saved": saved,
+            "labels": LABELS,
+            "trail": trail_of(db, "camera_body", camera.id),
+        },
         principal=actor,
     )
 
 
 @router.get("/{camera_id}/edit")
-def edit_camera(request: Request, db: Db, actor: Technician, camera_id: int) -> HTMLResponse:
+def edit_camera(request: Request, db: Db, actor: Technician, camera_id: PathId) -> HTMLResponse:
     camera = service.get_camera(db, camera_id)
     values = {n: "" if getattr(camera, n) is None else str(getattr(camera, n)) for n in FIELDS}
     return _form_page(request, db, actor, values=values, camera_id=camera_id)
@@ -150,7 +159,7 @@ def edit_camera(request: Request, db: Db, actor: Technician, camera_id: int) -> 
 
 @router.post("/{camera_id}")
 def update_camera(
-    request: Request, db: Db, actor: Technician, camera_id: int, fields: FormFields
+    request: Request, db: Db, actor: Technician, camera_id: PathId, fields: FormFields
 ) -> Response:
     service.get_camera(db, camera_id)
     try:

@@ -19,6 +19,7 @@ from app.certificates.pdf import document_context
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
 from app.errors import Conflict, DomainError, NotFound, PermissionDenied
+from app.pagination import PathId
 from app.sessions.schemas import SessionStatus
 from app.web import render
 
@@ -87,7 +88,7 @@ def _on_domain_error(
 
 @router.post("/reviews/{session_id}/approve")
 def approve(
-    session_id: int,
+    session_id: PathId,
     request: Request,
     db: Db,
     actor: Reviewer,
@@ -104,7 +105,7 @@ def approve(
 
 @router.post("/reviews/{session_id}/return")
 def return_to_technician(
-    session_id: int,
+    session_id: PathId,
     request: Request,
     db: Db,
     actor: Reviewer,

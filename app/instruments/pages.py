@@ -11,6 +11,7 @@ from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app import display  # noqa: F401  (registers the template filters)
+from app.audit.service import trail_of
 from app.auth.dependencies import Admin, Viewer
 from app.auth.principal import Principal
 from app.deps import Db
@@ -30,6 +31,7 @@ from app.instruments.schemas import (
     InstrumentKind,
     InstrumentUpdate,
 )
+from app.pagination import PathId
 from app.web import render
 
 router = APIRouter(prefix="/instruments", include_in_schema=False)
@@ -157,7 +159,7 @@ def create_instrument(request: Request, db: Db, actor: Admin, fields: FormFields
 
 @router.get("/{instrument_id}")
 def instrument_detail(
-    request: Request, db: Db, actor: Viewer, instrument_id: int, saved: bool = False
+    request: Request, db: Db, actor: Viewer, instrument_id: PathId, saved: bool = False
 ) -> HTMLResponse:
     instrument = service.to_read(service.get_instrument(db, instrument_id), _due_soon_days(request))
     return render(
@@ -169,13 +171,14 @@ def instrument_detail(
             "kinds": KIND_TEXT,
             "saved": saved,
             "shown": COMMON + BY_KIND[instrument.kind],
+            "trail": trail_of(db, "instrument", instrument.id),
         },
         principal=actor,
     )
 
 
 @router.get("/{instrument_id}/edit")
-def edit_instrument(request: Request, db: Db, actor: Admin, instrument_id: int) -> HTMLResponse:
+def edit_instrument(request: Request, db: Db, actor: Admin, instrument_id: PathId) -> HTMLResponse:
     instrument = service.get_instrument(db, instrument_id)
     names = ("kind", "active", *COMMON, *BY_KIND[InstrumentKind(instrument.kind)])
     values = {
@@ -187,7 +190,7 @@ def edit_instrument(request: Request, db: Db, actor: Admin, instrument_id: int) 
 
 @router.post("/{instrument_id}")
 def update_instrument(
-    request: Request, db: Db, actor: Admin, instrument_id: int, fields: FormFields
+    request: Request, db: Db, actor: Admin, instrument_id: PathId, fields: FormFields
 ) -> Response:
     instrument = service.get_instrument(db, instrument_id)
     kind = InstrumentKind(instrument.kind)

@@ -14,6 +14,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
 from app import display  # noqa: F401  (registers the template filters)
+from app.audit.service import trail_of
 from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
@@ -24,6 +25,7 @@ from app.forms import FormFields, discard_changes, errors_by_field, filled, vali
 from app.instruments.models import Instrument
 from app.instruments.schemas import InstrumentKind
 from app.instruments.service import list_instruments, today
+from app.pagination import PathId
 from app.reductions.conformity import DecisionRule
 from app.reductions.fiducial import Method
 from app.sessions import service
@@ -205,7 +207,7 @@ def _session_page(
     request: Request,
     db: Db,
     actor: Principal,
-    session_id: int,
+    session_id: PathId,
     *,
     error: str | None = None,
     status_code: int = 200,
@@ -221,6 +223,7 @@ def _session_page(
             "saved_set": request.query_params.get("saved_set"),
             "revised_set": request.query_params.get("revised_set"),
             "kinds": SetKind,
+            "trail": trail_of(db, "calibration_session", session_id),
         },
         principal=actor,
         status_code=status_code,
@@ -228,12 +231,12 @@ def _session_page(
 
 
 @router.get("/{session_id}")
-def session_detail(request: Request, db: Db, actor: Viewer, session_id: int) -> HTMLResponse:
+def session_detail(request: Request, db: Db, actor: Viewer, session_id: PathId) -> HTMLResponse:
     return _session_page(request, db, actor, session_id)
 
 
 @router.post("/{session_id}/submit")
-def submit_session(request: Request, db: Db, actor: Technician, session_id: int) -> Response:
+def submit_session(request: Request, db: Db, actor: Technician, session_id: PathId) -> Response:
     try:
         service.submit_session(db, actor, session_id)
     except (InvalidInput, Conflict) as exc:
@@ -251,7 +254,7 @@ def submit_session(request: Request, db: Db, actor: Technician, session_id: int)
 
 
 @router.get("/{session_id}/result")
-def session_result(request: Request, db: Db, actor: Viewer, session_id: int) -> HTMLResponse:
+def session_result(request: Request, db: Db, actor: Viewer, session_id: PathId) -> HTMLResponse:
     view = session_view(db, session_id)
     results = service.results_of(db, session_id)
     if not results:

@@ -20,6 +20,7 @@ from app.auth.principal import Principal
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, query_fields
+from app.pagination import PathId
 from app.reductions.fiducial import MARKS
 from app.sessions import forms, service
 from app.sessions.drawings import (
@@ -151,7 +152,7 @@ def _refuse_if_closed(view: SessionView, revise: int | None) -> None:
 
 @router.get("/new")
 def new_set(
-    request: Request, db: Db, actor: Technician, session_id: int, kind: str = ""
+    request: Request, db: Db, actor: Technician, session_id: PathId, kind: str = ""
 ) -> HTMLResponse:
     view = session_view(db, session_id)
     _refuse_if_closed(view, None)
@@ -168,7 +169,7 @@ def new_set(
 
 
 @router.get("/preview")
-def preview_set(request: Request, db: Db, actor: Technician, session_id: int) -> HTMLResponse:
+def preview_set(request: Request, db: Db, actor: Technician, session_id: PathId) -> HTMLResponse:
     """The preview panel for htmx; without JavaScript the whole form, filled in, with it
     (the form's "Check without saving" button)."""
     view = session_view(db, session_id)
@@ -216,7 +217,7 @@ def _check_and_preview(
 
 @router.post("")
 def add_set(
-    request: Request, db: Db, actor: Technician, session_id: int, fields: FormFields
+    request: Request, db: Db, actor: Technician, session_id: PathId, fields: FormFields
 ) -> Response:
     view = session_view(db, session_id)
     _refuse_if_closed(view, None)
@@ -248,7 +249,7 @@ def add_set(
     )
 
 
-def _current(view: SessionView, set_number: int) -> SetHistory:
+def _current(view: SessionView, set_number: PathId) -> SetHistory:
     found = next((s for s in view.sets if s.number == set_number), None)
     if found is None:
         raise InvalidInput.on(
@@ -259,7 +260,7 @@ def _current(view: SessionView, set_number: int) -> SetHistory:
 
 @router.get("/{set_number}/revise")
 def revise_form(
-    request: Request, db: Db, actor: Technician, session_id: int, set_number: int
+    request: Request, db: Db, actor: Technician, session_id: PathId, set_number: PathId
 ) -> HTMLResponse:
     view = session_view(db, session_id)
     _refuse_if_closed(view, set_number)
@@ -282,8 +283,8 @@ def revise_set(
     request: Request,
     db: Db,
     actor: Technician,
-    session_id: int,
-    set_number: int,
+    session_id: PathId,
+    set_number: PathId,
     fields: FormFields,
 ) -> Response:
     view = session_view(db, session_id)

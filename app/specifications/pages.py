@@ -14,6 +14,7 @@ from app.auth.principal import Principal
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, checkbox, discard_changes, errors_by_field, filled, validate
+from app.pagination import PathId
 from app.reductions.conformity import DecisionRule
 from app.specifications import service
 from app.specifications.schemas import SpecificationCreate, SpecificationUpdate
@@ -80,7 +81,7 @@ def create_specification(request: Request, db: Db, actor: Admin, fields: FormFie
 
 @router.get("/{specification_id}/edit")
 def edit_specification(
-    request: Request, db: Db, actor: Admin, specification_id: int
+    request: Request, db: Db, actor: Admin, specification_id: PathId
 ) -> HTMLResponse:
     spec = service.get_specification(db, specification_id)
     values = {n: str(getattr(spec, n)) for n in FIELDS}
@@ -90,7 +91,7 @@ def edit_specification(
 
 @router.post("/{specification_id}")
 def update_specification(
-    request: Request, db: Db, actor: Admin, specification_id: int, fields: FormFields
+    request: Request, db: Db, actor: Admin, specification_id: PathId, fields: FormFields
 ) -> Response:
     service.get_specification(db, specification_id)
     try:

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from app.migrate import upgrade
-from bench import horizon_benchmark, http_benchmarks
+from bench import certificate_benchmark, horizon_benchmark, http_benchmarks
 from bench.harness import Row, machine, server, today
 from bench.postgres import postgres_database
 
@@ -56,6 +56,16 @@ def bench_lists(directory: Path, quick: bool) -> list[Row]:
         return http_benchmarks.session_lists(running, seeded, camera_id, count)
 
 
+def bench_certificates(directory: Path, quick: bool) -> list[Row]:
+    url = _sqlite_url(directory, "certificates.db")
+    upgrade(url)
+    seeded = http_benchmarks.seed(url)
+    with server(url) as running:
+        number, reviewer = certificate_benchmark.issue_one(running, seeded)
+        rows = certificate_benchmark.download(running, number, reviewer)
+    return certificate_benchmark.render_time(url, number) + rows
+
+
 def bench_horizon(directory: Path, quick: bool) -> list[Row]:
     return horizon_benchmark.horizon_batch(100_000 if quick else 1_000_000)
 
@@ -64,6 +74,7 @@ BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
     "fiducial": bench_fiducial,
     "submit": bench_submit,
     "lists": bench_lists,
+    "certificates": bench_certificates,
     "horizon": bench_horizon,
 }
 

@@ -70,3 +70,22 @@ def seed_lab(database_url: str, password_hash: str, *, serial: str = "RC10-LOAD"
             return Seeded(raw, user.id, camera.id, microscope.id, spec_id)
     finally:
         database.dispose()
+
+
+def add_user(database_url: str, role: Role, password_hash: str, email: str) -> str:
+    """Another person with a token of their own (a reviewer, say); returns the token."""
+    database = Database(database_url)
+    try:
+        with database.transaction() as db:
+            user = User(
+                email=email, name=email.split("@")[0].title(), role=role.value,
+                password_hash=password_hash, active=True,
+            )  # fmt: skip
+            db.add(user)
+            db.flush()
+            _, raw = create_token(
+                db, Principal(user.id, user.email, user.name, role, "cli"), TokenCreate(name="load")
+            )
+            return raw
+    finally:
+        database.dispose()

@@ -31,7 +31,7 @@ from app.certificates.schemas import (
 )
 from app.deps import Db, read_only
 from app.errors import InvalidInput
-from app.pagination import Limit, Offset
+from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
 from app.sessions.models import Result
 
@@ -116,7 +116,7 @@ def read_one(db: Session, certificate: Certificate, lab: LabIdentity) -> Certifi
 
 @reviews_router.post("/{session_id}/approve", status_code=status.HTTP_201_CREATED)
 def approve_session(
-    session_id: int,
+    session_id: PathId,
     request: Request,
     db: Db,
     actor: Reviewer,
@@ -131,14 +131,14 @@ def approve_session(
 
 
 @reviews_router.post("/{session_id}/return")
-def return_session(session_id: int, data: ReturnRequest, db: Db, actor: Reviewer) -> ReviewRead:
+def return_session(session_id: PathId, data: ReturnRequest, db: Db, actor: Reviewer) -> ReviewRead:
     """Return a submitted session to its technician, with what to correct. It becomes
     editable again and is resubmitted with the ordinary submit."""
     return ReviewRead.model_validate(reviews.return_session(db, actor, session_id, data.comment))
 
 
 @reviews_router.get("/{session_id}/reviews")
-def list_reviews(session_id: int, db: Db, _: Viewer) -> list[ReviewRead]:
+def list_reviews(session_id: PathId, db: Db, _: Viewer) -> list[ReviewRead]:
     return [ReviewRead.model_validate(r) for r in reviews.reviews_of(db, session_id)]
 
 
@@ -150,7 +150,7 @@ def list_certificates(
     camera_serial: str | None = None,
     issued_from: dt.date | None = None,
     issued_to: dt.date | None = None,
-    session_id: int | None = None,
+    session_id: QueryId | None = None,
     limit: Limit = 50,
     offset: Offset = 0,
 ) -> CertificatePage:

@@ -1,0 +1,105 @@
+"""Certificates: the PDF's render time a page, against a one-page document rendered by the
+same WeasyPrint in the same process, and downloads of the stored bytes under wrk."""
+
+from __future__ import annotations
+
+import io
+import statistics
+import time
+
+import httpx
+from pypdf import PdfReader
+from weasyprint import HTML
+
+from app.auth.passwords import hash_password
+from app.auth.roles import Role
+from app.calculations.fiducial_schemas import PAPER_CONTROL_SET, PAPER_MEASURING_SET
+from app.certificates.pdf import render_pdf
+from app.certificates.service import content_of
+from app.db import Database
+from bench.harness import LUA, Row, Server, run_wrk
+from bench.http_benchmarks import SECONDS, _bare
+from bench.seed import Seeded, add_user
+
+ROUNDS = 15
+
+
+def issue_one(server: Server, seeded: Seeded) -> tuple[str, str]:
+    """A certificate issued through the API as the lab would: returns (number, reviewer token)."""
+    reviewer = add_user(
+        server.database_url, Role.REVIEWER, hash_password("bench password, not secret"),
+        "reviewer@lab.test",
+    )  # fmt: skip
+    tech = {"Authorization": f"Bearer {seeded.token}"}
+    with httpx.Client(base_url=server.url, timeout=60) as client:
+        customer = client.post("/api/v1/customers", json={"name": "Bench Survey Ltd"}, headers=tech)
+        client.patch(
+            f"/api/v1/cameras/{seeded.camera_id}",
+            json={"customer_id": customer.json()["id"]},
+            headers=tech,
+        ).raise_for_status()
+        session = client.post(
+            "/api/v1/sessions",
+            json={
+                "camera_id": seeded.camera_id,
+                "method": "superposition",
+                "instrument_id": seeded.instrument_id,
+                "specification_id": seeded.specification_id,
+                "temperature_c": 20.0,
+                "humidity_pct": 45.0,
+            },
+            headers=tech,
+        ).json()
+        for reading_set in (PAPER_CONTROL_SET, PAPER_MEASURING_SET):
+            client.post(
+                f"/api/v1/sessions/{session['id']}/reading-sets", json=reading_set, headers=tech
+            ).raise_for_status()
+        client.post(f"/api/v1/sessions/{session['id']}/submit", headers=tech).raise_for_status()
+        approved = client.post(
+            f"/api/v1/sessions/{session['id']}/approve",
+            headers={"Authorization": f"Bearer {reviewer}"},
+        )
+        approved.raise_for_status()
+        return str(approved.json()["number"]), reviewer
+
+
+def _median_s(action: object) -> float:
+    times = []
+    for _ in range(ROUNDS):
+        started = time.perf_counter()
+        action()  # type: ignore[operator]
+        times.append(time.perf_counter() - started)
+    return statistics.median(times)
+
+
+def render_time(database_url: str, number: str) -> list[Row]:
+    database = Database(database_url)
+    with database.transaction(write=False) as db:
+        _, content = content_of(db, number)
+    database.dispose()
+    rendered = render_pdf(content, [])
+    pages = len(PdfReader(io.BytesIO(rendered.data)).pages)
+    certificate_s = _median_s(lambda: render_pdf(content, []))
+    plain = HTML(string="<h1>Baseline</h1><p>One plain page of text.</p>")
+    plain.write_pdf()
+    plain_s = _median_s(plain.write_pdf)
+    per_page_ms = certificate_s / pages * 1e3
+    return [
+        Row(f"certificate PDF/A render, median of {ROUNDS} ({pages} pages)",
+            f"{per_page_ms:.0f} ms a page", f"{plain_s * 1e3:.0f} ms for one plain page",
+            per_page_ms / (plain_s * 1e3), "≤ 60 ms a page", per_page_ms <= 60),
+    ]  # fmt: skip
+
+
+def download(server: Server, number: str, token: str) -> list[Row]:
+    b = _bare(server, 32, 2)
+    load = run_wrk(
+        f"{server.url}/api/v1/certificates/{number}/pdf", connections=32, threads=2,
+        seconds=SECONDS, script=LUA / "get_auth.lua", env={"BENCH_TOKEN": token},
+    )  # fmt: skip
+    ratio = load.requests_per_s / b.requests_per_s
+    return [
+        Row("download an issued certificate PDF, 32 connections",
+            f"{load.requests_per_s:.0f} req/s ({load.errors} errors)",
+            f"{b.requests_per_s:.0f} req/s", ratio, "≥ 0.50", ratio >= 0.5 and load.errors == 0),
+    ]  # fmt: skip

@@ -28,7 +28,8 @@ def bench_fiducial(directory: Path, quick: bool) -> list[Row]:
     upgrade(url)
     seeded = http_benchmarks.seed(url)
     with server(url) as running:
-        return http_benchmarks.fiducial_endpoint(running, seeded, rounds=1 if quick else 2)
+        rows = http_benchmarks.fiducial_endpoint(running, seeded, rounds=1 if quick else 2)
+        return rows + http_benchmarks.live_preview(running, seeded)
 
 
 def bench_submit(directory: Path, quick: bool) -> list[Row]:

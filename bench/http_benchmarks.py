@@ -7,11 +7,13 @@ import datetime as dt
 import json
 import tempfile
 from pathlib import Path
+from urllib.parse import urlencode
 
+import httpx
 from sqlalchemy import insert, select
 
 from app.auth.passwords import hash_password
-from app.calculations.fiducial_schemas import PAPER_REQUEST
+from app.calculations.fiducial_schemas import PAPER_CONTROL_SET, PAPER_REQUEST
 from app.db import Database
 from app.sessions.models import CalibrationSession
 from bench.harness import LUA, Load, Row, Server, run_wrk
@@ -169,3 +171,36 @@ def session_lists(server: Server, seeded: Seeded, camera_id: int, count: int) ->
             )
         )
     return rows
+
+
+def live_preview(server: Server, seeded: Seeded) -> list[Row]:
+    """The wizard's preview as the page asks for it while a technician types."""
+    headers = {"Authorization": f"Bearer {seeded.token}"}
+    with httpx.Client(base_url=server.url, headers=headers, timeout=30) as client:
+        session = client.post(
+            "/api/v1/sessions",
+            json={
+                "camera_id": seeded.camera_id,
+                "method": "superposition",
+                "instrument_id": seeded.instrument_id,
+                "specification_id": seeded.specification_id,
+            },
+        ).json()
+        client.post(
+            f"/api/v1/sessions/{session['id']}/reading-sets", json=PAPER_CONTROL_SET
+        ).raise_for_status()
+    query = urlencode(
+        {"kind": "measuring", "orientation": "W", "unit": "div", "mode": "single",
+         "value_N": "14.40", "value_W": "10.35", "value_S": "6.05", "value_E": "10.40"}
+    )  # fmt: skip
+    b = _bare(server, 8, 2)
+    load = run_wrk(
+        f"{server.url}/sessions/{session['id']}/sets/preview?{query}", connections=8,
+        threads=2, seconds=SECONDS, script=LUA / "get_htmx.lua", env={"BENCH_TOKEN": seeded.token},
+    )  # fmt: skip
+    return [
+        Row("live preview in the wizard, 8 users: p99 round trip",
+            f"{load.p99_ms:.1f} ms (median {load.p50_ms:.1f} ms, {load.errors} errors)",
+            f"{b.p99_ms:.1f} ms bare", load.p99_ms / b.p99_ms, "p99 ≤ 30 ms",
+            load.p99_ms <= 30 and load.errors == 0),
+    ]  # fmt: skip

@@ -3,8 +3,29 @@
 from app.audit.models import AuditEvent
 from app.auth.models import ApiToken, InstanceSecret, LoginAttempt, User, WebSession
 from app.cameras.models import CameraBody
+from app.certificates.models import (
+    Certificate,
+    CertificateCounter,
+    CertificateStatusChange,
+    SessionReview,
+)
 from app.customers.models import Customer
 from app.db import Base
+from app.horizon.models import (
+    HorizonCamera,
+    HorizonCameraResult,
+    HorizonExposure,
+    HorizonFlight,
+    HorizonImportJob,
+    HorizonMountCalibration,
+    HorizonMountExposure,
+    HorizonMountPoint,
+    HorizonPoint,
+    HorizonReduction,
+    HorizonReductionCamera,
+    HorizonResult,
+    HorizonResultWarning,
+)
 from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument
 from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
@@ -16,7 +37,23 @@ __all__ = [
     "Base",
     "CalibrationSession",
     "CameraBody",
+    "Certificate",
+    "CertificateCounter",
+    "CertificateStatusChange",
     "Customer",
+    "HorizonCamera",
+    "HorizonCameraResult",
+    "HorizonExposure",
+    "HorizonFlight",
+    "HorizonImportJob",
+    "HorizonMountCalibration",
+    "HorizonMountExposure",
+    "HorizonMountPoint",
+    "HorizonPoint",
+    "HorizonReduction",
+    "HorizonReductionCamera",
+    "HorizonResult",
+    "HorizonResultWarning",
     "IdempotencyRecord",
     "InstanceSecret",
     "Instrument",
@@ -24,6 +61,7 @@ __all__ = [
     "Reading",
     "ReadingSet",
     "Result",
+    "SessionReview",
     "Specification",
     "User",
     "WebSession",

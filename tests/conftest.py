@@ -52,9 +52,7 @@ class PostgresServer:
         self.made: list[str] = []
 
     def url(self, name: str) -> str:
-        return make_url(POSTGRES_ADMIN_URL).set(database=name).render_as_string(
-            hide_password=False
-        )
+        return make_url(POSTGRES_ADMIN_URL).set(database=name).render_as_string(hide_password=False)
 
     def create(self, name: str, template: str | None = None) -> str:
         with self.admin.connect() as connection:

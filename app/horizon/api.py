@@ -1,0 +1,211 @@
+"""REST routes of the horizon records: horizon cameras and their mount calibrations
+under a camera body, flight imports, flights and their results (JSON and CSV)."""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Form, Query, Request, Response, UploadFile, status
+
+from app.auth.dependencies import Admin, Technician, Viewer
+from app.deps import Db
+from app.errors import InvalidInput
+from app.forms import validate
+from app.horizon import export, flights, importer, jobs, mounts, service
+from app.horizon.schemas import (
+    FlightPage,
+    FlightRead,
+    FlightResultsPage,
+    HorizonCameraCreate,
+    HorizonCameraList,
+    HorizonCameraRead,
+    ImportCreate,
+    ImportJobRead,
+    MountCalibrationCreate,
+    MountCalibrationList,
+    MountCalibrationRead,
+)
+from app.pagination import Limit, Offset, PathId
+from app.reductions.horizon import FilmOrientation
+
+router = APIRouter(prefix="/api/v1", tags=["horizon"])
+
+ResultsLimit = Annotated[int, Query(ge=1, le=5000, description="Exposures per page.")]
+CSV_RESPONSE: dict[int | str, dict[str, Any]] = {
+    200: {"description": "One row per exposure", "content": {"text/csv": {}}}
+}
+
+
+@router.post("/cameras/{camera_id}/horizon-cameras", status_code=status.HTTP_201_CREATED)
+def create_horizon_camera(
+    camera_id: PathId, data: HorizonCameraCreate, db: Db, actor: Technician
+) -> HorizonCameraRead:
+    """Register a horizon camera on a camera body, with its mount as known now."""
+    camera = service.create_horizon_camera(db, actor, camera_id, data)
+    return service.read_horizon_camera(camera)
+
+
+@router.get("/cameras/{camera_id}/horizon-cameras")
+def list_horizon_cameras(camera_id: PathId, db: Db, _: Viewer) -> HorizonCameraList:
+    cameras = service.list_horizon_cameras(db, camera_id)
+    return HorizonCameraList(items=[service.read_horizon_camera(c) for c in cameras])
+
+
+@router.get("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}")
+def get_horizon_camera(
+    camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
+) -> HorizonCameraRead:
+    return service.read_horizon_camera(service.get_horizon_camera(db, camera_id, horizon_camera_id))
+
+
+@router.post(
+    "/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/mount-calibrations",
+    status_code=status.HTTP_201_CREATED,
+)
+def create_mount_calibration(
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    data: MountCalibrationCreate,
+    db: Db,
+    actor: Admin,
+) -> MountCalibrationRead:
+    """Solve the mount from exposures of known vertical and make it the camera's mount.
+
+    Admin only: like an instrument's calibration, a mount feeds every later reduction.
+    """
+    record = mounts.create_mount_calibration(db, actor, camera_id, horizon_camera_id, data)
+    return mounts.read_mount_calibration(record, record.id)
+
+
+@router.get("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/mount-calibrations")
+def list_mount_calibrations(
+    camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
+) -> MountCalibrationList:
+    camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
+    records = mounts.list_mount_calibrations(db, camera_id, horizon_camera_id)
+    return MountCalibrationList(
+        items=[mounts.read_mount_calibration(r, camera.mount_calibration_id) for r in records]
+    )
+
+
+@router.get(
+    "/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/mount-calibrations/{calibration_id}"
+)
+def get_mount_calibration(
+    camera_id: PathId, horizon_camera_id: PathId, calibration_id: PathId, db: Db, _: Viewer
+) -> MountCalibrationRead:
+    camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
+    record = mounts.get_mount_calibration(db, camera_id, horizon_camera_id, calibration_id)
+    return mounts.read_mount_calibration(record, camera.mount_calibration_id)
+
+
+def read_upload(file: UploadFile) -> tuple[bytes, str]:
+    """The file's bytes and SHA-256, refused past the size limit without reading it all."""
+    content = file.file.read(jobs.MAX_FILE_BYTES + 1)
+    if len(content) > jobs.MAX_FILE_BYTES:
+        raise InvalidInput.on("file", "max_size", f"at most {jobs.MAX_FILE_BYTES // 2**20} MB")
+    return content, hashlib.sha256(content).hexdigest()
+
+
+@router.post("/cameras/{camera_id}/horizon-flights", status_code=status.HTTP_202_ACCEPTED)
+def import_flight(
+    camera_id: PathId,
+    request: Request,
+    response: Response,
+    db: Db,
+    actor: Technician,
+    file: Annotated[UploadFile, File(description="The flight file (docs/horizon-import.md).")],
+    flown_on: Annotated[dt.date, Form()],
+    label: Annotated[str, Form(max_length=100)] = "",
+    film_orientation: Annotated[FilmOrientation, Form()] = FilmOrientation.NEGATIVE,
+    point_u_mm: Annotated[float, Form(gt=0.0, lt=1.0)] = 0.002,
+    estimate_dip: Annotated[bool, Form()] = False,
+    notes: Annotated[str, Form(max_length=10_000)] = "",
+) -> ImportJobRead:
+    """Import a flight from a CSV file. The import runs in the background: follow the
+    job at the Location given (status, progress, and every bad row by line and column).
+    The flight is stored whole, with its results, or not at all."""
+    data = validate(
+        ImportCreate,
+        {
+            "flown_on": flown_on,
+            "label": label,
+            "film_orientation": film_orientation,
+            "point_u_mm": point_u_mm,
+            "estimate_dip": estimate_dip,
+            "notes": notes,
+        },
+    )
+    content, sha256 = read_upload(file)
+    job = jobs.create_job(
+        db,
+        actor,
+        camera_id,
+        data,
+        filename=file.filename or "",
+        size_bytes=len(content),
+        sha256=sha256,
+    )
+    importer.start_after_commit(db, request.app.state.database, job.id, content, actor)
+    response.headers["Location"] = f"/api/v1/horizon-imports/{job.id}"
+    return jobs.read_job(job)
+
+
+@router.get("/horizon-imports/{job_id}")
+def get_import(job_id: PathId, db: Db, _: Viewer) -> ImportJobRead:
+    """An import's state: queued, running (with its progress), succeeded (with the
+    flight), failed (with every problem by line and column) or interrupted."""
+    return jobs.read_job(jobs.get_job(db, job_id))
+
+
+@router.get("/cameras/{camera_id}/horizon-flights")
+def list_flights(
+    camera_id: PathId, db: Db, _: Viewer, limit: Limit = 50, offset: Offset = 0
+) -> FlightPage:
+    rows = flights.list_flights(db, camera_id, limit=limit + 1, offset=offset)
+    return FlightPage.of(
+        rows, limit, offset, lambda f: flights.read_flight(f, flights.latest_reduction(db, f.id))
+    )
+
+
+@router.get("/horizon-flights/{flight_id}")
+def get_flight(flight_id: PathId, db: Db, _: Viewer) -> FlightRead:
+    flight = flights.get_flight(db, flight_id)
+    return flights.read_flight(flight, flights.latest_reduction(db, flight_id))
+
+
+@router.get("/horizon-flights/{flight_id}/results")
+def flight_results(
+    flight_id: PathId, db: Db, _: Viewer, limit: ResultsLimit = 500, offset: Offset = 0
+) -> FlightResultsPage:
+    """The exposures in flight order, each with its points and its result (the latest
+    reduction's), in the stateless reduction's shape."""
+    flight = flights.get_flight(db, flight_id)
+    reduction = flights.latest_reduction(db, flight_id)
+    items = flights.exposures(db, flight, reduction, offset + 1, offset + limit)
+    return FlightResultsPage.model_validate(
+        {
+            "flight_id": flight.id,
+            "reduction_id": None if reduction is None else reduction.id,
+            "algorithm_version": None if reduction is None else reduction.algorithm_version,
+            "items": items,
+            "limit": limit,
+            "offset": offset,
+            "next_offset": offset + limit if offset + limit < flight.exposure_count else None,
+        }
+    )
+
+
+@router.get(
+    "/horizon-flights/{flight_id}/results.csv", response_class=Response, responses=CSV_RESPONSE
+)
+def flight_results_csv(flight_id: PathId, db: Db, _: Viewer) -> Response:
+    flight = flights.get_flight(db, flight_id)
+    reduction = flights.latest_reduction(db, flight_id)
+    return Response(
+        export.results_csv(db, flight, reduction),
+        media_type="text/csv; charset=utf-8",
+        headers={"Content-Disposition": f'attachment; filename="{flight.reference}-results.csv"'},
+    )

@@ -1,0 +1,97 @@
+"""A flight's results as CSV: one row per exposure, every figure at full precision."""
+
+from __future__ import annotations
+
+import csv
+import io
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.horizon.flights import exposures
+from app.horizon.models import HorizonFlight, HorizonReduction
+
+# Exposures read per query: bounded memory per step, few round trips.
+CHUNK = 5000
+EXPOSURE_FIELDS = (
+    "roll_deg",
+    "pitch_deg",
+    "tilt_deg",
+    "roll_u_arcsec",
+    "pitch_u_arcsec",
+    "asp_omega_deg",
+    "asp_phi_deg",
+    "asp_kappa_deg",
+    "disagreement_deg",
+    "residual_rms_arcsec",
+    "dip_arcsec",
+    "dip_u_arcsec",
+)
+CAMERA_FIELDS = (
+    "omega_exact_deg",
+    "kappa_exact_deg",
+    "omega_paper_deg",
+    "kappa_paper_deg",
+    "roll_deg",
+    "pitch_deg",
+    "residual_rms_arcsec",
+)
+
+
+def _number(value: float | None) -> str:
+    # repr: the shortest text that reads back as the same double.
+    return "" if value is None else repr(value)
+
+
+def header(flight: HorizonFlight, labels: list[str]) -> list[str]:
+    return [
+        "frame",
+        f"altitude_{flight.altitude_unit}",
+        "heading_deg",
+        "asp_kappa_given_deg",
+        *EXPOSURE_FIELDS[:3],
+        "vertical_x",
+        "vertical_y",
+        "vertical_z",
+        *EXPOSURE_FIELDS[3:],
+        "dip_estimated",
+        *[f"{label}.{name}" for label in labels for name in CAMERA_FIELDS],
+        "warnings",
+        "algorithm_version",
+    ]
+
+
+def row(flight: HorizonFlight, item: dict[str, Any], labels: list[str], version: str) -> list[str]:
+    """One exposure (as app.horizon.flights.exposures gives it) as CSV cells."""
+    altitude = item[f"altitude_{flight.altitude_unit}"]
+    out = [item["id"], _number(altitude), _number(item["heading_deg"])]
+    out.append(_number(item["asp_kappa_deg"]))
+    result = item["result"]
+    if result is None:
+        return out + [""] * (len(header(flight, labels)) - len(out) - 1) + [version]
+    vertical = result["vertical"] or [None, None, None]
+    out += [_number(result[name]) for name in EXPOSURE_FIELDS[:3]]
+    out += [_number(v) for v in vertical]
+    out += [_number(result[name]) for name in EXPOSURE_FIELDS[3:]]
+    out.append("true" if result["dip_estimated"] else "false")
+    for label in labels:
+        own = result["per_camera"].get(label)
+        out += [_number(None if own is None else own[name]) for name in CAMERA_FIELDS]
+    warnings = result["warnings"]
+    out.append(
+        ";".join(f"{w['code']}({w['camera']})" if w["camera"] else w["code"] for w in warnings)
+    )
+    out.append(version)
+    return out
+
+
+def results_csv(db: Session, flight: HorizonFlight, reduction: HorizonReduction | None) -> str:
+    labels = [] if reduction is None else [c.label for c in reduction.cameras]
+    version = "" if reduction is None else reduction.algorithm_version
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header(flight, labels))
+    for first in range(1, flight.exposure_count + 1, CHUNK):
+        for item in exposures(db, flight, reduction, first, first + CHUNK - 1):
+            writer.writerow(row(flight, item, labels, version))
+    return buffer.getvalue()

@@ -1,0 +1,344 @@
+"""Reading flights back: the flight, its reduction, and its exposures with their results.
+
+Results are read as plain columns by ranges of the exposure sequence (a flight is
+thousands of exposures: no ORM entities per row, no long IN lists).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from app.horizon.models import (
+    HorizonCameraResult,
+    HorizonExposure,
+    HorizonFlight,
+    HorizonPoint,
+    HorizonReduction,
+    HorizonResult,
+    HorizonResultWarning,
+)
+from app.horizon.schemas import FlightRead, ReductionRead
+from app.horizon.service import camera_body
+from app.records import get_or_404
+
+RESULT_COLUMNS = (
+    "roll_deg",
+    "pitch_deg",
+    "tilt_deg",
+    "roll_u_arcsec",
+    "pitch_u_arcsec",
+    "asp_omega_deg",
+    "asp_phi_deg",
+    "asp_kappa_deg",
+    "disagreement_deg",
+    "residual_rms_arcsec",
+    "dip_arcsec",
+    "dip_u_arcsec",
+)
+CAMERA_COLUMNS = (
+    "omega_exact_deg",
+    "kappa_exact_deg",
+    "omega_paper_deg",
+    "kappa_paper_deg",
+    "roll_deg",
+    "pitch_deg",
+    "residual_rms_arcsec",
+)
+
+
+def get_flight(db: Session, flight_id: int) -> HorizonFlight:
+    return get_or_404(db, HorizonFlight, flight_id, "flight")
+
+
+def list_flights(db: Session, camera_id: int, *, limit: int, offset: int) -> list[HorizonFlight]:
+    camera_body(db, camera_id)
+    query = (
+        select(HorizonFlight)
+        .where(HorizonFlight.camera_id == camera_id)
+        .order_by(HorizonFlight.flown_on.desc(), HorizonFlight.id.desc())
+    )
+    return list(db.scalars(query.limit(limit).offset(offset)))
+
+
+def latest_reduction(db: Session, flight_id: int) -> HorizonReduction | None:
+    query = (
+        select(HorizonReduction)
+        .where(HorizonReduction.flight_id == flight_id)
+        .order_by(HorizonReduction.sequence.desc())
+        .limit(1)
+    )
+    return db.scalar(query)
+
+
+def read_flight(flight: HorizonFlight, reduction: HorizonReduction | None) -> FlightRead:
+    return FlightRead(
+        id=flight.id,
+        reference=flight.reference,
+        camera_id=flight.camera_id,
+        label=flight.label,
+        flown_on=flight.flown_on,
+        film_orientation=flight.film_orientation,
+        altitude_unit=flight.altitude_unit,
+        exposure_count=flight.exposure_count,
+        source_filename=flight.source_filename,
+        source_sha256=flight.source_sha256,
+        notes=flight.notes,
+        created_by_id=flight.created_by_id,
+        created_at=flight.created_at,
+        reduction=None if reduction is None else ReductionRead.model_validate(reduction),
+    )
+
+
+def _in_range(first: int, last: int) -> Any:
+    return HorizonExposure.sequence.between(first, last)
+
+
+def exposures(
+    db: Session,
+    flight: HorizonFlight,
+    reduction: HorizonReduction | None,
+    first: int,
+    last: int,
+) -> list[dict[str, Any]]:
+    """Exposures ``first`` … ``last`` (sequence numbers, inclusive) with their results, as
+    plain values in FlightExposureOut's shape: models per row would cost more than the
+    queries (a page is up to thousands of exposures)."""
+    base = HorizonExposure.flight_id == flight.id
+    rows = db.execute(
+        select(
+            HorizonExposure.id,
+            HorizonExposure.sequence,
+            HorizonExposure.frame_id,
+            HorizonExposure.source_line,
+            HorizonExposure.altitude,
+            HorizonExposure.heading_deg,
+            HorizonExposure.asp_kappa_deg,
+        )
+        .where(base, _in_range(first, last))
+        .order_by(HorizonExposure.sequence)
+    ).all()
+    labels: dict[int, str] = {}
+    if reduction is not None:
+        labels = {c.horizon_camera_id: c.label for c in reduction.cameras}
+    points: dict[int, dict[str, list[list[float]]]] = defaultdict(dict)
+    for exposure_id, camera_id, x, y in db.execute(
+        select(
+            HorizonPoint.exposure_id,
+            HorizonPoint.horizon_camera_id,
+            HorizonPoint.x_mm,
+            HorizonPoint.y_mm,
+        )
+        .join(HorizonExposure, HorizonExposure.id == HorizonPoint.exposure_id)
+        .where(base, _in_range(first, last))
+        .order_by(
+            HorizonPoint.exposure_id, HorizonPoint.horizon_camera_id, HorizonPoint.point_index
+        )
+    ):
+        label = labels.get(camera_id, str(camera_id))
+        points[exposure_id].setdefault(label, []).append([x, y])
+    results = _results(db, reduction, base, first, last) if reduction is not None else {}
+    unit = flight.altitude_unit
+    return [
+        {
+            "sequence": sequence,
+            "id": frame,
+            "source_line": line,
+            "altitude_ft": altitude if unit == "ft" else None,
+            "altitude_m": altitude if unit == "m" else None,
+            "heading_deg": heading,
+            "asp_kappa_deg": kappa,
+            "points_mm": points.get(exposure_id, {}),
+            "result": results.get(exposure_id),
+        }
+        for exposure_id, sequence, frame, line, altitude, heading, kappa in rows
+    ]
+
+
+def _results(
+    db: Session, reduction: HorizonReduction, base: Any, first: int, last: int
+) -> dict[int, dict[str, Any]]:
+    columns = [getattr(HorizonResult, name) for name in RESULT_COLUMNS]
+    result_rows = db.execute(
+        select(
+            HorizonResult.id,
+            HorizonResult.exposure_id,
+            HorizonExposure.frame_id,
+            HorizonResult.vertical_x,
+            HorizonResult.vertical_y,
+            HorizonResult.vertical_z,
+            HorizonResult.dip_estimated,
+            *columns,
+        )
+        .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
+        .where(HorizonResult.reduction_id == reduction.id, base, _in_range(first, last))
+    ).all()
+    labels = {c.id: c.label for c in reduction.cameras}
+    per_camera: dict[int, dict[str, dict[str, Any]]] = defaultdict(dict)
+    camera_columns = [getattr(HorizonCameraResult, name) for name in CAMERA_COLUMNS]
+    for row in db.execute(
+        select(
+            HorizonCameraResult.result_id,
+            HorizonCameraResult.reduction_camera_id,
+            HorizonCameraResult.n_points,
+            HorizonCameraResult.up_x,
+            HorizonCameraResult.up_y,
+            HorizonCameraResult.up_z,
+            *camera_columns,
+        )
+        .join(HorizonResult, HorizonResult.id == HorizonCameraResult.result_id)
+        .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
+        .where(HorizonResult.reduction_id == reduction.id, base, _in_range(first, last))
+    ):
+        own: dict[str, Any] = dict(zip(CAMERA_COLUMNS, row[6:], strict=True))
+        own["n_points"] = row[2]
+        own["up"] = None if row[3] is None else [row[3], row[4], row[5]]
+        per_camera[row[0]][labels[row[1]]] = own
+    warnings: dict[int, list[dict[str, Any]]] = defaultdict(list)
+    for result_id, code, camera, message in db.execute(
+        select(
+            HorizonResultWarning.result_id,
+            HorizonResultWarning.code,
+            HorizonResultWarning.camera_label,
+            HorizonResultWarning.message,
+        )
+        .join(HorizonResult, HorizonResult.id == HorizonResultWarning.result_id)
+        .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
+        .where(HorizonResult.reduction_id == reduction.id, base, _in_range(first, last))
+        .order_by(HorizonResultWarning.id)
+    ):
+        warnings[result_id].append({"code": code, "message": message, "camera": camera})
+    out: dict[int, dict[str, Any]] = {}
+    for row in result_rows:
+        result_id, exposure_id, frame, vx, vy, vz, estimated = row[:7]
+        result: dict[str, Any] = dict(zip(RESULT_COLUMNS, row[7:], strict=True))
+        result |= {
+            "id": frame,
+            "vertical": None if vx is None else [vx, vy, vz],
+            "dip_estimated": estimated,
+            "per_camera": per_camera.get(result_id, {}),
+            "warnings": warnings.get(result_id, []),
+        }
+        out[exposure_id] = result
+    return out
+
+
+@dataclass(frozen=True)
+class Series:
+    """Roll and pitch along the flight, for the plot (None where not computed)."""
+
+    sequence: list[int]
+    frames: list[str]
+    roll_deg: list[float | None]
+    pitch_deg: list[float | None]
+    disagreement_deg: list[float | None]
+
+
+def series(db: Session, reduction: HorizonReduction) -> Series:
+    rows = db.execute(
+        select(
+            HorizonExposure.sequence,
+            HorizonExposure.frame_id,
+            HorizonResult.roll_deg,
+            HorizonResult.pitch_deg,
+            HorizonResult.disagreement_deg,
+        )
+        .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
+        .where(HorizonResult.reduction_id == reduction.id)
+        .order_by(HorizonExposure.sequence)
+    ).all()
+    return Series(
+        sequence=[r[0] for r in rows],
+        frames=[r[1] for r in rows],
+        roll_deg=[r[2] for r in rows],
+        pitch_deg=[r[3] for r in rows],
+        disagreement_deg=[r[4] for r in rows],
+    )
+
+
+@dataclass(frozen=True)
+class WarningCount:
+    code: str
+    camera: str | None
+    exposures: int
+    first_frame: str
+
+
+def warning_counts(db: Session, reduction: HorizonReduction) -> list[WarningCount]:
+    rows = db.execute(
+        select(
+            HorizonResultWarning.code,
+            HorizonResultWarning.camera_label,
+            func.count(),
+            func.min(HorizonExposure.sequence),
+        )
+        .join(HorizonResult, HorizonResult.id == HorizonResultWarning.result_id)
+        .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
+        .where(HorizonResult.reduction_id == reduction.id)
+        .group_by(HorizonResultWarning.code, HorizonResultWarning.camera_label)
+        .order_by(func.count().desc())
+    ).all()
+    first = {r[3] for r in rows}
+    frames = dict(
+        db.execute(
+            select(HorizonExposure.sequence, HorizonExposure.frame_id).where(
+                HorizonExposure.flight_id == reduction.flight_id,
+                HorizonExposure.sequence.in_(first),
+            )
+        ).all()
+    )
+    return [WarningCount(r[0], r[1], int(r[2]), frames.get(r[3], "")) for r in rows]
+
+
+@dataclass(frozen=True)
+class CameraDisagreement:
+    """How far apart the cameras' own verticals are over the flight."""
+
+    exposures: int
+    median_deg: float | None
+    p95_deg: float | None
+    max_deg: float | None
+
+
+def disagreement(values: list[float | None]) -> CameraDisagreement:
+    known = sorted(v for v in values if v is not None and math.isfinite(v))
+    if not known:
+        return CameraDisagreement(0, None, None, None)
+
+    def quantile(q: float) -> float:
+        return known[min(len(known) - 1, int(q * (len(known) - 1) + 0.5))]
+
+    return CameraDisagreement(len(known), quantile(0.5), quantile(0.95), known[-1])
+
+
+def per_camera_summary(db: Session, reduction: HorizonReduction) -> dict[str, dict[str, Any]]:
+    """Per camera: exposures with a result of its own, and the rms difference between its
+    roll and pitch and the combined ones."""
+    out: dict[str, dict[str, Any]] = {}
+    for camera in reduction.cameras:
+        row = db.execute(
+            select(
+                func.count(HorizonCameraResult.roll_deg),
+                func.avg(
+                    (HorizonCameraResult.roll_deg - HorizonResult.roll_deg)
+                    * (HorizonCameraResult.roll_deg - HorizonResult.roll_deg)
+                ),
+                func.avg(
+                    (HorizonCameraResult.pitch_deg - HorizonResult.pitch_deg)
+                    * (HorizonCameraResult.pitch_deg - HorizonResult.pitch_deg)
+                ),
+            )
+            .join(HorizonResult, HorizonResult.id == HorizonCameraResult.result_id)
+            .where(HorizonCameraResult.reduction_camera_id == camera.id)
+        ).one()
+        out[camera.label] = {
+            "exposures": int(row[0]),
+            "roll_rms_deg": None if row[1] is None else math.sqrt(float(row[1])),
+            "pitch_rms_deg": None if row[2] is None else math.sqrt(float(row[2])),
+        }
+    return out

@@ -1,0 +1,297 @@
+"""Import jobs as rows: create, lease, progress, finish, and the staleness rule.
+
+Every worker process reads the same row, so progress shows whichever worker a browser's
+poll reaches. The worker running a job holds a lease and renews it while it works; a
+job whose lease ran out lost its worker (killed, restarted, out of memory) and is
+reported, then marked, interrupted: nothing of it was stored (see app.horizon.store).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import socket
+from collections.abc import Sequence
+from typing import Any, Literal
+
+from sqlalchemy import select, update
+from sqlalchemy.orm import Session
+
+from app.audit.service import record_event
+from app.auth.principal import Principal
+from app.db import Database, utcnow
+from app.errors import InvalidInput, NotFound
+from app.horizon.flight_csv import Problem
+from app.horizon.models import HorizonImportJob
+from app.horizon.schemas import ImportCreate, ImportErrorOut, ImportJobRead
+from app.horizon.service import camera_body, list_horizon_cameras
+
+Status = Literal["queued", "running", "succeeded", "failed", "interrupted"]
+UNFINISHED = ("queued", "running")
+
+# A running worker renews its lease every HEARTBEAT_S; missing three renewals means it
+# is gone. A queued job gets longer: its thread starts after the request's commit.
+HEARTBEAT_S = 2.0
+LEASE = dt.timedelta(seconds=10)
+QUEUED_LEASE = dt.timedelta(seconds=30)
+MAX_FILE_BYTES = 64 * 1024 * 1024
+
+# Where the bar stands at the start of each phase (reading fills the first stretch).
+PHASE_START = {
+    "queued": 0.0,
+    "reading": 0.02,
+    "reducing": 0.6,
+    "writing": 0.7,
+    "succeeded": 1.0,
+}
+INTERRUPTED = Problem(
+    None,
+    None,
+    None,
+    "the import stopped when the server handling it went away; nothing of the file was "
+    "stored: upload it again",
+)
+
+
+def write_lease(exposures: int) -> dt.timedelta:
+    """How long the single write transaction may take before the job counts as lost:
+    generous, since nothing can renew the lease while that transaction holds the write
+    lock. Measured: 0.04 ms (SQLite) and 0.2 ms (PostgreSQL) per exposure of two cameras
+    with three points each."""
+    return dt.timedelta(seconds=30 + exposures / 1000)
+
+
+def effective_status(job: HorizonImportJob, now: dt.datetime) -> Status:
+    if job.status in UNFINISHED and job.lease_expires_at < now:
+        return "interrupted"
+    status: Status = job.status  # type: ignore[assignment]
+    return status
+
+
+def progress_of(job: HorizonImportJob, status: Status) -> float:
+    if status == "succeeded":
+        return 1.0
+    start = PHASE_START.get(job.phase, 0.0)
+    if job.phase == "reading" and job.rows_total:
+        share = min(job.rows_done / job.rows_total, 1.0)
+        return start + share * (PHASE_START["reducing"] - start)
+    return start
+
+
+def read_job(job: HorizonImportJob, now: dt.datetime | None = None) -> ImportJobRead:
+    status = effective_status(job, now or utcnow())
+    errors = job.errors or []
+    if status == "interrupted" and not errors:
+        errors = [INTERRUPTED.as_dict()]
+    return ImportJobRead(
+        id=job.id,
+        camera_id=job.camera_id,
+        status=status,
+        phase="interrupted" if status == "interrupted" else job.phase,
+        progress=progress_of(job, status),
+        filename=job.filename,
+        size_bytes=job.size_bytes,
+        sha256=job.sha256,
+        label=job.label,
+        flown_on=job.flown_on,
+        film_orientation=job.film_orientation,
+        rows_total=job.rows_total,
+        rows_done=job.rows_done,
+        error_count=max(job.error_count, len(errors)),
+        errors=[ImportErrorOut.model_validate(e) for e in errors],
+        flight_id=job.flight_id,
+        worker=job.worker,
+        created_at=job.created_at,
+        started_at=job.started_at,
+        heartbeat_at=job.heartbeat_at,
+        lease_expires_at=job.lease_expires_at,
+        finished_at=job.finished_at,
+    )
+
+
+def mark_interrupted(db: Session, now: dt.datetime) -> int:
+    """Write down what effective_status already says of every job whose lease ran out.
+
+    Atomic (one UPDATE on the lease condition): a worker finishing at the same moment
+    either committed first, and its job is no longer unfinished, or finds its job taken
+    from it and rolls back its flight.
+    """
+    outcome = db.execute(
+        update(HorizonImportJob)
+        .where(HorizonImportJob.status.in_(UNFINISHED), HorizonImportJob.lease_expires_at < now)
+        .values(
+            status="interrupted",
+            phase="interrupted",
+            finished_at=now,
+            errors=[INTERRUPTED.as_dict()],
+            error_count=1,
+        )
+        .execution_options(synchronize_session=False)
+    )
+    return int(outcome.rowcount)  # type: ignore[attr-defined]
+
+
+def create_job(
+    db: Session,
+    actor: Principal,
+    camera_id: int,
+    data: ImportCreate,
+    *,
+    filename: str,
+    size_bytes: int,
+    sha256: str,
+) -> HorizonImportJob:
+    camera_body(db, camera_id)
+    if not list_horizon_cameras(db, camera_id):
+        raise InvalidInput.on(
+            "file",
+            "horizon_cameras",
+            "this camera body has no horizon cameras yet: register them (label, focal "
+            "length, mount) before importing a flight",
+        )
+    if size_bytes == 0:
+        raise InvalidInput.on("file", "not_empty", "the file is empty")
+    if size_bytes > MAX_FILE_BYTES:
+        raise InvalidInput.on("file", "max_size", f"at most {MAX_FILE_BYTES // 2**20} MB")
+    now = utcnow()
+    mark_interrupted(db, now)
+    name = filename[:255] or "flight.csv"
+    job = HorizonImportJob(
+        camera_id=camera_id,
+        requested_by_id=actor.user_id,
+        filename=name,
+        size_bytes=size_bytes,
+        sha256=sha256,
+        label=data.label or name.rsplit(".", 1)[0][:100],
+        flown_on=data.flown_on,
+        film_orientation=data.film_orientation.value,
+        point_u_mm=data.point_u_mm,
+        estimate_dip=data.estimate_dip,
+        notes=data.notes,
+        status="queued",
+        phase="queued",
+        created_at=now,
+        lease_expires_at=now + QUEUED_LEASE,
+    )
+    db.add(job)
+    db.flush()
+    record_event(
+        db,
+        actor,
+        "create",
+        "horizon_import_job",
+        job.id,
+        after={
+            "camera_id": camera_id,
+            "filename": job.filename,
+            "size_bytes": size_bytes,
+            "sha256": sha256,
+            "flown_on": data.flown_on.isoformat(),
+            "film_orientation": job.film_orientation,
+        },
+    )
+    return job
+
+
+def get_job(db: Session, job_id: int) -> HorizonImportJob:
+    job = db.get(HorizonImportJob, job_id)
+    if job is None:
+        raise NotFound(f"There is no flight import with id {job_id}.")
+    return job
+
+
+def list_jobs(db: Session, camera_id: int, limit: int = 20) -> list[HorizonImportJob]:
+    query = (
+        select(HorizonImportJob)
+        .where(HorizonImportJob.camera_id == camera_id)
+        .order_by(HorizonImportJob.id.desc())
+        .limit(limit)
+    )
+    return list(db.scalars(query))
+
+
+def _renew(db: Session, job_id: int, lease: dt.timedelta | None, **values: Any) -> bool:
+    """Renew the lease of a job this worker still holds; False when it was taken away."""
+    now = utcnow()
+    if lease is not None:
+        values.update(heartbeat_at=now, lease_expires_at=now + lease)
+    outcome = db.execute(
+        update(HorizonImportJob)
+        .where(HorizonImportJob.id == job_id, HorizonImportJob.status == "running")
+        .values(**values)
+        .execution_options(synchronize_session=False)
+    )
+    return int(outcome.rowcount) == 1  # type: ignore[attr-defined]
+
+
+def claim(database: Database, job_id: int) -> bool:
+    """Move a queued job to running under this worker's lease; False if it is not queued
+    any more (interrupted meanwhile)."""
+    now = utcnow()
+    with database.transaction() as db:
+        outcome = db.execute(
+            update(HorizonImportJob)
+            .where(
+                HorizonImportJob.id == job_id,
+                HorizonImportJob.status == "queued",
+                HorizonImportJob.lease_expires_at >= now,
+            )
+            .values(
+                status="running",
+                phase="reading",
+                worker=f"{socket.gethostname()}:{os.getpid()}"[:100],
+                started_at=now,
+                heartbeat_at=now,
+                lease_expires_at=now + LEASE,
+            )
+            .execution_options(synchronize_session=False)
+        )
+        return int(outcome.rowcount) == 1  # type: ignore[attr-defined]
+
+
+def renew(database: Database, job_id: int, lease: dt.timedelta = LEASE, **values: Any) -> bool:
+    with database.transaction() as db:
+        return _renew(db, job_id, lease, **values)
+
+
+def take_for_writing(db: Session, job_id: int) -> bool:
+    """First thing in the write transaction: lock the job's row until commit, and check
+    that it is still this worker's. Whoever would mark it interrupted now waits for the
+    commit, and then finds it finished."""
+    return _renew(db, job_id, None, phase="writing")
+
+
+def succeed(db: Session, job_id: int, flight_id: int, exposures: int) -> None:
+    now = utcnow()
+    db.execute(
+        update(HorizonImportJob)
+        .where(HorizonImportJob.id == job_id)
+        .values(
+            status="succeeded",
+            phase="succeeded",
+            rows_total=exposures,
+            rows_done=exposures,
+            flight_id=flight_id,
+            finished_at=now,
+            heartbeat_at=now,
+        )
+        .execution_options(synchronize_session=False)
+    )
+
+
+def fail(database: Database, job_id: int, problems: Sequence[Problem], total: int) -> None:
+    now = utcnow()
+    with database.transaction() as db:
+        db.execute(
+            update(HorizonImportJob)
+            .where(HorizonImportJob.id == job_id, HorizonImportJob.status.in_(UNFINISHED))
+            .values(
+                status="failed",
+                phase="failed",
+                errors=[p.as_dict() for p in problems],
+                error_count=max(total, len(problems)),
+                finished_at=now,
+                heartbeat_at=now,
+            )
+            .execution_options(synchronize_session=False)
+        )

@@ -1,0 +1,255 @@
+"""Horizon cameras, flight imports and flights in the browser.
+
+Every form posts and answers with a 303 redirect, so it works without JavaScript; htmx
+only adds the live progress bar (it polls the progress block of the import's page).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping
+from typing import Annotated, Any
+
+from fastapi import APIRouter, File, Request, UploadFile
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from markupsafe import Markup
+
+from app import display  # noqa: F401  (registers the template filters)
+from app.auth.dependencies import Admin, Technician, Viewer
+from app.auth.principal import Principal
+from app.db import utcnow
+from app.deps import Db
+from app.errors import Conflict, InvalidInput
+from app.forms import FormFields, discard_changes, errors_by_field
+from app.horizon import flights, forms, importer, jobs, mounts, plots, service
+from app.horizon.models import HorizonCamera
+from app.pagination import Offset, PathId
+from app.reductions.horizon import FilmOrientation
+from app.web import render
+
+router = APIRouter(include_in_schema=False)
+
+RESULTS_PER_PAGE = 100
+
+
+def _cameras_context(db: Db, camera_id: int) -> dict[str, Any]:
+    camera = service.camera_body(db, camera_id)
+    cameras = service.list_horizon_cameras(db, camera_id)
+    calibrations = {c.id: mounts.list_mount_calibrations(db, camera_id, c.id) for c in cameras}
+    now = utcnow()
+    imports = [jobs.read_job(j, now) for j in jobs.list_jobs(db, camera_id, limit=10)]
+    return {
+        "camera": camera,
+        "cameras": cameras,
+        "calibrations": calibrations,
+        "flights": flights.list_flights(db, camera_id, limit=50, offset=0),
+        "imports": imports,
+        "labels": forms.CAMERA_LABELS,
+    }
+
+
+def _cameras_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    camera_id: int,
+    *,
+    values: Mapping[str, Any] | None = None,
+    errors: Mapping[str, str] | None = None,
+    saved: bool = False,
+    calibration: Mapping[str, Any] | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    context = _cameras_context(db, camera_id)
+    return render(
+        request,
+        "horizon/cameras.html",
+        {
+            **context,
+            "values": values or {},
+            "errors": errors or {},
+            "saved": saved,
+            "calibration": calibration or {},
+            "methods": forms.METHODS,
+            "orientations": forms.ORIENTATIONS,
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/cameras/{camera_id}/horizon")
+def horizon_cameras(
+    request: Request, db: Db, actor: Viewer, camera_id: PathId, saved: bool = False
+) -> HTMLResponse:
+    return _cameras_page(request, db, actor, camera_id, saved=saved)
+
+
+@router.post("/cameras/{camera_id}/horizon/cameras")
+def create_horizon_camera(
+    request: Request, db: Db, actor: Technician, camera_id: PathId, fields: FormFields
+) -> Response:
+    try:
+        service.create_horizon_camera(db, actor, camera_id, forms.camera_create(fields))
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {"label": exc.detail}
+        return _cameras_page(
+            request, db, actor, camera_id, values=fields, errors=errors, status_code=422
+        )
+    return RedirectResponse(f"/cameras/{camera_id}/horizon?saved=1", status_code=303)
+
+
+@router.post("/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}/calibrations")
+def calibrate_mount(
+    request: Request,
+    db: Db,
+    actor: Admin,
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    fields: FormFields,
+    file: Annotated[UploadFile | None, File()] = None,
+) -> Response:
+    """Solve and store a mount calibration from a file of stand exposures (admin)."""
+    service.get_horizon_camera(db, camera_id, horizon_camera_id)
+    content = file.file.read(jobs.MAX_FILE_BYTES) if file is not None and file.filename else b""
+    try:
+        data, stand = forms.mount_calibration_create(fields, content)
+        try:
+            record = mounts.create_mount_calibration(db, actor, camera_id, horizon_camera_id, data)
+        except InvalidInput as exc:
+            raise forms.calibration_refusal(exc, stand) from exc
+    except forms.CalibrationRefusal as refusal:
+        discard_changes(db)
+        calibration = {
+            "camera_id": horizon_camera_id,
+            "values": fields,
+            "errors": refusal.fields,
+            "problems": refusal.problems,
+        }
+        return _cameras_page(
+            request, db, actor, camera_id, calibration=calibration, status_code=422
+        )
+    return RedirectResponse(
+        f"/cameras/{camera_id}/horizon?saved=1#calibration-{record.id}", status_code=303
+    )
+
+
+def _import_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    camera_id: int,
+    *,
+    values: Mapping[str, Any],
+    errors: Mapping[str, str] | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    camera = service.camera_body(db, camera_id)
+    cameras: list[HorizonCamera] = service.list_horizon_cameras(db, camera_id)
+    return render(
+        request,
+        "horizon/import.html",
+        {
+            "camera": camera,
+            "cameras": cameras,
+            "values": values,
+            "errors": errors or {},
+            "labels": forms.IMPORT_LABELS,
+            "orientations": forms.ORIENTATIONS,
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/cameras/{camera_id}/horizon/import")
+def import_form(request: Request, db: Db, actor: Technician, camera_id: PathId) -> HTMLResponse:
+    values = {"film_orientation": FilmOrientation.NEGATIVE.value, "point_u_mm": "0.002"}
+    return _import_page(request, db, actor, camera_id, values=values)
+
+
+@router.post("/cameras/{camera_id}/horizon/import")
+def start_import(
+    request: Request,
+    db: Db,
+    actor: Technician,
+    camera_id: PathId,
+    fields: FormFields,
+    file: Annotated[UploadFile | None, File()] = None,
+) -> Response:
+    try:
+        data = forms.import_create(fields)
+        if file is None or not file.filename:
+            raise InvalidInput.on("file", "required", "choose the flight file to import")
+        content = file.file.read(jobs.MAX_FILE_BYTES + 1)
+        job = jobs.create_job(
+            db,
+            actor,
+            camera_id,
+            data,
+            filename=file.filename,
+            size_bytes=len(content),
+            sha256=hashlib.sha256(content).hexdigest(),
+        )
+    except InvalidInput as exc:
+        discard_changes(db)
+        return _import_page(
+            request,
+            db,
+            actor,
+            camera_id,
+            values=fields,
+            errors=errors_by_field(exc),
+            status_code=422,
+        )
+    importer.start_after_commit(db, request.app.state.database, job.id, content, actor)
+    return RedirectResponse(f"/horizon/imports/{job.id}", status_code=303)
+
+
+@router.get("/horizon/imports/{job_id}")
+def import_progress(request: Request, db: Db, actor: Viewer, job_id: PathId) -> HTMLResponse:
+    """The import's page; for htmx only its progress block, polled until it finishes."""
+    record = jobs.get_job(db, job_id)
+    job = jobs.read_job(record)
+    camera = service.camera_body(db, record.camera_id)
+    return render(
+        request,
+        "horizon/import_job.html",
+        {"job": job, "camera": camera, "finished": job.status not in jobs.UNFINISHED},
+        principal=actor,
+        block="progress",
+    )
+
+
+@router.get("/horizon/flights/{flight_id}")
+def flight_page(
+    request: Request, db: Db, actor: Viewer, flight_id: PathId, offset: Offset = 0
+) -> HTMLResponse:
+    flight = flights.get_flight(db, flight_id)
+    reduction = flights.latest_reduction(db, flight_id)
+    offset = max(0, min(offset, max(flight.exposure_count - 1, 0)))
+    context: dict[str, Any] = {
+        "flight": flight,
+        "camera": service.camera_body(db, flight.camera_id),
+        "reduction": reduction,
+        "offset": offset,
+        "per_page": RESULTS_PER_PAGE,
+        "advice": forms.WARNING_ADVICE,
+        "rows": flights.exposures(db, flight, reduction, offset + 1, offset + RESULTS_PER_PAGE),
+    }
+    if reduction is not None:
+        s = flights.series(db, reduction)
+        context |= {
+            "attitude_plot": Markup(
+                plots.attitude_svg(s.sequence, s.frames, s.roll_deg, s.pitch_deg)
+            ),
+            "disagreement_plot": Markup(
+                plots.disagreement_svg(s.sequence, s.frames, s.disagreement_deg)
+            ),
+            "disagreement": flights.disagreement(s.disagreement_deg),
+            "computed": sum(1 for v in s.roll_deg if v is not None),
+            "warning_counts": flights.warning_counts(db, reduction),
+            "per_camera": flights.per_camera_summary(db, reduction),
+        }
+    return render(request, "horizon/flight.html", context, principal=actor, block="results")

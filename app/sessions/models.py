@@ -14,6 +14,8 @@ class CalibrationSession(Base):
     __table_args__ = (
         Index("ix_calibration_session_status_created", "status", "created_at"),
         Index("ix_calibration_session_camera_created", "camera_id", "created_at"),
+        # The session list's first page, newest first, without sorting the whole table.
+        Index("ix_calibration_session_created_id", "created_at", "id"),
     )
 
     id: Mapped[int] = mapped_column(primary_key=True)

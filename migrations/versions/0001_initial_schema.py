@@ -332,6 +332,9 @@ def upgrade() -> None:
             "ix_calibration_session_camera_created", ["camera_id", "created_at"], unique=False
         )
         batch_op.create_index(
+            "ix_calibration_session_created_id", ["created_at", "id"], unique=False
+        )
+        batch_op.create_index(
             batch_op.f("ix_calibration_session_performed_on"), ["performed_on"], unique=False
         )
         batch_op.create_index(
@@ -463,6 +466,7 @@ def downgrade() -> None:
         batch_op.drop_index("ix_calibration_session_status_created")
         batch_op.drop_index(batch_op.f("ix_calibration_session_performed_on"))
         batch_op.drop_index("ix_calibration_session_camera_created")
+        batch_op.drop_index("ix_calibration_session_created_id")
 
     op.drop_table("calibration_session")
     with op.batch_alter_table("audit_event", schema=None) as batch_op:

@@ -8,34 +8,14 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from app.horizon.flights import exposures
+from app.horizon.flights import CAMERA_COLUMNS, RESULT_COLUMNS, exposures
 from app.horizon.models import HorizonFlight, HorizonReduction
 
 # Exposures read per query: bounded memory per step, few round trips.
 CHUNK = 5000
-EXPOSURE_FIELDS = (
-    "roll_deg",
-    "pitch_deg",
-    "tilt_deg",
-    "roll_u_arcsec",
-    "pitch_u_arcsec",
-    "asp_omega_deg",
-    "asp_phi_deg",
-    "asp_kappa_deg",
-    "disagreement_deg",
-    "residual_rms_arcsec",
-    "dip_arcsec",
-    "dip_u_arcsec",
-)
-CAMERA_FIELDS = (
-    "omega_exact_deg",
-    "kappa_exact_deg",
-    "omega_paper_deg",
-    "kappa_paper_deg",
-    "roll_deg",
-    "pitch_deg",
-    "residual_rms_arcsec",
-)
+# The CSV's columns are the JSON results' fields, in the same order.
+EXPOSURE_FIELDS = RESULT_COLUMNS
+CAMERA_FIELDS = CAMERA_COLUMNS
 
 
 def _number(value: float | None) -> str:

@@ -17,7 +17,7 @@ from app.auth.roles import Role
 from app.auth.schemas import TokenCreate, UserCreate, UserUpdate
 from app.auth.secrets import new_token, sha256_hex
 from app.db import utcnow
-from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
+from app.errors import Conflict, InvalidInput, NotFound
 from app.records import flush_or_conflict, get_or_404, refuse_null_for_required
 
 SIGN_IN_FAILED = "The e-mail address or the password is not right."
@@ -291,8 +291,3 @@ def revoke_token(db: Session, actor: Principal, token_id: int) -> ApiToken:
             after={"revoked_at": token.revoked_at.isoformat()},
         )
     return token
-
-
-def require_admin_or_self(actor: Principal, user_id: int) -> None:
-    if actor.user_id != user_id and actor.role != Role.ADMIN:
-        raise PermissionDenied("Only an admin may see other people's accounts.")

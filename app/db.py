@@ -80,12 +80,14 @@ def _configure_sqlite(engine: Engine, *, begin: str) -> None:
 
     @event.listens_for(engine, "begin")
     def _on_begin(conn: Any) -> None:
-        conn.exec_driver_sql(begin)
+        # Straight to the driver: this runs for every transaction, and SQLAlchemy's own
+        # execution path (events, contexts, result objects) costs more than the BEGIN.
+        conn.connection.driver_connection.execute(begin)
 
 
-def make_engine(url: str, *, write: bool) -> Engine:
+def make_engine(url: str, *, write: bool, pool_size: int = 8) -> Engine:
     if is_sqlite(url):
-        engine = create_engine(url, connect_args={"check_same_thread": False}, pool_size=8)
+        engine = create_engine(url, connect_args={"check_same_thread": False}, pool_size=pool_size)
         database_file = make_url(url).database
         if write and database_file and database_file != ":memory:":
             # Registered before the BEGIN below, so the lock is held when SQLite's is asked.
@@ -93,6 +95,24 @@ def make_engine(url: str, *, write: bool) -> Engine:
         _configure_sqlite(engine, begin="BEGIN IMMEDIATE" if write else "BEGIN")
         return engine
     return create_engine(url, pool_pre_ping=True, pool_size=10, max_overflow=10)
+
+
+def make_loop_engine(url: str) -> Engine:
+    """An engine for the short reads made on the event loop itself (credential lookups).
+
+    Only the loop's own thread uses it, and code on the loop runs one piece at a time, so
+    one connection is always enough: a checkout never waits on a worker thread (which the
+    shared pool could make it do, while those threads wait on the loop). A misuse from a
+    thread fails after ``pool_timeout`` instead of hanging.
+    """
+    if is_sqlite(url):
+        engine = create_engine(
+            url, connect_args={"check_same_thread": False}, pool_size=1, max_overflow=0,
+            pool_timeout=5,
+        )  # fmt: skip
+        _configure_sqlite(engine, begin="BEGIN")
+        return engine
+    return create_engine(url, pool_pre_ping=True, pool_size=1, max_overflow=0, pool_timeout=5)
 
 
 class Database:
@@ -106,12 +126,18 @@ class Database:
         self.url = url
         self.write_engine = make_engine(url, write=True)
         self.read_engine = make_engine(url, write=False) if is_sqlite(url) else self.write_engine
+        self.loop_engine = make_loop_engine(url)
         self._write = sessionmaker(self.write_engine, expire_on_commit=False)
         self._read = sessionmaker(self.read_engine, expire_on_commit=False)
 
     @property
     def dialect(self) -> str:
         return self.write_engine.dialect.name
+
+    def session(self, *, write: bool) -> Session:
+        """A new unit of work, not yet begun: it touches the database at its first
+        statement, so making one costs no I/O."""
+        return (self._write if write else self._read)()
 
     @contextmanager
     def transaction(self, *, write: bool = True) -> Iterator[Session]:
@@ -129,3 +155,4 @@ class Database:
         self.write_engine.dispose()
         if self.read_engine is not self.write_engine:
             self.read_engine.dispose()
+        self.loop_engine.dispose()

@@ -1,12 +1,21 @@
-"""Request dependencies shared by every router: the database transaction."""
+"""Request dependencies shared by every router: the database transaction.
+
+A hop to a worker thread is the dearest thing in a small request here (measured at about
+0.3 ms of CPU on this deployment's two-core machines, against 0.3 ms for a whole bare
+request). So the transaction is made on the event loop, where making it costs no I/O,
+and the route's own worker thread runs the work and the commit together
+(``app.transaction_route``). Only a route that is not run that way pays a hop to end it.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import AsyncIterator, Callable
 from typing import Annotated, TypeVar
 
+import anyio
 from fastapi import Depends, Request
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.db import Database
 from app.idempotency import service as idempotency
@@ -16,6 +25,8 @@ from app.idempotency.service import HEADER, KeyedRequest
 SESSION_COOKIE = "camcal_session"
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+
+T = TypeVar("T")
 
 
 def get_database(request: Request) -> Database:
@@ -39,6 +50,11 @@ def is_write_request(request: Request) -> bool:
     return not getattr(request.scope.get("endpoint"), "camcal_read_only", False)
 
 
+def runs_in_transaction(request: Request) -> bool:
+    """Whether the route's worker thread ends the transaction (see app.transaction_route)."""
+    return bool(getattr(request.scope.get("endpoint"), "camcal_in_transaction", False))
+
+
 async def keyed_request(request: Request) -> KeyedRequest | None:
     """A POST's Idempotency-Key with what identifies the request, when one was sent."""
     key = request.headers.get(HEADER)
@@ -52,19 +68,81 @@ async def keyed_request(request: Request) -> KeyedRequest | None:
     )
 
 
-def get_db(
+class RequestTransaction:
+    """The request's unit of work: claimed key first, the route's writes, then one commit.
+
+    Every method here does I/O and runs on a worker thread, one at a time.
+    """
+
+    STATE_KEY = "camcal_transaction"
+
+    def __init__(self, session: Session, keyed: KeyedRequest | None, request: Request) -> None:
+        self.session = session
+        self._keyed = keyed
+        self._request = request
+        self.finished = False
+
+    def claim_key(self) -> None:
+        # A keyed POST claims its key in this same transaction, so the key is recorded
+        # exactly when the writes are.
+        if self._keyed is not None:
+            keyed, self._keyed = self._keyed, None
+            self._request.state.idempotency_record_id = idempotency.claim(self.session, keyed)
+
+    def run(self, work: Callable[[], T]) -> T:
+        """Claim, work, commit; roll back on any error. The commit comes before the
+        response is sent, so a failed commit is an error response, never a success the
+        database does not hold."""
+        try:
+            self.claim_key()
+            result = work()
+            self.session.commit()
+        except BaseException:
+            self.rollback()
+            raise
+        self.finished = True
+        return result
+
+    def commit(self) -> None:
+        self.run(lambda: None)
+
+    def rollback(self) -> None:
+        self.finished = True
+        self.session.rollback()
+
+
+def request_transaction(request: Request) -> RequestTransaction | None:
+    found = getattr(request.state, RequestTransaction.STATE_KEY, None)
+    return found if isinstance(found, RequestTransaction) else None
+
+
+async def get_db(
     request: Request, keyed: Annotated[KeyedRequest | None, Depends(keyed_request)]
-) -> Iterator[Session]:
+) -> AsyncIterator[Session]:
     """The request's transaction: a write transaction for unsafe methods, committed when
-    the route returns and rolled back when it raises. A keyed POST claims its key in this
-    same transaction, so the key is recorded exactly when the writes are."""
+    the route returns and rolled back when it raises."""
     database = get_database(request)
-    with database.transaction(write=is_write_request(request)) as db:
-        if keyed is not None:
-            request.state.idempotency_record_id = idempotency.claim(db, keyed)
-        yield db
+    transaction = RequestTransaction(
+        database.session(write=is_write_request(request)), keyed, request
+    )
+    setattr(request.state, RequestTransaction.STATE_KEY, transaction)
+    in_route_thread = runs_in_transaction(request)
+    try:
+        if keyed is not None and not in_route_thread:
+            await run_in_threadpool(transaction.claim_key)
+        yield transaction.session
+    except BaseException:
+        if not transaction.finished:
+            with anyio.CancelScope(shield=True):
+                await run_in_threadpool(transaction.rollback)
+        raise
+    else:
+        if not transaction.finished:
+            await run_in_threadpool(transaction.commit)
+    finally:
+        # After commit or rollback the connection is back in its pool: no I/O here.
+        transaction.session.close()
 
 
-# scope="function": the commit happens before the response is sent, so a failed commit
-# is an error response, never a success the database does not hold.
+# scope="function": the transaction ends before the response is sent.
 Db = Annotated[Session, Depends(get_db, scope="function")]

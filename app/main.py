@@ -43,6 +43,7 @@ from app.sessions.pages import router as session_pages
 from app.sessions.set_pages import router as set_pages
 from app.specifications.api import router as specifications_router
 from app.specifications.pages import router as specification_pages
+from app.transaction_route import api_router
 from app.web import STATIC_DIR
 
 ACCESS_KEY = "x-camcal-access"
@@ -54,7 +55,7 @@ class Health(BaseModel):
     database: str
 
 
-health_router = APIRouter(tags=["health"])
+health_router = api_router(tags=["health"])
 
 
 @health_router.get("/health", dependencies=[Public])

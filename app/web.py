@@ -22,6 +22,9 @@ STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
 LOGIN_CSRF_COOKIE = "camcal_login_csrf"
 
 templates = Jinja2Blocks(directory=str(TEMPLATES_DIR))
+# The templates ship with the code and change only with a new release (and a restart):
+# no need to stat every template file on every render to see whether it changed.
+templates.env.auto_reload = False
 templates.env.globals["camcal_version"] = __version__
 
 

@@ -59,6 +59,12 @@ def wrk_path() -> str:
     return found
 
 
+# The first seconds of load on a new server pay for worker threads being started, pools
+# filling and caches warming: a tail of several hundred milliseconds that says nothing of
+# the steady state. Each measurement is preceded by a run this long whose figures are
+# dropped.
+WARMUP_S = 2
+
 _UNITS = {"us": 1e-3, "ms": 1.0, "s": 1e3, "m": 60e3}
 
 
@@ -77,17 +83,25 @@ def run_wrk(
     seconds: int,
     script: Path | None = None,
     env: dict[str, str] | None = None,
+    warmup_s: int = WARMUP_S,
 ) -> Load:
-    command = [wrk_path(), f"-t{threads}", f"-c{connections}", f"-d{seconds}s", "--latency"]
-    if script is not None:
-        command += ["-s", str(script)]
-    out = subprocess.run(
-        [*command, url],
-        capture_output=True,
-        text=True,
-        env={**os.environ, **(env or {})},
-        check=True,
-    ).stdout
+    """wrk's figures for ``url``, after a warm-up run whose figures are dropped."""
+
+    def wrk(duration_s: int) -> str:
+        command = [wrk_path(), f"-t{threads}", f"-c{connections}", f"-d{duration_s}s"]
+        if script is not None:
+            command += ["-s", str(script)]
+        return subprocess.run(
+            [*command, "--latency", url],
+            capture_output=True,
+            text=True,
+            env={**os.environ, **(env or {})},
+            check=True,
+        ).stdout
+
+    if warmup_s > 0:
+        wrk(warmup_s)
+    out = wrk(seconds)
     rps = float(re.search(r"Requests/sec:\s+([\d.]+)", out).group(1))  # type: ignore[union-attr]
     p50 = _ms(re.search(r"^\s+50%\s+(\S+)", out, re.M).group(1))  # type: ignore[union-attr]
     p99 = _ms(re.search(r"^\s+99%\s+(\S+)", out, re.M).group(1))  # type: ignore[union-attr]

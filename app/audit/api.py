@@ -1,15 +1,14 @@
 from __future__ import annotations
 
-from fastapi import APIRouter
-
 from app.audit import service
 from app.audit.schemas import AuditEventPage, AuditEventRead
 from app.auth.dependencies import Viewer
 from app.auth.roles import Role
 from app.deps import Db
 from app.pagination import Limit, Offset, SearchText
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/audit-events", tags=["audit"])
+router = api_router(prefix="/api/v1/audit-events", tags=["audit"])
 
 # Accounts, tokens and sign-in attempts (with the e-mail addresses tried) are the
 # admin's business; every other record's history is open to anyone who may read it.

@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from fastapi import APIRouter, status
+from fastapi import status
 
 from app.auth import service
 from app.auth.dependencies import Admin, Viewer
@@ -17,8 +17,9 @@ from app.auth.schemas import (
 )
 from app.deps import Db
 from app.pagination import Limit, Offset, PathId
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1", tags=["identity"])
+router = api_router(prefix="/api/v1", tags=["identity"])
 
 
 @router.get("/me")

@@ -10,20 +10,21 @@ from __future__ import annotations
 import datetime as dt
 import hashlib
 import hmac
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from typing import Annotated, Any
 
 from fastapi import Depends, Request
 from itsdangerous import BadSignature, Signer
 from sqlalchemy import Connection, bindparam, select, update
 from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from app.auth.models import ApiToken, User, WebSession
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.auth.secrets import same, sha256_hex
-from app.db import utcnow
-from app.deps import SAFE_METHODS, SESSION_COOKIE, Db, get_database, is_write_request
+from app.db import Database, utcnow
+from app.deps import SAFE_METHODS, SESSION_COOKIE, Db, get_database
 from app.errors import NotAuthenticated, PermissionDenied
 
 CSRF_FIELD = "csrf_token"
@@ -100,44 +101,50 @@ _SESSION_LOOKUP = (
 )
 
 
-def authenticate(
-    request: Request, db: Session | Connection, request_db: Session | None = None
-) -> Principal | None:
+def authenticate(request: Request, db: Session | Connection) -> Principal | None:
     """The principal behind the request's credentials, None when it carries none.
 
     Credentials that are present but wrong are an error, never a silent fall-back to
-    anonymous.
+    anonymous. Runs on a worker thread: it may write the token's last-used hint.
     """
+    principal, touch = _lookup(request, db)
+    if touch is not None:
+        _touch_token(get_database(request), *touch)
+    return principal
+
+
+async def authenticate_on_loop(request: Request) -> Principal | None:
+    """authenticate() on the event loop, on the loop's own connection: a credential
+    lookup is one indexed read, cheaper than the hop to a worker thread. The token's
+    last-used hint, a write that may queue for the write lock, still goes to a thread."""
+    with get_database(request).loop_engine.connect() as connection:
+        principal, touch = _lookup(request, connection)
+    if touch is not None:
+        await run_in_threadpool(_touch_token, get_database(request), *touch)
+    return principal
+
+
+# A token whose last-used hint is due: its id and the time to write.
+_Touch = tuple[int, dt.datetime]
+
+
+def _lookup(request: Request, db: Session | Connection) -> tuple[Principal | None, _Touch | None]:
     address = client_address(request)
     header = request.headers.get("authorization")
     if header is not None:
         scheme, _, raw = header.partition(" ")
         if scheme.lower() != "bearer" or not raw.strip():
             raise NotAuthenticated("Send the API token as 'Authorization: Bearer TOKEN'.")
-        return _from_token(request, db, raw.strip(), address, request_db)
+        return _from_token(db, raw.strip(), address)
     cookie = request.cookies.get(SESSION_COOKIE)
     if cookie is not None:
-        return _from_cookie(request, db, cookie, address)
-    return None
-
-
-def authenticate_alone(request: Request, request_db: Session | None = None) -> Principal | None:
-    """authenticate() on a connection of its own, outside the request's transaction.
-
-    ``request_db``, the request's own transaction, takes the token's last-used hint on a
-    write request: a second write transaction would wait for the first one's lock.
-    """
-    with get_database(request).read_engine.connect() as connection:
-        return authenticate(request, connection, request_db)
+        return _from_cookie(request, db, cookie, address), None
+    return None, None
 
 
 def _from_token(
-    request: Request,
-    db: Session | Connection,
-    raw: str,
-    address: str,
-    request_db: Session | None,
-) -> Principal:
+    db: Session | Connection, raw: str, address: str
+) -> tuple[Principal, _Touch | None]:
     digest = sha256_hex(raw)
     row = db.execute(_TOKEN_LOOKUP, {"digest": digest}).first()
     if row is None:
@@ -145,24 +152,17 @@ def _from_token(
     token_id, stored, token_role, revoked_at, last_used_at, user_id, email, name, role, active = row
     if not same(stored, digest) or revoked_at is not None or not active:
         raise NotAuthenticated("The API token has been revoked or its owner deactivated.")
-    _touch_token(request, request_db or db, token_id, last_used_at)
-    effective = min(Role(token_role), Role(role), key=lambda r: r.rank)
-    return Principal(user_id, email, name, effective, "token", token_id, address)
-
-
-def _touch_token(
-    request: Request, db: Session | Connection, token_id: int, last_used_at: dt.datetime | None
-) -> None:
     now = utcnow()
-    if last_used_at is not None and now - last_used_at < LAST_USED_RESOLUTION:
-        return
-    touch = update(ApiToken).where(ApiToken.id == token_id).values(last_used_at=now)
-    if isinstance(db, Session) and is_write_request(request):
-        db.execute(touch)
-        return
-    # A read transaction must not write: the hint goes in a short transaction of its own.
-    with get_database(request).transaction() as write_db:
-        write_db.execute(touch)
+    due = last_used_at is None or now - last_used_at >= LAST_USED_RESOLUTION
+    effective = min(Role(token_role), Role(role), key=lambda r: r.rank)
+    principal = Principal(user_id, email, name, effective, "token", token_id, address)
+    return principal, (token_id, now) if due else None
+
+
+def _touch_token(database: Database, token_id: int, now: dt.datetime) -> None:
+    # A short transaction of its own, begun before the request's: never nested in it.
+    with database.transaction() as db:
+        db.execute(update(ApiToken).where(ApiToken.id == token_id).values(last_used_at=now))
 
 
 def _from_cookie(
@@ -181,15 +181,17 @@ def _from_cookie(
     return Principal(user_id, email, name, Role(role), "cookie", None, address)
 
 
-def require(minimum: Role) -> Callable[..., Principal]:
-    """A dependency admitting principals whose role is at least ``minimum``."""
+def require(minimum: Role) -> Callable[..., Awaitable[Principal]]:
+    """A dependency admitting principals whose role is at least ``minimum``.
 
-    def dependency(
-        request: Request, db: Db, _csrf: Annotated[None, Depends(csrf_guard)]
+    It runs on the event loop, before the route's parameters are checked: a stranger gets
+    401 and a lower role 403 whatever they send.
+    """
+
+    async def dependency(
+        request: Request, _csrf: Annotated[None, Depends(csrf_guard)]
     ) -> Principal:
-        # On a connection of its own, so that a write request's transaction (on SQLite,
-        # the database's write lock) begins with the route's first statement, not here.
-        principal = authenticate_alone(request, db)
+        principal = await authenticate_on_loop(request)
         if principal is None:
             raise NotAuthenticated("Sign in, or send an API token, to use this.")
         if not principal.role.at_least(minimum):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Form, Request
+from fastapi import Form, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from itsdangerous import BadSignature
 
@@ -18,9 +18,10 @@ from app.auth.dependencies import (
 from app.auth.secrets import same
 from app.deps import SESSION_COOKIE, Db
 from app.errors import InvalidInput
+from app.transaction_route import api_router
 from app.web import LOGIN_CSRF_COOKIE, new_login_csrf, render
 
-router = APIRouter(include_in_schema=False)
+router = api_router(include_in_schema=False)
 
 
 def _safe_next(target: str | None) -> str:

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Request
+from fastapi import Depends, Request
 from starlette.concurrency import run_in_threadpool
 
-from app.auth.dependencies import authenticate_alone, csrf_guard
+from app.auth.dependencies import authenticate_on_loop, csrf_guard
 from app.calculations.fiducial_schemas import FiducialReductionRequest, FiducialReductionResponse
 from app.calculations.fiducial_service import reduce_request
 from app.errors import NotAuthenticated
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/reductions", tags=["reductions"])
+router = api_router(prefix="/api/v1/reductions", tags=["reductions"])
 
 
 # A request of up to this many sets is reduced on the event loop: it takes about 0.2 ms,
@@ -23,10 +24,10 @@ INLINE_SETS = 16
 async def reduction_access(request: Request, _csrf: Annotated[None, Depends(csrf_guard)]) -> None:
     """Any signed-in person or token; anyone at all when the lab opens the reductions.
 
-    It authenticates on a connection of its own, in one worker-thread hop: these routes
-    write nothing and need no transaction.
+    It authenticates on the event loop: these routes write nothing and need no
+    transaction, so a small request is answered without a hop to a worker thread.
     """
-    principal = await run_in_threadpool(authenticate_alone, request)
+    principal = await authenticate_on_loop(request)
     if principal is None and not request.app.state.settings.open_reductions:
         raise NotAuthenticated("The reduction endpoints need an API token (or sign in).")
 

@@ -1,14 +1,15 @@
 from __future__ import annotations
 
-from fastapi import APIRouter, status
+from fastapi import status
 
 from app.auth.dependencies import Technician, Viewer
 from app.cameras import service
 from app.cameras.schemas import CameraBodyCreate, CameraBodyPage, CameraBodyRead, CameraBodyUpdate
 from app.deps import Db
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/cameras", tags=["cameras"])
+router = api_router(prefix="/api/v1/cameras", tags=["cameras"])
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
@@ -23,9 +23,10 @@ from app.forms import FormFields, discard_changes, errors_by_field, filled, vali
 from app.pagination import PathId
 from app.sessions.drawings import HistoryPoint, history_svg
 from app.sessions.queries import HistoryRow, camera_history
+from app.transaction_route import api_router
 from app.web import render
 
-router = APIRouter(prefix="/cameras", include_in_schema=False)
+router = api_router(prefix="/cameras", include_in_schema=False)
 
 FIELDS = tuple(n for n in CameraBodyCreate.model_fields)
 SEARCH_LIMIT = 100

@@ -9,7 +9,7 @@ import hashlib
 from collections.abc import Sequence
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, File, Request, UploadFile, status
+from fastapi import Body, File, Request, UploadFile, status
 from fastapi.responses import Response
 from sqlalchemy.orm import Session
 
@@ -34,15 +34,16 @@ from app.errors import InvalidInput
 from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
 from app.sessions.models import Result
+from app.transaction_route import api_router
 
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
 API = "/api/v1/certificates"
 
-reviews_router = APIRouter(prefix="/api/v1/sessions", tags=["reviews"])
-router = APIRouter(prefix=API, tags=["certificates"])
+reviews_router = api_router(prefix="/api/v1/sessions", tags=["reviews"])
+router = api_router(prefix=API, tags=["certificates"])
 # Public by design, so it stays out of the OpenAPI document (whose permission walk admits
 # only deliberate public routes); docs/certificates.md describes it.
-verify_router = APIRouter(prefix="/api/v1/verify", tags=["verification"], include_in_schema=False)
+verify_router = api_router(prefix="/api/v1/verify", tags=["verification"], include_in_schema=False)
 
 
 def lab_identity(request: Request) -> LabIdentity:

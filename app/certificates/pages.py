@@ -7,7 +7,7 @@ import datetime as dt
 from collections.abc import Callable
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Form, Request, UploadFile
+from fastapi import File, Form, Request, UploadFile
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
@@ -21,9 +21,10 @@ from app.deps import Db, read_only
 from app.errors import Conflict, DomainError, NotFound, PermissionDenied
 from app.pagination import PathId
 from app.sessions.schemas import SessionStatus
+from app.transaction_route import api_router
 from app.web import render
 
-router = APIRouter(include_in_schema=False)
+router = api_router(include_in_schema=False)
 
 STATUS_BADGE = {
     CertificateStatus.VALID: "status-valid",

@@ -1,14 +1,15 @@
 from __future__ import annotations
 
-from fastapi import APIRouter, status
+from fastapi import status
 
 from app.auth.dependencies import Technician, Viewer
 from app.customers import service
 from app.customers.schemas import CustomerCreate, CustomerPage, CustomerRead, CustomerUpdate
 from app.deps import Db
 from app.pagination import Limit, Offset, PathId, SearchText
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/customers", tags=["customers"])
+router = api_router(prefix="/api/v1/customers", tags=["customers"])
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)

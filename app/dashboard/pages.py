@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Request
+from fastapi import Request
 from fastapi.responses import HTMLResponse
 
 from app import display  # noqa: F401  (registers the template filters)
@@ -11,9 +11,10 @@ from app.dashboard import service
 from app.deps import Db
 from app.instruments.service import today
 from app.sessions.queries import user_names
+from app.transaction_route import api_router
 from app.web import render
 
-router = APIRouter(include_in_schema=False)
+router = api_router(include_in_schema=False)
 
 
 @router.get("/")

@@ -7,7 +7,7 @@ import datetime as dt
 import hashlib
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Form, Query, Request, Response, UploadFile, status
+from fastapi import File, Form, Query, Request, Response, UploadFile, status
 
 from app.auth.dependencies import Admin, Technician, Viewer
 from app.deps import Db
@@ -29,8 +29,9 @@ from app.horizon.schemas import (
 )
 from app.pagination import Limit, Offset, PathId
 from app.reductions.horizon import FilmOrientation
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1", tags=["horizon"])
+router = api_router(prefix="/api/v1", tags=["horizon"])
 
 ResultsLimit = Annotated[int, Query(ge=1, le=5000, description="Exposures per page.")]
 CSV_RESPONSE: dict[int | str, dict[str, Any]] = {

@@ -10,7 +10,7 @@ import hashlib
 from collections.abc import Mapping
 from typing import Annotated, Any
 
-from fastapi import APIRouter, File, Request, UploadFile
+from fastapi import File, Request, UploadFile
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
@@ -25,9 +25,10 @@ from app.horizon import flights, forms, importer, jobs, mounts, plots, service
 from app.horizon.models import HorizonCamera
 from app.pagination import Offset, PathId
 from app.reductions.horizon import FilmOrientation
+from app.transaction_route import api_router
 from app.web import render
 
-router = APIRouter(include_in_schema=False)
+router = api_router(include_in_schema=False)
 
 RESULTS_PER_PAGE = 100
 

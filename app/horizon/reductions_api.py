@@ -9,15 +9,16 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, Depends, Request, Response
+from fastapi import Depends, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from app.calculations.api import reduction_access
 from app.calculations.horizon_schemas import HorizonReductionRequest, HorizonReductionResponse
 from app.calculations.horizon_service import reduce_json
 from app.errors import InvalidInput
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/reductions", tags=["reductions"])
+router = api_router(prefix="/api/v1/reductions", tags=["reductions"])
 
 # About 60 exposures of two cameras: below this, a thread hop costs more than the work.
 INLINE_BYTES = 16 * 1024

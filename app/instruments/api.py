@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import datetime as dt
 
-from fastapi import APIRouter, Request, status
+from fastapi import Request, status
 
 from app.auth.dependencies import Admin, Viewer
 from app.deps import Db
@@ -15,8 +15,9 @@ from app.instruments.schemas import (
     InstrumentUpdate,
 )
 from app.pagination import Limit, Offset, PathId
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/instruments", tags=["instruments"])
+router = api_router(prefix="/api/v1/instruments", tags=["instruments"])
 
 
 def _due_soon_days(request: Request) -> int:

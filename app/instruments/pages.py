@@ -7,7 +7,7 @@ import datetime as dt
 from collections.abc import Mapping
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app import display  # noqa: F401  (registers the template filters)
@@ -32,9 +32,10 @@ from app.instruments.schemas import (
     InstrumentUpdate,
 )
 from app.pagination import PathId
+from app.transaction_route import api_router
 from app.web import render
 
-router = APIRouter(prefix="/instruments", include_in_schema=False)
+router = api_router(prefix="/instruments", include_in_schema=False)
 
 COMMON = ("name", "manufacturer", "serial", "certificate_number", "calibrated_on", "due_on")
 BY_KIND: dict[InstrumentKind, tuple[str, ...]] = {

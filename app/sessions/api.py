@@ -2,15 +2,15 @@ from __future__ import annotations
 
 import datetime as dt
 
-from fastapi import APIRouter, status
+from fastapi import status
 
 from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.deps import Db, read_only
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
-from app.reductions.fiducial import Method
 from app.sessions import service
-from app.sessions.models import CalibrationSession, Result
+from app.sessions.listing import session_summaries
+from app.sessions.models import Result
 from app.sessions.schemas import (
     ReadingSetCreate,
     ReadingSetRead,
@@ -20,11 +20,11 @@ from app.sessions.schemas import (
     SessionPage,
     SessionRead,
     SessionStatus,
-    SessionSummary,
     SessionUpdate,
 )
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/sessions", tags=["sessions"])
+router = api_router(prefix="/api/v1/sessions", tags=["sessions"])
 
 
 def _result(result: Result) -> ResultRead:
@@ -48,7 +48,7 @@ def list_sessions(
     limit: Limit = 50,
     offset: Offset = 0,
 ) -> SessionPage:
-    rows = service.list_sessions(
+    rows = session_summaries(
         db,
         camera_serial=camera_serial,
         camera_id=camera_id,
@@ -58,22 +58,7 @@ def list_sessions(
         limit=limit + 1,
         offset=offset,
     )
-    return SessionPage.of(rows, limit, offset, _summary)
-
-
-def _summary(row: tuple[CalibrationSession, str]) -> SessionSummary:
-    session, serial = row
-    return SessionSummary(
-        id=session.id,
-        reference=session.reference,
-        camera_id=session.camera_id,
-        camera_serial=serial,
-        method=Method(session.method),
-        status=SessionStatus(session.status),
-        performed_on=session.performed_on,
-        performed_by_id=session.performed_by_id,
-        created_at=session.created_at,
-    )
+    return SessionPage.of(rows, limit, offset, lambda summary: summary)
 
 
 @router.get("/{session_id}")

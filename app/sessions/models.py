@@ -45,7 +45,12 @@ class CalibrationSession(Base):
 
     @property
     def reference(self) -> str:
-        return f"CS-{self.id:06d}"
+        return session_reference(self.id)
+
+
+def session_reference(session_id: int) -> str:
+    """How a session is named on screens, in messages and on certificates."""
+    return f"CS-{session_id:06d}"
 
 
 class ReadingSet(Base):

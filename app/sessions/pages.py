@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
@@ -36,9 +36,10 @@ from app.sessions.queries import user_names
 from app.sessions.schemas import SessionCreate, SessionStatus
 from app.sessions.views import session_view
 from app.specifications.service import list_specifications
+from app.transaction_route import api_router
 from app.web import is_htmx, render
 
-router = APIRouter(prefix="/sessions", include_in_schema=False)
+router = api_router(prefix="/sessions", include_in_schema=False)
 
 SETUP_FIELDS = (
     "camera_id",

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
@@ -35,9 +35,10 @@ from app.sessions.forms import ORIENTATIONS, ParsedSet, SetKind
 from app.sessions.preview import Preview, preview_typed
 from app.sessions.schemas import ReadingSetRevise
 from app.sessions.views import SessionView, SetHistory, session_view
+from app.transaction_route import api_router
 from app.web import is_htmx, render
 
-router = APIRouter(prefix="/sessions/{session_id}/sets", include_in_schema=False)
+router = api_router(prefix="/sessions/{session_id}/sets", include_in_schema=False)
 
 # The guides depend only on the mark, so they are drawn once.
 GUIDES = {mark: Markup(mark_guide_svg(mark)) for mark in MARKS}

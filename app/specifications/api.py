@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from fastapi import APIRouter, status
+from fastapi import status
 
 from app.auth.dependencies import Admin, Viewer
 from app.deps import Db
@@ -12,8 +12,9 @@ from app.specifications.schemas import (
     SpecificationRead,
     SpecificationUpdate,
 )
+from app.transaction_route import api_router
 
-router = APIRouter(prefix="/api/v1/specifications", tags=["specifications"])
+router = api_router(prefix="/api/v1/specifications", tags=["specifications"])
 
 
 @router.post("", status_code=status.HTTP_201_CREATED)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app import display
@@ -18,9 +18,10 @@ from app.pagination import PathId
 from app.reductions.conformity import DecisionRule
 from app.specifications import service
 from app.specifications.schemas import SpecificationCreate, SpecificationUpdate
+from app.transaction_route import api_router
 from app.web import render
 
-router = APIRouter(prefix="/specifications", include_in_schema=False)
+router = api_router(prefix="/specifications", include_in_schema=False)
 
 FIELDS = ("name", "tolerance_arcsec", "decision_rule", "description")
 LABELS = {

@@ -1,0 +1,63 @@
+"""Routes whose worker thread also ends the request's transaction.
+
+FastAPI runs a plain (``def``) route in a worker thread, and would end a yield
+dependency's transaction in another hop after it. Here the route's own hop claims the
+Idempotency-Key, runs the route and commits (or rolls back), so a request costs one hop.
+Every router is made with ``api_router`` so that no route is left out; a test checks it.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+from collections.abc import Callable
+from typing import Any
+
+from fastapi import APIRouter, Request
+from fastapi.routing import APIRoute
+
+from app.deps import request_transaction
+
+# The extra keyword the wrapper asks FastAPI for; no route has a parameter of this name.
+_REQUEST = "camcal_route_request__"
+
+
+def in_request_transaction(endpoint: Callable[..., Any]) -> Callable[..., Any]:
+    """``endpoint`` run inside the request's transaction, on the same worker thread."""
+    if getattr(endpoint, "camcal_in_transaction", False):
+        return endpoint
+    signature = inspect.signature(endpoint, eval_str=True)
+    # FastAPI hands the request to one parameter only: reuse the route's own, if any.
+    own = next((p.name for p in signature.parameters.values() if p.annotation is Request), None)
+    parameters = list(signature.parameters.values())
+    if own is None:
+        parameters.append(
+            inspect.Parameter(_REQUEST, inspect.Parameter.KEYWORD_ONLY, annotation=Request)
+        )
+
+    @functools.wraps(endpoint)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        request: Request = kwargs[own] if own is not None else kwargs.pop(_REQUEST)
+        transaction = request_transaction(request)
+        if transaction is None or transaction.finished:
+            return endpoint(*args, **kwargs)
+        return transaction.run(lambda: endpoint(*args, **kwargs))
+
+    run.__signature__ = signature.replace(parameters=parameters)  # type: ignore[attr-defined]
+    run.camcal_in_transaction = True  # type: ignore[attr-defined]
+    return run
+
+
+class TransactionRoute(APIRoute):
+    def __init__(self, path: str, endpoint: Callable[..., Any], **kwargs: Any) -> None:
+        plain = not (
+            inspect.iscoroutinefunction(endpoint)
+            or inspect.isgeneratorfunction(endpoint)
+            or inspect.isasyncgenfunction(endpoint)
+        )
+        super().__init__(path, in_request_transaction(endpoint) if plain else endpoint, **kwargs)
+
+
+def api_router(**kwargs: Any) -> APIRouter:
+    """An APIRouter whose routes are TransactionRoutes."""
+    return APIRouter(route_class=TransactionRoute, **kwargs)

@@ -1,0 +1,93 @@
+"""The request's transaction ends in the route's own worker thread: committed when the
+route returns, rolled back when it raises, with the route's parameters intact."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+
+import pytest
+from fastapi import FastAPI, Request
+from fastapi.routing import APIRoute
+from fastapi.testclient import TestClient
+from sqlalchemy import func, select
+
+from app.auth.dependencies import Public
+from app.config import Settings
+from app.customers.models import Customer
+from app.deps import Db
+from app.main import create_app
+from app.transaction_route import TransactionRoute, api_router
+from tests.conftest import DatabaseUnderTest
+
+
+def test_every_route_of_the_app_is_a_transaction_route(database: DatabaseUnderTest) -> None:
+    app = create_app(Settings(database_url=database.url))
+    # FastAPI keeps an included router whole; its routes are on the original router.
+    routers = [getattr(r, "original_router", None) for r in app.router.routes]
+    routes = [r for router in routers if router for r in router.routes if isinstance(r, APIRoute)]
+    assert len(routes) > 50
+    assert [r.path for r in routes if not isinstance(r, TransactionRoute)] == []
+
+
+def _probe_app(database: DatabaseUnderTest) -> tuple[FastAPI, dict[str, object]]:
+    seen: dict[str, object] = {}
+    router = api_router(prefix="/probe")
+
+    @router.post("/write-then-fail", dependencies=[Public])
+    def write_then_fail(db: Db) -> None:
+        db.add(Customer(name="Never stored"))
+        db.flush()
+        raise RuntimeError("after the write")
+
+    @router.post("/write", dependencies=[Public])
+    def write(request: Request, db: Db, name: str) -> dict[str, str]:
+        db.add(Customer(name=name))
+        seen["route_thread"] = threading.get_ident()
+        seen["request_path"] = request.url.path
+        # After the route returns, the commit runs on this same thread.
+        session_commit = db.commit
+
+        def commit_and_note() -> None:
+            seen["commit_thread"] = threading.get_ident()
+            session_commit()
+
+        db.commit = commit_and_note  # type: ignore[method-assign]
+        return {"stored": name}
+
+    app = create_app(Settings(database_url=database.url))
+    app.include_router(router)
+    return app, seen
+
+
+@pytest.fixture
+def probe(database: DatabaseUnderTest) -> Iterator[tuple[TestClient, FastAPI, dict[str, object]]]:
+    app, seen = _probe_app(database)
+    with TestClient(app, raise_server_exceptions=False) as client:
+        yield client, app, seen
+
+
+def _customers(app: FastAPI, name: str) -> int:
+    with app.state.database.transaction(write=False) as db:
+        return int(db.scalar(select(func.count()).where(Customer.name == name)) or 0)
+
+
+def test_a_route_that_raises_after_writing_leaves_nothing(
+    probe: tuple[TestClient, FastAPI, dict[str, object]],
+) -> None:
+    client, app, _ = probe
+    assert client.post("/probe/write-then-fail").status_code == 500
+    assert _customers(app, "Never stored") == 0
+
+
+def test_the_commit_runs_on_the_route_thread_before_the_response(
+    probe: tuple[TestClient, FastAPI, dict[str, object]],
+) -> None:
+    client, app, seen = probe
+    response = client.post("/probe/write", params={"name": "Aerial Survey Ltd"})
+    assert response.status_code == 200, response.text
+    assert response.json() == {"stored": "Aerial Survey Ltd"}
+    # The route's own Request parameter still receives the request.
+    assert seen["request_path"] == "/probe/write"
+    assert seen["commit_thread"] == seen["route_thread"]
+    assert _customers(app, "Aerial Survey Ltd") == 1

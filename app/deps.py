@@ -4,7 +4,7 @@ A hop to a worker thread is the dearest thing in a small request here (measured 
 0.3 ms of CPU on this deployment's two-core machines, against 0.3 ms for a whole bare
 request). So the transaction is made on the event loop, where making it costs no I/O,
 and the route's own worker thread runs the work and the commit together
-(``app.transaction_route``). Only a route that is not run that way pays a hop to end it.
+(``app.routing``). Only a route that is not run that way pays a hop to end it.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ def is_write_request(request: Request) -> bool:
 
 
 def runs_in_transaction(request: Request) -> bool:
-    """Whether the route's worker thread ends the transaction (see app.transaction_route)."""
+    """Whether the route's worker thread ends the transaction (see app.routing)."""
     return bool(getattr(request.scope.get("endpoint"), "camcal_in_transaction", False))
 
 

@@ -38,12 +38,12 @@ from app.horizon.reductions_api import router as horizon_reductions_router
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
+from app.routing import api_router
 from app.sessions.api import router as sessions_router
 from app.sessions.pages import router as session_pages
 from app.sessions.set_pages import router as set_pages
 from app.specifications.api import router as specifications_router
 from app.specifications.pages import router as specification_pages
-from app.transaction_route import api_router
 from app.web import STATIC_DIR
 
 ACCESS_KEY = "x-camcal-access"

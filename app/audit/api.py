@@ -6,7 +6,7 @@ from app.auth.dependencies import Viewer
 from app.auth.roles import Role
 from app.deps import Db
 from app.pagination import Limit, Offset, SearchText
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1/audit-events", tags=["audit"])
 

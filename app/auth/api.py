@@ -17,7 +17,7 @@ from app.auth.schemas import (
 )
 from app.deps import Db
 from app.pagination import Limit, Offset, PathId
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1", tags=["identity"])
 

@@ -18,7 +18,7 @@ from app.auth.dependencies import (
 from app.auth.secrets import same
 from app.deps import SESSION_COOKIE, Db
 from app.errors import InvalidInput
-from app.transaction_route import api_router
+from app.routing import api_router
 from app.web import LOGIN_CSRF_COOKIE, new_login_csrf, render
 
 router = api_router(include_in_schema=False)

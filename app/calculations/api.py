@@ -11,7 +11,7 @@ from app.auth.dependencies import authenticate_on_loop, csrf_guard
 from app.calculations.fiducial_schemas import FiducialReductionRequest, FiducialReductionResponse
 from app.calculations.fiducial_service import reduce_request
 from app.errors import NotAuthenticated
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1/reductions", tags=["reductions"])
 

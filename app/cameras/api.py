@@ -7,7 +7,7 @@ from app.cameras import service
 from app.cameras.schemas import CameraBodyCreate, CameraBodyPage, CameraBodyRead, CameraBodyUpdate
 from app.deps import Db
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1/cameras", tags=["cameras"])
 

@@ -21,9 +21,9 @@ from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
 from app.pagination import PathId
+from app.routing import api_router
 from app.sessions.drawings import HistoryPoint, history_svg
 from app.sessions.queries import HistoryRow, camera_history
-from app.transaction_route import api_router
 from app.web import render
 
 router = api_router(prefix="/cameras", include_in_schema=False)

@@ -33,8 +33,8 @@ from app.deps import Db, read_only
 from app.errors import InvalidInput
 from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
+from app.routing import api_router
 from app.sessions.models import Result
-from app.transaction_route import api_router
 
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
 API = "/api/v1/certificates"

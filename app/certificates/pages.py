@@ -20,8 +20,8 @@ from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
 from app.errors import Conflict, DomainError, NotFound, PermissionDenied
 from app.pagination import PathId
+from app.routing import api_router
 from app.sessions.schemas import SessionStatus
-from app.transaction_route import api_router
 from app.web import render
 
 router = api_router(include_in_schema=False)

@@ -7,7 +7,7 @@ from app.customers import service
 from app.customers.schemas import CustomerCreate, CustomerPage, CustomerRead, CustomerUpdate
 from app.deps import Db
 from app.pagination import Limit, Offset, PathId, SearchText
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1/customers", tags=["customers"])
 

@@ -10,8 +10,8 @@ from app.auth.dependencies import Viewer
 from app.dashboard import service
 from app.deps import Db
 from app.instruments.service import today
+from app.routing import api_router
 from app.sessions.queries import user_names
-from app.transaction_route import api_router
 from app.web import render
 
 router = api_router(include_in_schema=False)

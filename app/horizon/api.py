@@ -29,7 +29,7 @@ from app.horizon.schemas import (
 )
 from app.pagination import Limit, Offset, PathId
 from app.reductions.horizon import FilmOrientation
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1", tags=["horizon"])
 

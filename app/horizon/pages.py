@@ -25,7 +25,7 @@ from app.horizon import flights, forms, importer, jobs, mounts, plots, service
 from app.horizon.models import HorizonCamera
 from app.pagination import Offset, PathId
 from app.reductions.horizon import FilmOrientation
-from app.transaction_route import api_router
+from app.routing import api_router
 from app.web import render
 
 router = api_router(include_in_schema=False)

@@ -16,7 +16,7 @@ from app.calculations.api import reduction_access
 from app.calculations.horizon_schemas import HorizonReductionRequest, HorizonReductionResponse
 from app.calculations.horizon_service import reduce_json
 from app.errors import InvalidInput
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1/reductions", tags=["reductions"])
 

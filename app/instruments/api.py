@@ -15,7 +15,7 @@ from app.instruments.schemas import (
     InstrumentUpdate,
 )
 from app.pagination import Limit, Offset, PathId
-from app.transaction_route import api_router
+from app.routing import api_router
 
 router = api_router(prefix="/api/v1/instruments", tags=["instruments"])
 

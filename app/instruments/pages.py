@@ -32,7 +32,7 @@ from app.instruments.schemas import (
     InstrumentUpdate,
 )
 from app.pagination import PathId
-from app.transaction_route import api_router
+from app.routing import api_router
 from app.web import render
 
 router = api_router(prefix="/instruments", include_in_schema=False)

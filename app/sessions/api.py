@@ -8,6 +8,7 @@ from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.deps import Db, read_only
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
+from app.routing import api_router
 from app.sessions import service
 from app.sessions.listing import session_summaries
 from app.sessions.models import Result
@@ -22,7 +23,6 @@ from app.sessions.schemas import (
     SessionStatus,
     SessionUpdate,
 )
-from app.transaction_route import api_router
 
 router = api_router(prefix="/api/v1/sessions", tags=["sessions"])
 

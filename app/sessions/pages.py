@@ -28,6 +28,7 @@ from app.instruments.service import list_instruments, today
 from app.pagination import PathId
 from app.reductions.conformity import DecisionRule
 from app.reductions.fiducial import Method
+from app.routing import api_router
 from app.sessions import service
 from app.sessions.drawings import cross_svg, gauge_svg
 from app.sessions.forms import SetKind
@@ -36,7 +37,6 @@ from app.sessions.queries import user_names
 from app.sessions.schemas import SessionCreate, SessionStatus
 from app.sessions.views import session_view
 from app.specifications.service import list_specifications
-from app.transaction_route import api_router
 from app.web import is_htmx, render
 
 router = api_router(prefix="/sessions", include_in_schema=False)

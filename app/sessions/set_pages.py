@@ -22,6 +22,7 @@ from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, query_fields
 from app.pagination import PathId
 from app.reductions.fiducial import MARKS
+from app.routing import api_router
 from app.sessions import forms, service
 from app.sessions.drawings import (
     clockwise_neighbour,
@@ -35,7 +36,6 @@ from app.sessions.forms import ORIENTATIONS, ParsedSet, SetKind
 from app.sessions.preview import Preview, preview_typed
 from app.sessions.schemas import ReadingSetRevise
 from app.sessions.views import SessionView, SetHistory, session_view
-from app.transaction_route import api_router
 from app.web import is_htmx, render
 
 router = api_router(prefix="/sessions/{session_id}/sets", include_in_schema=False)
@@ -173,7 +173,7 @@ def new_set(
 def preview_set(request: Request, db: Db, actor: Technician, session_id: PathId) -> HTMLResponse:
     """The preview panel for htmx; without JavaScript the whole form, filled in, with it
     (the form's "Check without saving" button)."""
-    view = session_view(db, session_id)
+    view = session_view(db, session_id, with_history=not is_htmx(request))
     fields = query_fields(request)
     revise = int(fields["revise"]) if fields.get("revise", "").isdigit() else None
     kind = _kind(view, fields.get("kind"))

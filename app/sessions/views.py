@@ -60,10 +60,13 @@ class SessionView:
         return bool(self.sets)
 
 
-def session_view(db: Session, session_id: int) -> SessionView:
+def session_view(db: Session, session_id: int, *, with_history: bool = True) -> SessionView:
+    """The session and its records; ``with_history=False`` leaves ``sets`` and ``names``
+    empty, for fragments that show neither (the live preview, asked for at every
+    keystroke, where loading every revision and every name would be most of its cost)."""
     session = service.get_session(db, session_id)
     method = Method(session.method)
-    history = service.reading_set_history(db, session_id)
+    history = service.reading_set_history(db, session_id) if with_history else []
     grouped: dict[int, list[ReadingSetRead]] = defaultdict(list)
     for revision in history:
         grouped[revision.set_number].append(revision)
@@ -87,6 +90,6 @@ def session_view(db: Session, session_id: int) -> SessionView:
         master=master,
         specification=specification,
         sets=sets,
-        names=user_names(db, people),
+        names=user_names(db, people) if with_history else {},
         kinds=kinds_for(method),
     )

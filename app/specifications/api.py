@@ -5,6 +5,7 @@ from fastapi import status
 from app.auth.dependencies import Admin, Viewer
 from app.deps import Db
 from app.pagination import Limit, Offset, PathId
+from app.routing import api_router
 from app.specifications import service
 from app.specifications.schemas import (
     SpecificationCreate,
@@ -12,7 +13,6 @@ from app.specifications.schemas import (
     SpecificationRead,
     SpecificationUpdate,
 )
-from app.transaction_route import api_router
 
 router = api_router(prefix="/api/v1/specifications", tags=["specifications"])
 

@@ -16,9 +16,9 @@ from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, checkbox, discard_changes, errors_by_field, filled, validate
 from app.pagination import PathId
 from app.reductions.conformity import DecisionRule
+from app.routing import api_router
 from app.specifications import service
 from app.specifications.schemas import SpecificationCreate, SpecificationUpdate
-from app.transaction_route import api_router
 from app.web import render
 
 router = api_router(prefix="/specifications", include_in_schema=False)

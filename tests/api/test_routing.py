@@ -11,23 +11,39 @@ from fastapi import FastAPI, Request
 from fastapi.routing import APIRoute
 from fastapi.testclient import TestClient
 from sqlalchemy import func, select
+from starlette.routing import Match
 
 from app.auth.dependencies import Public
 from app.config import Settings
 from app.customers.models import Customer
 from app.deps import Db
 from app.main import create_app
-from app.transaction_route import TransactionRoute, api_router
+from app.routing import PrefixRouter, TransactionRoute, api_router
 from tests.conftest import DatabaseUnderTest
 
 
-def test_every_route_of_the_app_is_a_transaction_route(database: DatabaseUnderTest) -> None:
+def test_every_route_of_the_app_is_a_transaction_route_in_a_prefix_router(
+    database: DatabaseUnderTest,
+) -> None:
     app = create_app(Settings(database_url=database.url))
     # FastAPI keeps an included router whole; its routes are on the original router.
     routers = [getattr(r, "original_router", None) for r in app.router.routes]
     routes = [r for router in routers if router for r in router.routes if isinstance(r, APIRoute)]
     assert len(routes) > 50
     assert [r.path for r in routes if not isinstance(r, TransactionRoute)] == []
+    assert [r for r in routers if r and not isinstance(r, PrefixRouter)] == []
+
+
+def test_a_router_steps_aside_for_a_path_outside_its_prefix(
+    probe: tuple[TestClient, FastAPI, dict[str, object]],
+) -> None:
+    client, _, _ = probe
+    router = api_router(prefix="/probe")
+    outside = {"type": "http", "path": "/elsewhere/write", "root_path": "", "method": "POST"}
+    assert router.matches(outside)[0] is Match.NONE
+    # Inside the prefix, the routes answer as before.
+    assert client.post("/probe/write", params={"name": "Inside"}).status_code == 200
+    assert client.post("/probe/nothing-here").status_code == 404
 
 
 def _probe_app(database: DatabaseUnderTest) -> tuple[FastAPI, dict[str, object]]:

@@ -1,4 +1,5 @@
-"""Routes whose worker thread also ends the request's transaction.
+"""camcal's routers: routes whose worker thread also ends the request's transaction, in
+routers that step aside at once for a path outside their prefix.
 
 FastAPI runs a plain (``def``) route in a worker thread, and would end a yield
 dependency's transaction in another hop after it. Here the route's own hop claims the
@@ -15,6 +16,8 @@ from typing import Any
 
 from fastapi import APIRouter, Request
 from fastapi.routing import APIRoute
+from starlette.routing import Match
+from starlette.types import Scope
 
 from app.deps import request_transaction
 
@@ -58,6 +61,23 @@ class TransactionRoute(APIRoute):
         super().__init__(path, in_request_transaction(endpoint) if plain else endpoint, **kwargs)
 
 
+class PrefixRouter(APIRouter):
+    """An APIRouter that answers "no match" without trying its routes when the path is
+    outside its prefix. FastAPI tries every route of every included router in turn, and
+    with camcal's two dozen routers that scan cost a late route about 0.2 ms a request,
+    as much as a whole bare request."""
+
+    def matches(self, scope: Scope) -> tuple[Match, Scope]:
+        # The literal part of the prefix: "/sessions/{session_id}/sets" gives "/sessions/".
+        literal = self.prefix.split("{", 1)[0]
+        if literal:
+            path, root = scope.get("path", ""), scope.get("root_path", "")
+            route_path = path[len(root) :] if root and path.startswith(root) else path
+            if not route_path.startswith(literal):
+                return Match.NONE, {}
+        return super().matches(scope)
+
+
 def api_router(**kwargs: Any) -> APIRouter:
-    """An APIRouter whose routes are TransactionRoutes."""
-    return APIRouter(route_class=TransactionRoute, **kwargs)
+    """A router of TransactionRoutes that skips paths outside its prefix."""
+    return PrefixRouter(route_class=TransactionRoute, **kwargs)

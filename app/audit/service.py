@@ -8,11 +8,21 @@ import enum
 from collections.abc import Sequence
 from typing import Any
 
-from sqlalchemy import event, inspect, select
+from sqlalchemy import Table, event, insert, inspect, select
 from sqlalchemy.orm import Session
 
 from app.audit.models import AuditEvent
 from app.auth.principal import Principal
+
+
+def _audit_table() -> Table:
+    table = AuditEvent.__table__
+    assert isinstance(table, Table)
+    return table
+
+
+# Built once: building an INSERT costs more than running it.
+_INSERT_EVENT = insert(_audit_table())
 
 
 def snapshot(record: object, *, exclude: Sequence[str] = ()) -> dict[str, Any]:
@@ -51,18 +61,81 @@ def record_event(
     address: str | None = None,
 ) -> AuditEvent:
     audit = AuditEvent(
-        actor_user_id=actor.user_id if actor else None,
-        actor_token_id=actor.token_id if actor else None,
-        actor_label=actor.email if actor else (actor_label or "anonymous"),
-        action=action,
-        entity_type=entity_type,
-        entity_id=str(entity_id),
-        address=address if address is not None else (actor.address if actor else None),
-        before=before,
-        after=after,
+        **event_row(
+            actor,
+            action,
+            entity_type,
+            entity_id,
+            before=before,
+            after=after,
+            actor_label=actor_label,
+            address=address,
+        )
     )
     db.add(audit)
     return audit
+
+
+def insert_event(
+    db: Session,
+    actor: Principal | None,
+    action: str,
+    entity_type: str,
+    entity_id: object,
+    *,
+    before: dict[str, Any] | None = None,
+    after: dict[str, Any] | None = None,
+    actor_label: str | None = None,
+    address: str | None = None,
+) -> None:
+    """``record_event`` for services that write with Core statements: the row is inserted
+    at once, with no AuditEvent object and no unit of work."""
+    row = event_row(
+        actor,
+        action,
+        entity_type,
+        entity_id,
+        before=before,
+        after=after,
+        actor_label=actor_label,
+        address=address,
+    )
+    insert_events(db, [row])
+
+
+def insert_events(db: Session, rows: Sequence[dict[str, Any]]) -> None:
+    """Insert audit events made by ``event_row``, in order, with one statement."""
+    if not rows:
+        return
+    # Events recorded through the ORM earlier in this transaction go in first, so that
+    # the ids keep the order in which things happened.
+    db.flush()
+    db.execute(_INSERT_EVENT, list(rows))
+
+
+def event_row(
+    actor: Principal | None,
+    action: str,
+    entity_type: str,
+    entity_id: object,
+    *,
+    before: dict[str, Any] | None = None,
+    after: dict[str, Any] | None = None,
+    actor_label: str | None = None,
+    address: str | None = None,
+) -> dict[str, Any]:
+    """The columns of one audit event (``at`` takes its default)."""
+    return {
+        "actor_user_id": actor.user_id if actor else None,
+        "actor_token_id": actor.token_id if actor else None,
+        "actor_label": actor.email if actor else (actor_label or "anonymous"),
+        "action": action,
+        "entity_type": entity_type,
+        "entity_id": str(entity_id),
+        "address": address if address is not None else (actor.address if actor else None),
+        "before": before,
+        "after": after,
+    }
 
 
 def list_events(

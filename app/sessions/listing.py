@@ -9,7 +9,7 @@ for a page of 50).
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, TypeVar, Unpack
+from typing import Any, TypeVar
 
 from sqlalchemy import Select, select
 from sqlalchemy.orm import Session
@@ -30,7 +30,7 @@ _SUMMARY = select(
 ).join(CameraBody, CameraBody.id == CalibrationSession.camera_id)
 
 
-QueryT = TypeVar("QueryT", bound=Select[Unpack[tuple[Any, ...]]])
+QueryT = TypeVar("QueryT", bound=Select[*tuple[Any, ...]])
 
 
 def filtered(

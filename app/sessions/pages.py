@@ -32,6 +32,7 @@ from app.routing import api_router
 from app.sessions import service
 from app.sessions.drawings import cross_svg, gauge_svg
 from app.sessions.forms import SetKind
+from app.sessions.listing import session_summaries
 from app.sessions.preview import preview_stored
 from app.sessions.queries import user_names
 from app.sessions.schemas import SessionCreate, SessionStatus
@@ -76,17 +77,10 @@ def session_list(
     request: Request, db: Db, actor: Viewer, status: str = "", camera: str = ""
 ) -> HTMLResponse:
     chosen = SessionStatus(status) if status in {s.value for s in SessionStatus} else None
-    rows = service.list_sessions(
-        db,
-        camera_serial=camera.strip() or None,
-        camera_id=None,
-        status=chosen,
-        performed_from=None,
-        performed_to=None,
-        limit=LIST_LIMIT,
-        offset=0,
+    rows = session_summaries(
+        db, camera_serial=camera.strip() or None, status=chosen, limit=LIST_LIMIT, offset=0
     )
-    names = user_names(db, (s.performed_by_id for s, _ in rows))
+    names = user_names(db, (s.performed_by_id for s in rows))
     return render(
         request,
         "sessions/list.html",

@@ -22,6 +22,7 @@ from app.reductions.fiducial import CONTROL_ORIENTATIONS, Method, Orientation
 from app.sessions import service
 from app.sessions.forms import MODE_PAIR, MODE_SINGLE, ParsedSet, form_field_for
 from app.sessions.models import CalibrationSession
+from app.sessions.reduction_inputs import reduction_request
 
 
 @dataclass
@@ -56,7 +57,7 @@ def _typed_request(
     db: Session, session: CalibrationSession, parsed: ParsedSet, replaces: int | None
 ) -> tuple[FiducialReductionRequest, int]:
     """The stored request with the typed set in it, and the typed set's index there."""
-    request = service.reduction_request(db, session)
+    request = reduction_request(db, session)
     assert parsed.data is not None
     if Method(session.method) == Method.COMPARATOR:
         return request.model_copy(update={"coordinates_mm": parsed.data.coordinates_mm}), 0
@@ -136,7 +137,7 @@ def _sort_errors(preview: Preview, exc: InvalidInput, index: int, parsed: Parsed
 def preview_stored(db: Session, session: CalibrationSession) -> Preview:
     """The session's stored sets reduced, as submit would reduce them."""
     preview = Preview()
-    request = service.reduction_request(db, session)
+    request = reduction_request(db, session)
     if not request.sets and request.coordinates_mm is None:
         preview.problems.append("No readings yet.")
         return preview

@@ -1,36 +1,52 @@
 """Use cases of a calibration session: create, edit while a draft, add and correct reading
-sets, submit, and read results. Services flush; the request commits."""
+sets, submit, and read results. Services flush; the request commits.
+
+Creating a session, adding a set and submitting are what a lab does all day, so they
+write with prebuilt Core statements instead of the unit of work and read only the columns
+they use, in as few statements as the row lock allows: that costs well under half the CPU
+time of loading and flushing ORM records. What they return is built from what they wrote
+and is not attached to ``db``.
+"""
 
 from __future__ import annotations
 
 import datetime as dt
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import dataclass, fields
+from typing import Any, Protocol
 
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.audit.service import record_event, snapshot
+from app.audit.service import event_row, insert_event, insert_events, snapshot
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import (
-    Coordinates,
     FiducialReductionRequest,
     FiducialReductionResponse,
     NearFar,
-    Readings,
-    ReadingSetIn,
 )
 from app.calculations.fiducial_service import inputs_digest, reduce_request
-from app.cameras.models import CameraBody
+from app.db import utcnow
 from app.errors import Conflict, InvalidInput, NotFound
-from app.instruments.models import Instrument
 from app.instruments.schemas import InstrumentKind
 from app.instruments.service import today
 from app.records import update_audited
 from app.reductions import fiducial
 from app.reductions.angles import ARCSEC_PER_RAD
 from app.reductions.fiducial import MARKS, Method
-from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
+from app.sessions.models import (
+    CalibrationSession,
+    ReadingSet,
+    Result,
+)
+from app.sessions.reduction_inputs import (
+    coordinates_of,
+    current_readings,
+    master_of,
+    reading_values,
+    reduction_request,
+    request_from,
+)
 from app.sessions.schemas import (
     EDITABLE_STATUSES,
     ReadingSetCreate,
@@ -40,7 +56,22 @@ from app.sessions.schemas import (
     SessionStatus,
     SessionUpdate,
 )
-from app.specifications.models import Specification
+from app.sessions.statements import (
+    CAMERA_AND_SPECIFICATION,
+    HAS_SETS,
+    INSERT_NEXT_SET,
+    INSERT_READINGS,
+    INSERT_RESULT,
+    INSERT_SESSION,
+    INSERT_SET,
+    INSTRUMENT_ROW,
+    LOCK_SESSION,
+    LOCK_WITH_CONSTANTS,
+    MARK_SUBMITTED,
+    AnyRow,
+    LockedSession,
+    SessionLike,
+)
 
 INSTRUMENT_KIND_FOR_METHOD = {
     Method.SUPERPOSITION: InstrumentKind.MICROSCOPE,
@@ -49,10 +80,55 @@ INSTRUMENT_KIND_FOR_METHOD = {
 }
 
 
+@dataclass(frozen=True)
+class WrittenReading:
+    """One mark's reading as written: a value, a near/far pair or coordinates."""
+
+    mark: str
+    value: float | None = None
+    near: float | None = None
+    far: float | None = None
+    x_mm: float | None = None
+    y_mm: float | None = None
+
+
+@dataclass(frozen=True)
+class WrittenSet:
+    """A reading set as its writer wrote it, for the response and the audit event.
+
+    Plain data: making the ReadingSet and Reading records would cost more than the
+    INSERTs, and nothing here needs them.
+    """
+
+    id: int
+    set_number: int
+    revision: int
+    replaces_id: int | None
+    reason: str | None
+    orientation: str | None
+    unit: str
+    created_by_id: int
+    created_at: dt.datetime
+    readings: tuple[WrittenReading, ...]
+
+
+class InCalibration(Protocol):
+    """What the calibration check reads of an instrument (a record, or a row of one)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def serial(self) -> str: ...
+    @property
+    def certificate_number(self) -> str: ...
+    @property
+    def due_on(self) -> dt.date: ...
+
+
 def _usable_instrument(
     db: Session, field: str, instrument_id: int, kind: InstrumentKind, on: dt.date
-) -> Instrument:
-    instrument = db.get(Instrument, instrument_id)
+) -> None:
+    instrument = db.execute(INSTRUMENT_ROW, {"id": instrument_id}).first()
     if instrument is None:
         raise InvalidInput.on(field, "exists", f"there is no instrument {instrument_id}")
     if instrument.kind != kind.value:
@@ -64,10 +140,9 @@ def _usable_instrument(
     if not instrument.active:
         raise InvalidInput.on(field, "active", f"{instrument.name} is withdrawn from use")
     check_in_calibration(instrument, field, on)
-    return instrument
 
 
-def check_in_calibration(instrument: Instrument, field: str, on: dt.date) -> None:
+def check_in_calibration(instrument: InCalibration, field: str, on: dt.date) -> None:
     if instrument.due_on < on:
         raise InvalidInput.on(
             field,
@@ -81,12 +156,22 @@ def check_in_calibration(instrument: Instrument, field: str, on: dt.date) -> Non
 def _check_references(
     db: Session,
     *,
+    camera_id: int | None,
     method: Method,
     instrument_id: int,
     master_id: int | None,
     specification_id: int,
     performed_on: dt.date,
 ) -> None:
+    """Check what a session names, in the order the form shows it. ``camera_id`` is None
+    when the camera cannot change."""
+    found = db.execute(
+        CAMERA_AND_SPECIFICATION, {"camera_id": camera_id, "specification_id": specification_id}
+    ).one()
+    if camera_id is not None and not found.camera_exists:
+        raise InvalidInput.on("camera_id", "exists", f"there is no camera body {camera_id}")
+    if performed_on > today():
+        raise InvalidInput.on("performed_on", "not_future", "cannot be in the future")
     _usable_instrument(
         db, "instrument_id", instrument_id, INSTRUMENT_KIND_FOR_METHOD[method], performed_on
     )
@@ -100,40 +185,37 @@ def _check_references(
         raise InvalidInput.on(
             "master_id", "not_used", f"the {method.value} method uses no right-angle master"
         )
-    spec = db.get(Specification, specification_id)
-    if spec is None or not spec.active:
+    if not found.specification_active:
         raise InvalidInput.on(
             "specification_id", "exists", f"there is no active specification {specification_id}"
         )
 
 
-def _check_performed_on(on: dt.date) -> None:
-    if on > today():
-        raise InvalidInput.on("performed_on", "not_future", "cannot be in the future")
-
-
 def create_session(db: Session, actor: Principal, data: SessionCreate) -> CalibrationSession:
-    if db.get(CameraBody, data.camera_id) is None:
-        raise InvalidInput.on("camera_id", "exists", f"there is no camera body {data.camera_id}")
     performed_on = data.performed_on or today()
-    _check_performed_on(performed_on)
     _check_references(
         db,
+        camera_id=data.camera_id,
         method=data.method,
         instrument_id=data.instrument_id,
         master_id=data.master_id,
         specification_id=data.specification_id,
         performed_on=performed_on,
     )
-    session = CalibrationSession(
+    now = utcnow()
+    # Every column but the id, so that the record returned is the row as written.
+    values = {
         **data.model_dump(exclude={"performed_on"}),
-        performed_on=performed_on,
-        status=SessionStatus.DRAFT.value,
-        performed_by_id=actor.user_id,
-    )
-    db.add(session)
-    db.flush()
-    record_event(db, actor, "create", "calibration_session", session.id, after=snapshot(session))
+        "performed_on": performed_on,
+        "status": SessionStatus.DRAFT.value,
+        "performed_by_id": actor.user_id,
+        "created_at": now,
+        "updated_at": now,
+        "submitted_at": None,
+    }
+    session_id = db.execute(INSERT_SESSION, values).scalar_one()
+    session = CalibrationSession(id=session_id, **values)
+    insert_event(db, actor, "create", "calibration_session", session_id, after=snapshot(session))
     return session
 
 
@@ -142,11 +224,27 @@ def get_session(db: Session, session_id: int, *, for_update: bool = False) -> Ca
     # session queue up; SQLite's BEGIN IMMEDIATE already serialises writers.
     session = db.get(CalibrationSession, session_id, with_for_update=for_update)
     if session is None:
-        raise NotFound(f"There is no calibration session with id {session_id}.")
+        raise _no_session(session_id)
     return session
 
 
-def _require_editable(session: CalibrationSession, what: str) -> None:
+def lock_session(db: Session, session_id: int) -> LockedSession:
+    """The session row, locked until the transaction ends, without loading the record."""
+    row = db.execute(LOCK_SESSION, {"id": session_id}).first()
+    if row is None:
+        raise _no_session(session_id)
+    return _locked(row)
+
+
+def _locked(row: AnyRow) -> LockedSession:
+    return LockedSession(**{f.name: row._mapping[f.name] for f in fields(LockedSession)})
+
+
+def _no_session(session_id: int) -> NotFound:
+    return NotFound(f"There is no calibration session with id {session_id}.")
+
+
+def _require_editable(session: SessionLike, what: str) -> None:
     if SessionStatus(session.status) not in EDITABLE_STATUSES:
         raise Conflict(
             f"{session.reference} is {session.status}: {what} is no longer possible. "
@@ -160,47 +258,18 @@ def update_session(
     session = get_session(db, session_id, for_update=True)
     _require_editable(session, "editing it")
     changes = data.model_dump(exclude_unset=True)
-    performed_on = changes.get("performed_on") or session.performed_on
-    _check_performed_on(performed_on)
     _check_references(
         db,
+        camera_id=None,
         method=Method(session.method),
         instrument_id=changes.get("instrument_id") or session.instrument_id,
         master_id=changes.get("master_id", session.master_id),
         specification_id=changes.get("specification_id") or session.specification_id,
-        performed_on=performed_on,
+        performed_on=changes.get("performed_on") or session.performed_on,
     )
     return update_audited(
         db, actor, session, changes, "calibration_session", conflict="The session changed."
     )
-
-
-def list_sessions(
-    db: Session,
-    *,
-    camera_serial: str | None,
-    camera_id: int | None,
-    status: SessionStatus | None,
-    performed_from: dt.date | None,
-    performed_to: dt.date | None,
-    limit: int,
-    offset: int,
-) -> list[tuple[CalibrationSession, str]]:
-    query = select(CalibrationSession, CameraBody.serial).join(
-        CameraBody, CameraBody.id == CalibrationSession.camera_id
-    )
-    if camera_serial:
-        query = query.where(CameraBody.serial == camera_serial)
-    if camera_id is not None:
-        query = query.where(CalibrationSession.camera_id == camera_id)
-    if status is not None:
-        query = query.where(CalibrationSession.status == status.value)
-    if performed_from is not None:
-        query = query.where(CalibrationSession.performed_on >= performed_from)
-    if performed_to is not None:
-        query = query.where(CalibrationSession.performed_on <= performed_to)
-    query = query.order_by(CalibrationSession.created_at.desc(), CalibrationSession.id.desc())
-    return [(s, serial) for s, serial in db.execute(query.limit(limit).offset(offset))]
 
 
 def all_reading_sets(db: Session, session_id: int) -> list[ReadingSet]:
@@ -227,7 +296,7 @@ def _is_coordinates(data: ReadingSetCreate) -> bool:
     return data.coordinates_mm is not None
 
 
-def _check_kind(session: CalibrationSession, data: ReadingSetCreate) -> None:
+def _check_kind(session: SessionLike, data: ReadingSetCreate) -> None:
     comparator = Method(session.method) == Method.COMPARATOR
     if comparator and not _is_coordinates(data):
         raise InvalidInput.on(
@@ -239,68 +308,89 @@ def _check_kind(session: CalibrationSession, data: ReadingSetCreate) -> None:
         )
 
 
-def _readings_rows(data: ReadingSetCreate) -> list[Reading]:
-    rows: list[Reading] = []
-    for position, mark in enumerate(MARKS):
+def _readings_of(data: ReadingSetCreate) -> tuple[WrittenReading, ...]:
+    readings: list[WrittenReading] = []
+    for mark in MARKS:
         if data.coordinates_mm is not None:
             x, y = getattr(data.coordinates_mm, mark)
-            rows.append(Reading(mark=mark, position=position, x_mm=x, y_mm=y))
+            readings.append(WrittenReading(mark, x_mm=x, y_mm=y))
             continue
         assert data.readings is not None
         value = getattr(data.readings, mark)
         if isinstance(value, NearFar):
-            rows.append(Reading(mark=mark, position=position, near=value.near, far=value.far))
+            readings.append(WrittenReading(mark, near=value.near, far=value.far))
         else:
-            rows.append(Reading(mark=mark, position=position, value=value))
-    return rows
+            readings.append(WrittenReading(mark, value=value))
+    return tuple(readings)
 
 
-def _new_set(
-    session: CalibrationSession,
+def _insert_set(
+    db: Session,
     actor: Principal,
+    session_id: int,
     data: ReadingSetCreate,
     *,
-    set_number: int,
+    set_number: int | None,
     revision: int,
-    replaces: ReadingSet | None,
+    replaces_id: int | None,
     reason: str | None,
-) -> ReadingSet:
-    return ReadingSet(
-        session_id=session.id,
-        set_number=set_number,
-        revision=revision,
-        replaces_id=replaces.id if replaces else None,
-        reason=reason,
-        orientation=data.orientation.value if data.orientation else None,
-        unit=data.unit.value,
-        created_by_id=actor.user_id,
-        readings=_readings_rows(data),
-    )
+) -> WrittenSet:
+    """Write a reading set and its readings; ``set_number`` None takes the next one."""
+    values: dict[str, Any] = {
+        "revision": revision,
+        "replaces_id": replaces_id,
+        "reason": reason,
+        "orientation": data.orientation.value if data.orientation else None,
+        "unit": data.unit.value,
+        "created_by_id": actor.user_id,
+        "created_at": utcnow(),
+    }
+    if set_number is None:
+        inserted = db.execute(INSERT_NEXT_SET, {"of_session": session_id, **values}).one()
+    else:
+        params = {"of_session": session_id, "set_number": set_number, **values}
+        inserted = db.execute(INSERT_SET, params).one()
+    set_id = inserted.id
+    readings = _readings_of(data)
+    # Every row names every column: an executemany takes one set of them.
+    rows = [
+        {
+            "reading_set_id": set_id,
+            "position": position,
+            "mark": r.mark,
+            "value": r.value,
+            "near": r.near,
+            "far": r.far,
+            "x_mm": r.x_mm,
+            "y_mm": r.y_mm,
+        }
+        for position, r in enumerate(readings)
+    ]
+    db.execute(INSERT_READINGS, rows)
+    return WrittenSet(id=set_id, set_number=inserted.set_number, **values, readings=readings)
 
 
 def add_reading_set(
     db: Session, actor: Principal, session_id: int, data: ReadingSetCreate
-) -> ReadingSet:
-    session = get_session(db, session_id, for_update=True)
+) -> WrittenSet:
+    session = lock_session(db, session_id)
     _require_editable(session, "adding reading sets")
     _check_kind(session, data)
-    # The highest set number is all this needs: loading the sets and their readings
-    # would cost more than the rest of the request.
-    last = db.scalar(
-        select(func.max(ReadingSet.set_number)).where(ReadingSet.session_id == session_id)
-    )
-    if _is_coordinates(data) and last is not None:
+    if _is_coordinates(data) and db.execute(HAS_SETS, {"session_id": session_id}).scalar():
         raise Conflict(
             f"{session.reference} already holds its coordinate set; correct it with a revision."
         )
-    number = (last or 0) + 1
-    reading_set = _new_set(
-        session, actor, data, set_number=number, revision=1, replaces=None, reason=None
+    reading_set = _insert_set(
+        db,
+        actor,
+        session.id,
+        data,
+        set_number=None,
+        revision=1,
+        replaces_id=None,
+        reason=None,
     )
-    db.add(reading_set)
-    # The session row is locked (or SQLite holds the write lock): no concurrent clash.
-    db.flush()
-    record_event(
+    insert_event(
         db,
         actor,
         "add_reading_set",
@@ -313,10 +403,10 @@ def add_reading_set(
 
 def revise_reading_set(
     db: Session, actor: Principal, session_id: int, set_number: int, data: ReadingSetRevise
-) -> tuple[ReadingSet, Result | None]:
+) -> tuple[WrittenSet, Result | None]:
     """A correction: a new revision naming the one it replaces. The old stays readable.
     On a submitted session the result is reduced again and stored as a new result."""
-    session = get_session(db, session_id, for_update=True)
+    session = lock_session(db, session_id)
     if SessionStatus(session.status) == SessionStatus.APPROVED:
         raise Conflict(
             f"{session.reference} is approved: a correction needs an amended certificate."
@@ -326,87 +416,34 @@ def revise_reading_set(
     latest = next((s for s in current_sets(history) if s.set_number == set_number), None)
     if latest is None:
         raise NotFound(f"{session.reference} has no reading set {set_number}.")
-    revision = _new_set(
-        session,
+    # The session row is locked (or SQLite holds the write lock): no concurrent clash.
+    revision = _insert_set(
+        db,
         actor,
+        session.id,
         data,
         set_number=set_number,
         revision=latest.revision + 1,
-        replaces=latest,
+        replaces_id=latest.id,
         reason=data.reason,
     )
-    db.add(revision)
-    # The session row is locked (or SQLite holds the write lock): no concurrent clash.
-    db.flush()
-    record_event(
-        db,
-        actor,
-        "revise_reading_set",
-        "calibration_session",
-        session.id,
-        before=reading_set_json(latest),
-        after=reading_set_json(revision),
-    )
+    events = [
+        event_row(
+            actor,
+            "revise_reading_set",
+            "calibration_session",
+            session.id,
+            before=reading_set_json(latest),
+            after=reading_set_json(revision),
+        )
+    ]
     result = None
     if SessionStatus(session.status) == SessionStatus.SUBMITTED:
-        result = _store_result(db, actor, session, f"correction of set {set_number}: {data.reason}")
+        reason = f"correction of set {set_number}: {data.reason}"
+        result, stored = _store_result(db, actor, session, reason, reduction_request(db, session))
+        events.append(stored)
+    insert_events(db, events)
     return revision, result
-
-
-def reduction_request(db: Session, session: CalibrationSession) -> FiducialReductionRequest:
-    """The session's current readings and constants as one reduction request."""
-    camera = db.get(CameraBody, session.camera_id)
-    instrument = db.get(Instrument, session.instrument_id)
-    spec = db.get(Specification, session.specification_id)
-    assert camera is not None and instrument is not None and spec is not None
-    master = db.get(Instrument, session.master_id) if session.master_id else None
-    sets = current_sets(all_reading_sets(db, session.id))
-    method = Method(session.method)
-    body: dict[str, Any] = {
-        "method": method,
-        "s_mm": camera.fiducial_distance_mm,
-        "s_ac_mm": camera.s_ac_mm,
-        "s_bd_mm": camera.s_bd_mm,
-        "tolerance_arcsec": spec.tolerance_arcsec,
-        "decision_rule": spec.decision_rule,
-    }
-    if method == Method.COMPARATOR:
-        body["reading_u_mm"] = instrument.coordinate_u_mm
-        if sets:
-            body["coordinates_mm"] = Coordinates.model_validate(_coordinates(sets[-1]))
-    else:
-        body["division_mm"] = instrument.division_mm
-        body["division_u_mm"] = instrument.division_u_mm or 0.0
-        body["reading_u_div"] = instrument.reading_u_div
-        body["sets"] = [_reading_set_in(s) for s in sets]
-    if master is not None:
-        body["master_deviation_arcsec"] = master.deviation_arcsec or 0.0
-        body["master_u_arcsec"] = master.deviation_u_arcsec or 0.0
-    return FiducialReductionRequest.model_validate(body)
-
-
-def _coordinates(reading_set: ReadingSet) -> dict[str, tuple[float, float]]:
-    return {r.mark: (float(r.x_mm or 0.0), float(r.y_mm or 0.0)) for r in reading_set.readings}
-
-
-def _reading_values(reading_set: ReadingSet) -> dict[str, float | NearFar]:
-    out: dict[str, float | NearFar] = {}
-    for r in reading_set.readings:
-        if r.value is not None:
-            out[r.mark] = r.value
-        else:
-            assert r.near is not None and r.far is not None
-            out[r.mark] = NearFar(near=r.near, far=r.far)
-    return out
-
-
-def _reading_set_in(reading_set: ReadingSet) -> ReadingSetIn:
-    assert reading_set.orientation is not None, "plate readings always carry an orientation"
-    return ReadingSetIn(
-        orientation=fiducial.Orientation(reading_set.orientation),
-        unit=fiducial.ReadingUnit(reading_set.unit),
-        readings=Readings.model_validate(_reading_values(reading_set)),
-    )
 
 
 def preview(db: Session, session_id: int) -> FiducialReductionResponse:
@@ -414,40 +451,39 @@ def preview(db: Session, session_id: int) -> FiducialReductionResponse:
 
 
 def _store_result(
-    db: Session, actor: Principal, session: CalibrationSession, reason: str
-) -> Result:
-    request = reduction_request(db, session)
+    db: Session,
+    actor: Principal,
+    session: SessionLike,
+    reason: str,
+    request: FiducialReductionRequest,
+) -> tuple[Result, dict[str, Any]]:
+    """Reduce and store a result. Its audit event is returned for the caller to insert
+    together with its own, in one statement."""
     response = reduce_request(request)
     inputs, digest = inputs_digest(request)
-    sequence = (
-        db.scalar(select(func.max(Result.sequence)).where(Result.session_id == session.id)) or 0
-    ) + 1
-    result = Result(
-        session_id=session.id,
-        sequence=sequence,
-        algorithm_version=response.algorithm_version,
-        inputs_sha256=digest,
-        inputs=inputs,
-        theta_rad=response.theta_rad,
-        expanded_uncertainty_rad=response.expanded_uncertainty_arcsec / ARCSEC_PER_RAD,
-        coverage_factor=response.coverage_factor,
-        verdict=response.verdict.value,
-        detail=response.model_dump(mode="json"),
-        reason=reason,
-        created_by_id=actor.user_id,
-    )
-    db.add(result)
-    # The session row is locked (or SQLite holds the write lock): no concurrent clash.
-    db.flush()
-    record_event(
-        db,
+    values = {
+        "algorithm_version": response.algorithm_version,
+        "inputs_sha256": digest,
+        "inputs": inputs,
+        "theta_rad": response.theta_rad,
+        "expanded_uncertainty_rad": response.expanded_uncertainty_arcsec / ARCSEC_PER_RAD,
+        "coverage_factor": response.coverage_factor,
+        "verdict": response.verdict.value,
+        "detail": response.model_dump(mode="json"),
+        "reason": reason,
+        "created_by_id": actor.user_id,
+        "created_at": utcnow(),
+    }
+    stored = db.execute(INSERT_RESULT, {"of_session": session.id, **values}).one()
+    result = Result(id=stored.id, session_id=session.id, sequence=stored.sequence, **values)
+    event = event_row(
         actor,
         "store_result",
         "calibration_session",
         session.id,
         after={
             "result_id": result.id,
-            "sequence": sequence,
+            "sequence": result.sequence,
             "theta_arcsec": response.theta_arcsec,
             "expanded_uncertainty_arcsec": response.expanded_uncertainty_arcsec,
             "verdict": response.verdict.value,
@@ -455,38 +491,61 @@ def _store_result(
             "reason": reason,
         },
     )
-    return result
+    return result, event
+
+
+def _check_still_in_calibration(
+    session: LockedSession, instrument: InCalibration, master: InCalibration | None
+) -> None:
+    """Re-checked at submit: an instrument may have fallen due since the draft was made."""
+    used = [("instrument_id", instrument)]
+    if master is not None:
+        used.append(("master_id", master))
+    for field, checked in used:
+        check_in_calibration(checked, field, session.performed_on)
+        check_in_calibration(checked, field, today())
 
 
 def submit_session(db: Session, actor: Principal, session_id: int) -> Result:
-    session = get_session(db, session_id, for_update=True)
+    row = db.execute(LOCK_WITH_CONSTANTS, {"session_id": session_id}).first()
+    if row is None:
+        raise _no_session(session_id)
+    session = _locked(row)
     _require_editable(session, "submitting it again")
-    # Re-checked at submit: an instrument may have fallen due since the draft was made.
-    on = session.performed_on
-    instrument = db.get(Instrument, session.instrument_id)
-    assert instrument is not None
-    check_in_calibration(instrument, "instrument_id", on)
-    check_in_calibration(instrument, "instrument_id", today())
-    if session.master_id is not None:
-        master = db.get(Instrument, session.master_id)
-        assert master is not None
-        check_in_calibration(master, "master_id", on)
-        check_in_calibration(master, "master_id", today())
-    before = {"status": session.status}
-    result = _store_result(db, actor, session, "submitted")
-    session.status = SessionStatus.SUBMITTED.value
-    session.submitted_at = result.created_at
-    db.flush()
-    record_event(
-        db,
+    master = master_of(db, session)
+    # The row holds the instrument's name, serial, certificate and due date too.
+    _check_still_in_calibration(session, row, master)
+    request = request_from(Method(session.method), row, master, current_readings(db, session))
+    result, stored = _store_result(db, actor, session, "submitted", request)
+    _mark_submitted(db, session.id, result.created_at)
+    submitted = event_row(
         actor,
         "submit",
         "calibration_session",
         session.id,
-        before=before,
-        after={"status": session.status},
+        before={"status": session.status},
+        after={"status": SessionStatus.SUBMITTED.value},
     )
+    insert_events(db, [stored, submitted])
     return result
+
+
+def _mark_submitted(db: Session, session_id: int, at: dt.datetime) -> None:
+    # The UPDATE goes past the unit of work: what that holds is written first, and a
+    # record of the session loaded earlier in this transaction reloads with the new status.
+    db.flush()
+    db.execute(
+        MARK_SUBMITTED,
+        {
+            "of_session": session_id,
+            "status": SessionStatus.SUBMITTED.value,
+            "submitted_at": at,
+            "updated_at": at,
+        },
+    )
+    loaded = db.identity_map.get(Session.identity_key(CalibrationSession, session_id))
+    if loaded is not None:
+        db.expire(loaded)
 
 
 def results_of(db: Session, session_id: int) -> list[Result]:
@@ -503,13 +562,14 @@ def current_result(db: Session, session_id: int) -> Result:
     return results[-1]
 
 
-def reading_set_json(reading_set: ReadingSet) -> dict[str, Any]:
+def reading_set_json(reading_set: ReadingSet | WrittenSet) -> dict[str, Any]:
     read = to_reading_set_read(reading_set, current=True)
     return read.model_dump(mode="json", exclude={"current", "created_at"})
 
 
-def to_reading_set_read(reading_set: ReadingSet, *, current: bool) -> ReadingSetRead:
-    comparator = any(r.x_mm is not None for r in reading_set.readings)
+def to_reading_set_read(reading_set: ReadingSet | WrittenSet, *, current: bool) -> ReadingSetRead:
+    readings = reading_set.readings
+    comparator = any(r.x_mm is not None for r in readings)
     return ReadingSetRead(
         id=reading_set.id,
         set_number=reading_set.set_number,
@@ -520,8 +580,8 @@ def to_reading_set_read(reading_set: ReadingSet, *, current: bool) -> ReadingSet
         if reading_set.orientation
         else None,
         unit=fiducial.ReadingUnit(reading_set.unit),
-        readings=None if comparator else _reading_values(reading_set),
-        coordinates_mm=_coordinates(reading_set) if comparator else None,
+        readings=None if comparator else reading_values(readings),
+        coordinates_mm=coordinates_of(readings) if comparator else None,
         current=current,
         created_by_id=reading_set.created_by_id,
         created_at=reading_set.created_at or dt.datetime.now(dt.UTC),

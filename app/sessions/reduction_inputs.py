@@ -1,0 +1,127 @@
+"""A session's stored readings and constants as one reduction request: what submit
+stores and the previews show, read with the prebuilt statements of
+``app.sessions.statements``."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any, Protocol
+
+from sqlalchemy.orm import Session
+
+from app.calculations.fiducial_schemas import (
+    Coordinates,
+    FiducialReductionRequest,
+    NearFar,
+    Readings,
+    ReadingSetIn,
+)
+from app.reductions import fiducial
+from app.reductions.fiducial import Method
+from app.sessions.statements import (
+    INSTRUMENT_ROW,
+    READINGS_OF_SESSION,
+    REDUCTION_CONSTANTS,
+    AnyRow,
+    SessionLike,
+)
+
+
+class StoredReading(Protocol):
+    """One mark's stored reading (a Reading, or a row of one)."""
+
+    @property
+    def mark(self) -> str: ...
+    @property
+    def value(self) -> float | None: ...
+    @property
+    def near(self) -> float | None: ...
+    @property
+    def far(self) -> float | None: ...
+    @property
+    def x_mm(self) -> float | None: ...
+    @property
+    def y_mm(self) -> float | None: ...
+
+
+def reduction_request(db: Session, session: SessionLike) -> FiducialReductionRequest:
+    """The session's current readings and constants as one reduction request."""
+    constants = reduction_constants(db, session)
+    master = master_of(db, session)
+    return request_from(Method(session.method), constants, master, current_readings(db, session))
+
+
+def reduction_constants(db: Session, session: SessionLike) -> AnyRow:
+    """The camera's, the specification's and the instrument's constants, in one query."""
+    return db.execute(REDUCTION_CONSTANTS, {"session_id": session.id}).one()
+
+
+def master_of(db: Session, session: SessionLike) -> AnyRow | None:
+    if session.master_id is None:
+        return None
+    return db.execute(INSTRUMENT_ROW, {"id": session.master_id}).one()
+
+
+def current_readings(db: Session, session: SessionLike) -> list[list[AnyRow]]:
+    """The readings of the latest revision of each set, one list per set, in set order."""
+    by_revision: dict[tuple[int, int], list[AnyRow]] = {}
+    for row in db.execute(READINGS_OF_SESSION, {"session_id": session.id}):
+        by_revision.setdefault((row.set_number, row.revision), []).append(row)
+    # In revision order within a set number, so the last one kept is the current one.
+    current = {number: readings for (number, _), readings in by_revision.items()}
+    return list(current.values())
+
+
+def request_from(
+    method: Method,
+    constants: AnyRow,
+    master: AnyRow | None,
+    sets: Sequence[Sequence[AnyRow]],
+) -> FiducialReductionRequest:
+    body: dict[str, Any] = {
+        "method": method,
+        "s_mm": constants.fiducial_distance_mm,
+        "s_ac_mm": constants.s_ac_mm,
+        "s_bd_mm": constants.s_bd_mm,
+        "tolerance_arcsec": constants.tolerance_arcsec,
+        "decision_rule": constants.decision_rule,
+    }
+    if method == Method.COMPARATOR:
+        body["reading_u_mm"] = constants.coordinate_u_mm
+        if sets:
+            body["coordinates_mm"] = Coordinates.model_validate(coordinates_of(sets[-1]))
+    else:
+        body["division_mm"] = constants.division_mm
+        body["division_u_mm"] = constants.division_u_mm or 0.0
+        body["reading_u_div"] = constants.reading_u_div
+        body["sets"] = [reading_set_in(readings) for readings in sets]
+    if master is not None:
+        body["master_deviation_arcsec"] = master.deviation_arcsec or 0.0
+        body["master_u_arcsec"] = master.deviation_u_arcsec or 0.0
+    return FiducialReductionRequest.model_validate(body)
+
+
+def coordinates_of(readings: Iterable[StoredReading]) -> dict[str, tuple[float, float]]:
+    return {r.mark: (float(r.x_mm or 0.0), float(r.y_mm or 0.0)) for r in readings}
+
+
+def reading_values(readings: Iterable[StoredReading]) -> dict[str, float | NearFar]:
+    out: dict[str, float | NearFar] = {}
+    for r in readings:
+        if r.value is not None:
+            out[r.mark] = r.value
+        else:
+            assert r.near is not None and r.far is not None
+            out[r.mark] = NearFar(near=r.near, far=r.far)
+    return out
+
+
+def reading_set_in(readings: Sequence[AnyRow]) -> ReadingSetIn:
+    """A stored set of plate readings; each row carries its set's orientation and unit."""
+    first = readings[0]
+    assert first.orientation is not None, "plate readings always carry an orientation"
+    return ReadingSetIn(
+        orientation=fiducial.Orientation(first.orientation),
+        unit=fiducial.ReadingUnit(first.unit),
+        readings=Readings.model_validate(reading_values(readings)),
+    )

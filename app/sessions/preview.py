@@ -19,10 +19,9 @@ from app.calculations.fiducial_schemas import (
 from app.calculations.fiducial_service import reduce_request
 from app.errors import InvalidInput
 from app.reductions.fiducial import CONTROL_ORIENTATIONS, Method, Orientation
-from app.sessions import service
 from app.sessions.forms import MODE_PAIR, MODE_SINGLE, ParsedSet, form_field_for
 from app.sessions.models import CalibrationSession
-from app.sessions.reduction_inputs import reduction_request
+from app.sessions.reduction_inputs import numbered_reduction_request, reduction_request
 
 
 @dataclass
@@ -57,11 +56,10 @@ def _typed_request(
     db: Session, session: CalibrationSession, parsed: ParsedSet, replaces: int | None
 ) -> tuple[FiducialReductionRequest, int]:
     """The stored request with the typed set in it, and the typed set's index there."""
-    request = reduction_request(db, session)
+    request, numbers = numbered_reduction_request(db, session)
     assert parsed.data is not None
     if Method(session.method) == Method.COMPARATOR:
         return request.model_copy(update={"coordinates_mm": parsed.data.coordinates_mm}), 0
-    numbers = [s.set_number for s in service.current_sets(service.all_reading_sets(db, session.id))]
     sets = list(request.sets)
     typed = _as_input(parsed)
     if replaces is not None and replaces in numbers:

@@ -46,9 +46,18 @@ class StoredReading(Protocol):
 
 def reduction_request(db: Session, session: SessionLike) -> FiducialReductionRequest:
     """The session's current readings and constants as one reduction request."""
+    return numbered_reduction_request(db, session)[0]
+
+
+def numbered_reduction_request(
+    db: Session, session: SessionLike
+) -> tuple[FiducialReductionRequest, list[int]]:
+    """reduction_request(), with the set number of each of its sets, in their order."""
     constants = reduction_constants(db, session)
     master = master_of(db, session)
-    return request_from(Method(session.method), constants, master, current_readings(db, session))
+    sets = current_readings(db, session)
+    request = request_from(Method(session.method), constants, master, sets)
+    return request, [readings[0].set_number for readings in sets]
 
 
 def reduction_constants(db: Session, session: SessionLike) -> AnyRow:

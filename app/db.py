@@ -66,7 +66,10 @@ def is_sqlite(url: str) -> bool:
     return url.startswith("sqlite")
 
 
-def _configure_sqlite(engine: Engine, *, begin: str) -> None:
+def _configure_sqlite(engine: Engine, *, begin: str | None) -> None:
+    """WAL, a busy timeout and foreign keys on every connection; ``begin`` opens each
+    transaction (None: each statement on its own, as SQLite runs it by default)."""
+
     @event.listens_for(engine, "connect")
     def _on_connect(dbapi_connection: Any, _record: Any) -> None:
         # Let SQLAlchemy's "begin" event, not the driver, open each transaction.
@@ -77,6 +80,9 @@ def _configure_sqlite(engine: Engine, *, begin: str) -> None:
         cursor.execute("PRAGMA foreign_keys=ON")
         cursor.execute("PRAGMA synchronous=NORMAL")
         cursor.close()
+
+    if begin is None:
+        return
 
     @event.listens_for(engine, "begin")
     def _on_begin(conn: Any) -> None:
@@ -103,16 +109,21 @@ def make_loop_engine(url: str) -> Engine:
     Only the loop's own thread uses it, and code on the loop runs one piece at a time, so
     one connection is always enough: a checkout never waits on a worker thread (which the
     shared pool could make it do, while those threads wait on the loop). A misuse from a
-    thread fails after ``pool_timeout`` instead of hanging.
+    thread fails after ``pool_timeout`` instead of hanging. Each lookup is one SELECT in
+    autocommit: no BEGIN, no ROLLBACK, no liveness ping, so one round trip. After a
+    database restart the lookup fails once on a dead connection and is retried on a new
+    one (``app.auth.dependencies.authenticate_on_loop``).
     """
     if is_sqlite(url):
         engine = create_engine(
             url, connect_args={"check_same_thread": False}, pool_size=1, max_overflow=0,
             pool_timeout=5,
         )  # fmt: skip
-        _configure_sqlite(engine, begin="BEGIN")
+        _configure_sqlite(engine, begin=None)
         return engine
-    return create_engine(url, pool_pre_ping=True, pool_size=1, max_overflow=0, pool_timeout=5)
+    return create_engine(
+        url, pool_size=1, max_overflow=0, pool_timeout=5, isolation_level="AUTOCOMMIT"
+    )
 
 
 class Database:

@@ -16,6 +16,7 @@ from typing import Annotated, Any
 from fastapi import Depends, Request
 from itsdangerous import BadSignature, Signer
 from sqlalchemy import Connection, bindparam, select, update
+from sqlalchemy.exc import DBAPIError
 from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
@@ -117,8 +118,16 @@ async def authenticate_on_loop(request: Request) -> Principal | None:
     """authenticate() on the event loop, on the loop's own connection: a credential
     lookup is one indexed read, cheaper than the hop to a worker thread. The token's
     last-used hint, a write that may queue for the write lock, still goes to a thread."""
-    with get_database(request).loop_engine.connect() as connection:
-        principal, touch = _lookup(request, connection)
+    engine = get_database(request).loop_engine
+    try:
+        with engine.connect() as connection:
+            principal, touch = _lookup(request, connection)
+    except DBAPIError as error:
+        if not error.connection_invalidated:
+            raise
+        # The pooled connection died (the database restarted): once more, on a new one.
+        with engine.connect() as connection:
+            principal, touch = _lookup(request, connection)
     if touch is not None:
         await run_in_threadpool(_touch_token, get_database(request), *touch)
     return principal

@@ -198,3 +198,21 @@ def test_the_database_refuses_to_change_an_audit_event(lab: Lab) -> None:
         else:
             raise AssertionError(f"{statement} was allowed")
     assert _events(lab, "create")
+
+
+def test_sign_in_survives_the_database_dropping_its_connections(lab: Lab) -> None:
+    """Credentials are looked up on the event loop's own connection, without a liveness
+    ping: when the database drops it (a restart), the lookup retries on a new one."""
+    assert lab.get("/api/v1/me").status_code == 200
+    if lab.backend == "postgres":
+        with lab.database.write_engine.connect() as connection:
+            connection.execute(
+                text(
+                    "SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
+                    "WHERE datname = current_database() AND pid <> pg_backend_pid()"
+                )
+            )
+    else:
+        lab.database.loop_engine.dispose()
+    assert lab.get("/api/v1/me").status_code == 200
+    assert lab.get("/api/v1/me").status_code == 200

@@ -3,8 +3,9 @@ routers that step aside at once for a path outside their prefix.
 
 FastAPI runs a plain (``def``) route in a worker thread, and would end a yield
 dependency's transaction in another hop after it. Here the route's own hop claims the
-Idempotency-Key, runs the route and commits (or rolls back), so a request costs one hop.
-Every router is made with ``api_router`` so that no route is left out; a test checks it.
+Idempotency-Key, runs the route, commits (or rolls back) and, for a route that returns
+its declared model, writes the JSON, so a request costs one hop. Every router is made
+with ``api_router`` so that no route is left out; a test checks it.
 """
 
 from __future__ import annotations
@@ -12,10 +13,13 @@ from __future__ import annotations
 import functools
 import inspect
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Request, Response
+from fastapi.datastructures import DefaultPlaceholder
 from fastapi.routing import APIRoute
+from pydantic import BaseModel
 from starlette.routing import Match
 from starlette.types import Scope
 
@@ -43,12 +47,44 @@ def in_request_transaction(endpoint: Callable[..., Any]) -> Callable[..., Any]:
         request: Request = kwargs[own] if own is not None else kwargs.pop(_REQUEST)
         transaction = request_transaction(request)
         if transaction is None or transaction.finished:
-            return endpoint(*args, **kwargs)
-        return transaction.run(lambda: endpoint(*args, **kwargs))
+            result = endpoint(*args, **kwargs)
+        else:
+            result = transaction.run(lambda: endpoint(*args, **kwargs))
+        as_json: _JsonAs | None = getattr(run, "camcal_json_as", None)
+        return as_json.response(result) if as_json is not None else result
 
     run.__signature__ = signature.replace(parameters=parameters)  # type: ignore[attr-defined]
     run.camcal_in_transaction = True  # type: ignore[attr-defined]
     return run
+
+
+@dataclass(frozen=True)
+class _JsonAs:
+    """The JSON response FastAPI would make of a route's declared model, made in the
+    route's thread. For a plain route FastAPI checks the returned value against the
+    response model in one more worker-thread hop; a value that is an instance of exactly
+    that model passes unchanged, so it is serialised here, as FastAPI would (by alias,
+    straight to JSON bytes), and anything else is left to FastAPI."""
+
+    model: type[BaseModel]
+    status_code: int
+
+    def response(self, result: object) -> object:
+        if type(result) is not self.model:
+            return result
+        assert isinstance(result, BaseModel)
+        return Response(
+            result.model_dump_json(by_alias=True),
+            status_code=self.status_code,
+            media_type="application/json",
+        )
+
+
+def _sets_response_itself(endpoint: Callable[..., Any]) -> bool:
+    # A route taking FastAPI's Response (to set headers or cookies) keeps FastAPI's path,
+    # which copies them onto the response it makes.
+    parameters = inspect.signature(endpoint, eval_str=True).parameters.values()
+    return any(p.annotation is Response for p in parameters)
 
 
 class TransactionRoute(APIRoute):
@@ -58,7 +94,17 @@ class TransactionRoute(APIRoute):
             or inspect.isgeneratorfunction(endpoint)
             or inspect.isasyncgenfunction(endpoint)
         )
-        super().__init__(path, in_request_transaction(endpoint) if plain else endpoint, **kwargs)
+        wrapped = in_request_transaction(endpoint) if plain else endpoint
+        super().__init__(path, wrapped, **kwargs)
+        model = self.response_model
+        if (
+            plain
+            and isinstance(self.response_class, DefaultPlaceholder)
+            and isinstance(model, type)
+            and issubclass(model, BaseModel)
+            and not _sets_response_itself(endpoint)
+        ):
+            wrapped.camcal_json_as = _JsonAs(model, self.status_code or 200)  # type: ignore[attr-defined]
 
 
 class PrefixRouter(APIRouter):

@@ -3,13 +3,15 @@ route returns, rolled back when it raises, with the route's parameters intact.""
 
 from __future__ import annotations
 
+import datetime as dt
 import threading
 from collections.abc import Iterator
 
 import pytest
-from fastapi import FastAPI, Request
+from fastapi import APIRouter, FastAPI, Request
 from fastapi.routing import APIRoute
 from fastapi.testclient import TestClient
+from pydantic import BaseModel, Field
 from sqlalchemy import func, select
 from starlette.routing import Match
 
@@ -107,3 +109,37 @@ def test_the_commit_runs_on_the_route_thread_before_the_response(
     assert seen["request_path"] == "/probe/write"
     assert seen["commit_thread"] == seen["route_thread"]
     assert _customers(app, "Aerial Survey Ltd") == 1
+
+
+class _Figures(BaseModel):
+    theta_arcsec: float
+    label: str = Field(serialization_alias="name")
+    when: dt.date
+
+
+def test_a_returned_model_is_the_json_fastapi_would_make(database: DatabaseUnderTest) -> None:
+    figures = _Figures(theta_arcsec=-6.2, label="ϑ ≈ 0", when=dt.date(2026, 12, 14))
+    fastapi_router, camcal_router = APIRouter(prefix="/fastapi"), api_router(prefix="/camcal")
+    for router in (fastapi_router, camcal_router):
+
+        @router.post("/figures", status_code=201, dependencies=[Public])
+        def give(db: Db) -> _Figures:
+            return figures
+
+        @router.post("/other", status_code=201, dependencies=[Public])
+        def give_a_dict(db: Db) -> _Figures:
+            return {"theta_arcsec": 1, "label": "x", "when": "2026-12-14"}  # type: ignore[return-value]
+
+    app = create_app(Settings(database_url=database.url))
+    app.include_router(fastapi_router)
+    app.include_router(camcal_router)
+    with TestClient(app) as client:
+        for path in ("/figures", "/other"):
+            theirs, ours = client.post(f"/fastapi{path}"), client.post(f"/camcal{path}")
+            assert (ours.status_code, ours.content) == (theirs.status_code, theirs.content)
+            assert ours.headers["content-type"] == theirs.headers["content-type"]
+    # The camcal route did write the JSON itself.
+    camcal_route = next(
+        r for r in camcal_router.routes if getattr(r, "path", "").endswith("/figures")
+    )
+    assert getattr(camcal_route.endpoint, "camcal_json_as", None) is not None  # type: ignore[attr-defined]

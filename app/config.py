@@ -27,6 +27,10 @@ class Settings(BaseSettings):
     login_failures_per_address: int = Field(default=20, gt=0)
     login_window_s: int = Field(default=15 * 60, gt=0)
     instrument_due_soon_days: int = Field(default=30, ge=0)
+    # Worker threads per server process for the plain routes' blocking work. Python runs
+    # one thread at a time, so more threads mostly fight over the interpreter lock:
+    # measured on two cores, 4 gave PostgreSQL writes 45 % more throughput than 40.
+    worker_threads: int = Field(default=4, ge=1, le=64)
 
 
 @lru_cache(maxsize=1)

@@ -97,7 +97,21 @@ def render(rows: list[Row], quick: bool) -> str:
             f"| {row.benchmark} | {row.measured} | {row.baseline} | {row.ratio:.2f} | "
             f"{row.target} | {'yes' if row.met else 'NO'} |"
         )
-    return "\n".join(lines) + "\n"
+    return "\n".join([*lines, "", HOW_TO_READ]) + "\n"
+
+
+HOW_TO_READ = """## How to read these figures
+
+- The HTTP baselines are `GET /bench/bare` (and `POST`): a plain `def` FastAPI endpoint
+  returning a typed model, added to the real app after camcal's own routes and served by
+  the same uvicorn with the same settings (two workers, `CAMCAL_WORKER_THREADS`). It pays
+  the app's middleware and route matching like every camcal route.
+- Server, database and load generator (wrk) share the machine's two cores; each wrk run
+  is preceded by a two-second warm-up whose figures are dropped. Tails (p99) move with
+  whatever else the machine is doing: compare ratios within one run.
+- The persisted submit counts every request of the loop create, add a set, submit; a
+  submission is three requests.
+- The PDF baseline is a one-page plain document rendered by the same WeasyPrint."""
 
 
 def main() -> int:

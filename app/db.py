@@ -109,17 +109,18 @@ def make_loop_engine(url: str) -> Engine:
     Only the loop's own thread uses it, and code on the loop runs one piece at a time, so
     one connection is always enough: a checkout never waits on a worker thread (which the
     shared pool could make it do, while those threads wait on the loop). A misuse from a
-    thread fails after ``pool_timeout`` instead of hanging. Each lookup is one SELECT in
-    autocommit: no BEGIN, no ROLLBACK, no liveness ping, so one round trip. After a
-    database restart the lookup fails once on a dead connection and is retried on a new
-    one (``app.auth.dependencies.authenticate_on_loop``).
+    thread fails after ``pool_timeout`` instead of hanging. On PostgreSQL each lookup is
+    one SELECT in autocommit: no BEGIN, no ROLLBACK, no liveness ping, so one round trip.
+    After a restart the lookup fails once on a dead connection and is retried on a new
+    one (``app.auth.dependencies.authenticate_on_loop``). On SQLite the short reads of
+    ``short_read`` routes run here too (``Database.session``), in deferred transactions.
     """
     if is_sqlite(url):
         engine = create_engine(
             url, connect_args={"check_same_thread": False}, pool_size=1, max_overflow=0,
             pool_timeout=5,
         )  # fmt: skip
-        _configure_sqlite(engine, begin=None)
+        _configure_sqlite(engine, begin="BEGIN")
         return engine
     return create_engine(
         url, pool_size=1, max_overflow=0, pool_timeout=5, isolation_level="AUTOCOMMIT"
@@ -140,14 +141,27 @@ class Database:
         self.loop_engine = make_loop_engine(url)
         self._write = sessionmaker(self.write_engine, expire_on_commit=False)
         self._read = sessionmaker(self.read_engine, expire_on_commit=False)
+        self._loop_read = sessionmaker(self.loop_engine, expire_on_commit=False)
 
     @property
     def dialect(self) -> str:
         return self.write_engine.dialect.name
 
-    def session(self, *, write: bool) -> Session:
+    @property
+    def reads_on_loop(self) -> bool:
+        """Whether short reads run on the event loop: on SQLite a read is a local file
+        read that never waits for a writer (WAL), and a worker thread would cost several
+        times the read (sqlite3 hands Python's interpreter lock back and forth for every
+        row it steps). PostgreSQL reads wait on the network: they stay on threads."""
+        return is_sqlite(self.url)
+
+    def session(self, *, write: bool, on_loop: bool = False) -> Session:
         """A new unit of work, not yet begun: it touches the database at its first
-        statement, so making one costs no I/O."""
+        statement, so making one costs no I/O. ``on_loop``: a read on the loop's own
+        connection (see ``reads_on_loop``)."""
+        if on_loop:
+            assert not write and self.reads_on_loop
+            return self._loop_read()
         return (self._write if write else self._read)()
 
     @contextmanager

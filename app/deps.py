@@ -50,6 +50,22 @@ def is_write_request(request: Request) -> bool:
     return not getattr(request.scope.get("endpoint"), "camcal_read_only", False)
 
 
+def short_read(endpoint: EndpointT) -> EndpointT:
+    """Marks a route whose reads take well under a millisecond (one page of a list, one
+    record, stored bytes): on SQLite it runs on the event loop (``Database.reads_on_loop``).
+    Never for a route that may read long (an export): it would hold up every request."""
+    endpoint.camcal_short_read = True  # type: ignore[attr-defined]
+    return endpoint
+
+
+def runs_on_loop(request: Request) -> bool:
+    return (
+        request.method in SAFE_METHODS
+        and getattr(request.scope.get("endpoint"), "camcal_short_read", False)
+        and get_database(request).reads_on_loop
+    )
+
+
 def runs_in_transaction(request: Request) -> bool:
     """Whether the route's worker thread ends the transaction (see app.routing)."""
     return bool(getattr(request.scope.get("endpoint"), "camcal_in_transaction", False))
@@ -71,15 +87,24 @@ async def keyed_request(request: Request) -> KeyedRequest | None:
 class RequestTransaction:
     """The request's unit of work: claimed key first, the route's writes, then one commit.
 
-    Every method here does I/O and runs on a worker thread, one at a time.
+    Every method here does I/O and runs on a worker thread, one at a time, or for a
+    ``short_read`` on SQLite, on the event loop.
     """
 
     STATE_KEY = "camcal_transaction"
 
-    def __init__(self, session: Session, keyed: KeyedRequest | None, request: Request) -> None:
+    def __init__(
+        self,
+        session: Session,
+        keyed: KeyedRequest | None,
+        request: Request,
+        *,
+        on_loop: bool = False,
+    ) -> None:
         self.session = session
         self._keyed = keyed
         self._request = request
+        self.on_loop = on_loop
         self.finished = False
 
     def claim_key(self) -> None:
@@ -122,9 +147,9 @@ async def get_db(
     """The request's transaction: a write transaction for unsafe methods, committed when
     the route returns and rolled back when it raises."""
     database = get_database(request)
-    transaction = RequestTransaction(
-        database.session(write=is_write_request(request)), keyed, request
-    )
+    on_loop = runs_on_loop(request)
+    session = database.session(write=is_write_request(request), on_loop=on_loop)
+    transaction = RequestTransaction(session, keyed, request, on_loop=on_loop)
     setattr(request.state, RequestTransaction.STATE_KEY, transaction)
     in_route_thread = runs_in_transaction(request)
     try:
@@ -134,14 +159,22 @@ async def get_db(
     except BaseException:
         if not transaction.finished:
             with anyio.CancelScope(shield=True):
-                await run_in_threadpool(transaction.rollback)
+                await _off_loop(transaction, transaction.rollback)
         raise
     else:
         if not transaction.finished:
-            await run_in_threadpool(transaction.commit)
+            await _off_loop(transaction, transaction.commit)
     finally:
         # After commit or rollback the connection is back in its pool: no I/O here.
         transaction.session.close()
+
+
+async def _off_loop(transaction: RequestTransaction, step: Callable[[], None]) -> None:
+    # The loop's own connection is used on the loop only; anything else on a thread.
+    if transaction.on_loop:
+        step()
+    else:
+        await run_in_threadpool(step)
 
 
 # scope="function": the transaction ends before the response is sent.

@@ -4,7 +4,8 @@ routers that step aside at once for a path outside their prefix.
 FastAPI runs a plain (``def``) route in a worker thread, and would end a yield
 dependency's transaction in another hop after it. Here the route's own hop claims the
 Idempotency-Key, runs the route, commits (or rolls back) and, for a route that returns
-its declared model, writes the JSON, so a request costs one hop. Every router is made
+its declared model, writes the JSON, so a request costs one hop; a ``short_read`` route
+on SQLite costs none (``app.deps.runs_on_loop``). Every router is made
 with ``api_router`` so that no route is left out; a test checks it.
 """
 
@@ -20,6 +21,7 @@ from fastapi import APIRouter, Request, Response
 from fastapi.datastructures import DefaultPlaceholder
 from fastapi.routing import APIRoute
 from pydantic import BaseModel
+from starlette.concurrency import run_in_threadpool
 from starlette.routing import Match
 from starlette.types import Scope
 
@@ -43,15 +45,21 @@ def in_request_transaction(endpoint: Callable[..., Any]) -> Callable[..., Any]:
         )
 
     @functools.wraps(endpoint)
-    def run(*args: Any, **kwargs: Any) -> Any:
+    async def run(*args: Any, **kwargs: Any) -> Any:
         request: Request = kwargs[own] if own is not None else kwargs.pop(_REQUEST)
         transaction = request_transaction(request)
-        if transaction is None or transaction.finished:
-            result = endpoint(*args, **kwargs)
-        else:
-            result = transaction.run(lambda: endpoint(*args, **kwargs))
-        as_json: _JsonAs | None = getattr(run, "camcal_json_as", None)
-        return as_json.response(result) if as_json is not None else result
+
+        def work() -> object:
+            if transaction is None or transaction.finished:
+                result = endpoint(*args, **kwargs)
+            else:
+                result = transaction.run(lambda: endpoint(*args, **kwargs))
+            as_json: _JsonAs | None = getattr(run, "camcal_json_as", None)
+            return as_json.response(result) if as_json is not None else result
+
+        if transaction is not None and transaction.on_loop:
+            return work()
+        return await run_in_threadpool(work)
 
     run.__signature__ = signature.replace(parameters=parameters)  # type: ignore[attr-defined]
     run.camcal_in_transaction = True  # type: ignore[attr-defined]

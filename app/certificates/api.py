@@ -29,7 +29,7 @@ from app.certificates.schemas import (
     RevokeRequest,
     VerificationRead,
 )
-from app.deps import Db, read_only
+from app.deps import Db, read_only, short_read
 from app.errors import InvalidInput
 from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
@@ -203,17 +203,20 @@ def download(request: Request, db: Session, number: str, form: CertificateForm) 
 
 
 @router.get("/{number}/pdf", response_class=Response, responses=form_responses("application/pdf"))
+@short_read
 def download_pdf(number: str, request: Request, db: Db, _: Viewer) -> Response:
     """The PDF/A-3b document; it carries the CSV and the DCC XML as associated files."""
     return download(request, db, number, CertificateForm.PDF)
 
 
 @router.get("/{number}/csv", response_class=Response, responses=form_responses("text/csv"))
+@short_read
 def download_csv(number: str, request: Request, db: Db, _: Viewer) -> Response:
     return download(request, db, number, CertificateForm.CSV)
 
 
 @router.get("/{number}/xml", response_class=Response, responses=form_responses("application/xml"))
+@short_read
 def download_xml(number: str, request: Request, db: Db, _: Viewer) -> Response:
     """The Digital Calibration Certificate (PTB DCC 3.2.0), validated before issue."""
     return download(request, db, number, CertificateForm.XML)

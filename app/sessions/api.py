@@ -6,7 +6,7 @@ from fastapi import status
 
 from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
-from app.deps import Db, read_only
+from app.deps import Db, read_only, short_read
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
 from app.routing import api_router
 from app.sessions import service
@@ -37,6 +37,7 @@ def create_session(data: SessionCreate, db: Db, actor: Technician) -> SessionRea
 
 
 @router.get("")
+@short_read
 def list_sessions(
     db: Db,
     _: Viewer,
@@ -62,6 +63,7 @@ def list_sessions(
 
 
 @router.get("/{session_id}")
+@short_read
 def get_session(session_id: PathId, db: Db, _: Viewer) -> SessionRead:
     return SessionRead.model_validate(service.get_session(db, session_id))
 
@@ -112,6 +114,7 @@ def submit_session(session_id: PathId, db: Db, actor: Technician) -> ResultRead:
 
 
 @router.get("/{session_id}/result")
+@short_read
 def get_result(session_id: PathId, db: Db, _: Viewer) -> ResultRead:
     return _result(service.current_result(db, session_id))
 

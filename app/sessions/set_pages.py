@@ -17,7 +17,7 @@ from markupsafe import Markup
 from app import display  # noqa: F401  (registers the template filters)
 from app.auth.dependencies import Technician
 from app.auth.principal import Principal
-from app.deps import Db
+from app.deps import Db, short_read
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, query_fields
 from app.pagination import PathId
@@ -170,6 +170,7 @@ def new_set(
 
 
 @router.get("/preview")
+@short_read
 def preview_set(request: Request, db: Db, actor: Technician, session_id: PathId) -> HTMLResponse:
     """The preview panel for htmx; without JavaScript the whole form, filled in, with it
     (the form's "Check without saving" button)."""

@@ -18,7 +18,7 @@ from starlette.routing import Match
 from app.auth.dependencies import Public
 from app.config import Settings
 from app.customers.models import Customer
-from app.deps import Db
+from app.deps import Db, short_read
 from app.main import create_app
 from app.routing import PrefixRouter, TransactionRoute, api_router
 from tests.conftest import DatabaseUnderTest
@@ -72,6 +72,17 @@ def _probe_app(database: DatabaseUnderTest) -> tuple[FastAPI, dict[str, object]]
 
         db.commit = commit_and_note  # type: ignore[method-assign]
         return {"stored": name}
+
+    @router.get("/loop-thread", dependencies=[Public])
+    async def loop_thread() -> int:
+        return threading.get_ident()
+
+    @router.get("/short-read", dependencies=[Public])
+    @short_read
+    def a_short_read(db: Db) -> dict[str, object]:
+        seen["short_read_thread"] = threading.get_ident()
+        seen["short_read_bind"] = db.get_bind()
+        return {"customers": db.scalar(select(func.count()).select_from(Customer))}
 
     app = create_app(Settings(database_url=database.url))
     app.include_router(router)
@@ -143,3 +154,17 @@ def test_a_returned_model_is_the_json_fastapi_would_make(database: DatabaseUnder
         r for r in camcal_router.routes if getattr(r, "path", "").endswith("/figures")
     )
     assert getattr(camcal_route.endpoint, "camcal_json_as", None) is not None  # type: ignore[attr-defined]
+
+
+def test_a_short_read_runs_on_the_event_loop_on_sqlite_only(
+    probe: tuple[TestClient, FastAPI, dict[str, object]], database: DatabaseUnderTest
+) -> None:
+    client, app, seen = probe
+    loop_thread = client.get("/probe/loop-thread").json()
+    assert client.get("/probe/short-read").json() == {"customers": 0}
+    if database.backend == "sqlite":
+        assert seen["short_read_thread"] == loop_thread
+        assert seen["short_read_bind"] is app.state.database.loop_engine
+    else:
+        assert seen["short_read_thread"] != loop_thread
+        assert seen["short_read_bind"] is app.state.database.read_engine

@@ -11,8 +11,8 @@ import datetime as dt
 import hmac
 from dataclasses import dataclass
 
-from sqlalchemy import select
-from sqlalchemy.orm import Session, undefer
+from sqlalchemy import Select, bindparam, select
+from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
@@ -181,14 +181,24 @@ def _change_status(
     )
 
 
+def _form_query(
+    data: InstrumentedAttribute[bytes], sha256: InstrumentedAttribute[str]
+) -> Select[bytes, str]:
+    return select(data, sha256).where(Certificate.number == bindparam("number"))
+
+
+# Built once: downloads are the busiest certificate route, and building the statement (and
+# its cache key) cost as much as running it.
+_FORM_QUERIES = {
+    CertificateForm.PDF: _form_query(Certificate.pdf, Certificate.pdf_sha256),
+    CertificateForm.CSV: _form_query(Certificate.csv, Certificate.csv_sha256),
+    CertificateForm.XML: _form_query(Certificate.dcc_xml, Certificate.dcc_sha256),
+}
+
+
 def form_bytes(db: Session, number: str, form: CertificateForm) -> tuple[bytes, str]:
     """One stored form and its stored SHA-256, loading no other column's bytes."""
-    columns = {
-        CertificateForm.PDF: (Certificate.pdf, Certificate.pdf_sha256),
-        CertificateForm.CSV: (Certificate.csv, Certificate.csv_sha256),
-        CertificateForm.XML: (Certificate.dcc_xml, Certificate.dcc_sha256),
-    }[form]
-    row = db.execute(select(*columns).where(Certificate.number == number)).first()
+    row = db.execute(_FORM_QUERIES[form], {"number": number}).first()
     if row is None:
         raise NotFound(f"There is no certificate {number}.")
     return bytes(row[0]), str(row[1])

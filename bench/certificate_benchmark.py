@@ -14,8 +14,10 @@ from weasyprint import HTML
 from app.auth.passwords import hash_password
 from app.auth.roles import Role
 from app.calculations.fiducial_schemas import PAPER_CONTROL_SET, PAPER_MEASURING_SET
+from app.certificates.issuing import associated_files
 from app.certificates.pdf import render_pdf
-from app.certificates.service import content_of
+from app.certificates.schemas import CertificateForm
+from app.certificates.service import content_of, form_bytes
 from app.db import Database
 from bench.harness import LUA, Row, Server, run_wrk
 from bench.http_benchmarks import SECONDS, _bare
@@ -76,10 +78,14 @@ def render_time(database_url: str, number: str) -> list[Row]:
     database = Database(database_url)
     with database.transaction(write=False) as db:
         _, content = content_of(db, number)
+        csv, _ = form_bytes(db, number, CertificateForm.CSV)
+        xml, _ = form_bytes(db, number, CertificateForm.XML)
     database.dispose()
-    rendered = render_pdf(content, [])
+    # As issued: with the CSV and the DCC XML inside it.
+    attached = associated_files(number, csv, xml)
+    rendered = render_pdf(content, attached)
     pages = len(PdfReader(io.BytesIO(rendered.data)).pages)
-    certificate_s = _median_s(lambda: render_pdf(content, []))
+    certificate_s = _median_s(lambda: render_pdf(content, attached))
     plain = HTML(string="<h1>Baseline</h1><p>One plain page of text.</p>")
     plain.write_pdf()
     plain_s = _median_s(plain.write_pdf)

@@ -38,6 +38,16 @@ def sha256_hex(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+def associated_files(number: str, csv: bytes, xml: bytes) -> list[EmbeddedFile]:
+    """The machine-readable forms, as the PDF/A carries them."""
+    return [
+        EmbeddedFile(
+            f"{number}.xml", xml, "Digital Calibration Certificate (PTB DCC 3.2.0)", "Alternative"
+        ),
+        EmbeddedFile(f"{number}.csv", csv, "Results, one row per result", "Data"),
+    ]
+
+
 def render_forms(content: CertificateContent) -> Forms:
     """The CSV, the DCC XML (refused unless it validates) and the PDF/A, which carries the
     other two inside it as associated files."""
@@ -50,18 +60,7 @@ def render_forms(content: CertificateContent) -> Forms:
             f"The DCC XML of {content.number} does not validate against the DCC 3.2.0 "
             f"schema ({exc}); nothing was issued."
         ) from exc
-    pdf = render_pdf(
-        content,
-        [
-            EmbeddedFile(
-                f"{content.number}.xml",
-                xml,
-                "Digital Calibration Certificate (PTB DCC 3.2.0)",
-                "Alternative",
-            ),
-            EmbeddedFile(f"{content.number}.csv", csv, "Results, one row per result", "Data"),
-        ],
-    )
+    pdf = render_pdf(content, associated_files(content.number, csv, xml))
     if not pdf.data.startswith(b"%PDF-") or pdf.page_count < 1:
         raise CertificateNotIssuableError(f"The PDF of {content.number} came out empty.")
     return Forms(pdf=pdf.data, csv=csv, xml=xml, page_count=pdf.page_count)

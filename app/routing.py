@@ -1,12 +1,12 @@
-"""camcal's routers: routes whose worker thread also ends the request's transaction, in
-routers that step aside at once for a path outside their prefix.
+"""camcal's routers: routes whose worker-thread hop also ends the request's transaction,
+in routers that step aside at once for a path outside their prefix.
 
-FastAPI runs a plain (``def``) route in a worker thread, and would end a yield
-dependency's transaction in another hop after it. Here the route's own hop claims the
-Idempotency-Key, runs the route, commits (or rolls back) and, for a route that returns
-its declared model, writes the JSON, so a request costs one hop; a ``short_read`` route
-on SQLite costs none (``app.deps.runs_on_loop``). Every router is made
-with ``api_router`` so that no route is left out; a test checks it.
+FastAPI runs a plain (``def``) route in a worker thread, ends a yield dependency's
+transaction in another hop after it, and checks the returned value against the response
+model in a third. Here the route's own hop claims the Idempotency-Key, runs the route and
+commits (or rolls back), and the rest happens on the loop: a request costs one hop; a
+``short_read`` route on SQLite costs none (``app.deps.runs_on_loop``). Every router is
+made with ``api_router`` so that no route is left out; a test checks it.
 """
 
 from __future__ import annotations
@@ -14,13 +14,10 @@ from __future__ import annotations
 import functools
 import inspect
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import Any
 
-from fastapi import APIRouter, Request, Response
-from fastapi.datastructures import DefaultPlaceholder
+from fastapi import APIRouter, Request
 from fastapi.routing import APIRoute
-from pydantic import BaseModel
 from starlette.concurrency import run_in_threadpool
 from starlette.routing import Match
 from starlette.types import Scope
@@ -32,7 +29,9 @@ _REQUEST = "camcal_route_request__"
 
 
 def in_request_transaction(endpoint: Callable[..., Any]) -> Callable[..., Any]:
-    """``endpoint`` run inside the request's transaction, on the same worker thread."""
+    """``endpoint`` run inside the request's transaction in one worker-thread hop, or on
+    the event loop for a ``short_read`` on SQLite. The wrapper is a coroutine, so FastAPI
+    also checks the returned value on the loop rather than in a hop of its own."""
     if getattr(endpoint, "camcal_in_transaction", False):
         return endpoint
     signature = inspect.signature(endpoint, eval_str=True)
@@ -51,11 +50,8 @@ def in_request_transaction(endpoint: Callable[..., Any]) -> Callable[..., Any]:
 
         def work() -> object:
             if transaction is None or transaction.finished:
-                result = endpoint(*args, **kwargs)
-            else:
-                result = transaction.run(lambda: endpoint(*args, **kwargs))
-            as_json: _JsonAs | None = getattr(run, "camcal_json_as", None)
-            return as_json.response(result) if as_json is not None else result
+                return endpoint(*args, **kwargs)
+            return transaction.run(lambda: endpoint(*args, **kwargs))
 
         if transaction is not None and transaction.on_loop:
             return work()
@@ -66,35 +62,6 @@ def in_request_transaction(endpoint: Callable[..., Any]) -> Callable[..., Any]:
     return run
 
 
-@dataclass(frozen=True)
-class _JsonAs:
-    """The JSON response FastAPI would make of a route's declared model, made in the
-    route's thread. For a plain route FastAPI checks the returned value against the
-    response model in one more worker-thread hop; a value that is an instance of exactly
-    that model passes unchanged, so it is serialised here, as FastAPI would (by alias,
-    straight to JSON bytes), and anything else is left to FastAPI."""
-
-    model: type[BaseModel]
-    status_code: int
-
-    def response(self, result: object) -> object:
-        if type(result) is not self.model:
-            return result
-        assert isinstance(result, BaseModel)
-        return Response(
-            result.model_dump_json(by_alias=True),
-            status_code=self.status_code,
-            media_type="application/json",
-        )
-
-
-def _sets_response_itself(endpoint: Callable[..., Any]) -> bool:
-    # A route taking FastAPI's Response (to set headers or cookies) keeps FastAPI's path,
-    # which copies them onto the response it makes.
-    parameters = inspect.signature(endpoint, eval_str=True).parameters.values()
-    return any(p.annotation is Response for p in parameters)
-
-
 class TransactionRoute(APIRoute):
     def __init__(self, path: str, endpoint: Callable[..., Any], **kwargs: Any) -> None:
         plain = not (
@@ -102,17 +69,7 @@ class TransactionRoute(APIRoute):
             or inspect.isgeneratorfunction(endpoint)
             or inspect.isasyncgenfunction(endpoint)
         )
-        wrapped = in_request_transaction(endpoint) if plain else endpoint
-        super().__init__(path, wrapped, **kwargs)
-        model = self.response_model
-        if (
-            plain
-            and isinstance(self.response_class, DefaultPlaceholder)
-            and isinstance(model, type)
-            and issubclass(model, BaseModel)
-            and not _sets_response_itself(endpoint)
-        ):
-            wrapped.camcal_json_as = _JsonAs(model, self.status_code or 200)  # type: ignore[attr-defined]
+        super().__init__(path, in_request_transaction(endpoint) if plain else endpoint, **kwargs)
 
 
 class PrefixRouter(APIRouter):

@@ -128,7 +128,7 @@ class _Figures(BaseModel):
     when: dt.date
 
 
-def test_a_returned_model_is_the_json_fastapi_would_make(database: DatabaseUnderTest) -> None:
+def test_a_route_answers_the_json_fastapi_makes_of_it(database: DatabaseUnderTest) -> None:
     figures = _Figures(theta_arcsec=-6.2, label="ϑ ≈ 0", when=dt.date(2026, 12, 14))
     fastapi_router, camcal_router = APIRouter(prefix="/fastapi"), api_router(prefix="/camcal")
     for router in (fastapi_router, camcal_router):
@@ -149,11 +149,6 @@ def test_a_returned_model_is_the_json_fastapi_would_make(database: DatabaseUnder
             theirs, ours = client.post(f"/fastapi{path}"), client.post(f"/camcal{path}")
             assert (ours.status_code, ours.content) == (theirs.status_code, theirs.content)
             assert ours.headers["content-type"] == theirs.headers["content-type"]
-    # The camcal route did write the JSON itself.
-    camcal_route = next(
-        r for r in camcal_router.routes if getattr(r, "path", "").endswith("/figures")
-    )
-    assert getattr(camcal_route.endpoint, "camcal_json_as", None) is not None  # type: ignore[attr-defined]
 
 
 def test_a_short_read_runs_on_the_event_loop_on_sqlite_only(

@@ -53,7 +53,9 @@ def is_write_request(request: Request) -> bool:
 def short_read(endpoint: EndpointT) -> EndpointT:
     """Marks a route whose reads take well under a millisecond (one page of a list, one
     record, stored bytes): on SQLite it runs on the event loop (``Database.reads_on_loop``).
-    Never for a route that may read long (an export): it would hold up every request."""
+    Never for a route that may read long (an export): it would hold up every request. Its
+    dependencies must be ``async`` (as ``Db`` and the role dependencies are): the loop's
+    one connection must not be taken by a worker thread."""
     endpoint.camcal_short_read = True  # type: ignore[attr-defined]
     return endpoint
 
@@ -159,17 +161,17 @@ async def get_db(
     except BaseException:
         if not transaction.finished:
             with anyio.CancelScope(shield=True):
-                await _off_loop(transaction, transaction.rollback)
+                await _finish(transaction, transaction.rollback)
         raise
     else:
         if not transaction.finished:
-            await _off_loop(transaction, transaction.commit)
+            await _finish(transaction, transaction.commit)
     finally:
         # After commit or rollback the connection is back in its pool: no I/O here.
         transaction.session.close()
 
 
-async def _off_loop(transaction: RequestTransaction, step: Callable[[], None]) -> None:
+async def _finish(transaction: RequestTransaction, step: Callable[[], None]) -> None:
     # The loop's own connection is used on the loop only; anything else on a thread.
     if transaction.on_loop:
         step()

@@ -91,9 +91,9 @@ def _configure_sqlite(engine: Engine, *, begin: str | None) -> None:
         conn.connection.driver_connection.execute(begin)
 
 
-def make_engine(url: str, *, write: bool, pool_size: int = 8) -> Engine:
+def make_engine(url: str, *, write: bool) -> Engine:
     if is_sqlite(url):
-        engine = create_engine(url, connect_args={"check_same_thread": False}, pool_size=pool_size)
+        engine = create_engine(url, connect_args={"check_same_thread": False}, pool_size=8)
         database_file = make_url(url).database
         if write and database_file and database_file != ":memory:":
             # Registered before the BEGIN below, so the lock is held when SQLite's is asked.

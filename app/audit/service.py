@@ -76,33 +76,6 @@ def record_event(
     return audit
 
 
-def insert_event(
-    db: Session,
-    actor: Principal | None,
-    action: str,
-    entity_type: str,
-    entity_id: object,
-    *,
-    before: dict[str, Any] | None = None,
-    after: dict[str, Any] | None = None,
-    actor_label: str | None = None,
-    address: str | None = None,
-) -> None:
-    """``record_event`` for services that write with Core statements: the row is inserted
-    at once, with no AuditEvent object and no unit of work."""
-    row = event_row(
-        actor,
-        action,
-        entity_type,
-        entity_id,
-        before=before,
-        after=after,
-        actor_label=actor_label,
-        address=address,
-    )
-    insert_events(db, [row])
-
-
 def insert_events(db: Session, rows: Sequence[dict[str, Any]]) -> None:
     """Insert audit events made by ``event_row``, in order, with one statement."""
     if not rows:

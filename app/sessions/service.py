@@ -18,7 +18,7 @@ from typing import Any, Protocol
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.audit.service import event_row, insert_event, insert_events, snapshot
+from app.audit.service import event_row, insert_events, snapshot
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import (
     FiducialReductionRequest,
@@ -215,7 +215,8 @@ def create_session(db: Session, actor: Principal, data: SessionCreate) -> Calibr
     }
     session_id = db.execute(INSERT_SESSION, values).scalar_one()
     session = CalibrationSession(id=session_id, **values)
-    insert_event(db, actor, "create", "calibration_session", session_id, after=snapshot(session))
+    event = event_row(actor, "create", "calibration_session", session_id, after=snapshot(session))
+    insert_events(db, [event])
     return session
 
 
@@ -390,13 +391,9 @@ def add_reading_set(
         replaces_id=None,
         reason=None,
     )
-    insert_event(
-        db,
-        actor,
-        "add_reading_set",
-        "calibration_session",
-        session.id,
-        after=reading_set_json(reading_set),
+    after = reading_set_json(reading_set)
+    insert_events(
+        db, [event_row(actor, "add_reading_set", "calibration_session", session.id, after=after)]
     )
     return reading_set
 

@@ -22,12 +22,12 @@ import numpy as np
 
 import app
 import app.reductions
-from app.validation import fiducial_cases, horizon_cases
+from app.validation import fiducial_calibration_cases, fiducial_cases, horizon_cases
 from app.validation.cases import ValidationCase
 
 Suite = Callable[[], list[ValidationCase]]
 
-SUITES: list[Suite] = [fiducial_cases.run, horizon_cases.run]
+SUITES: list[Suite] = [fiducial_cases.run, fiducial_calibration_cases.run, horizon_cases.run]
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ the Monte Carlo checks of its uncertainty need thousands of sessions, which one 
 would take minutes to reduce. :func:`reduce_batch` runs the same steps (``per_set.measure``
 and ``combine``), on arrays with a leading axis of sessions, and returns the figures the
 simulations compare with their truth. It checks nothing: give it what the forward model
-made. The tests hold it to the public call, number for number.
+made. The tests hold it to the public call: the same ϑ, the rest equal to 10⁻¹⁴.
 """
 
 from __future__ import annotations

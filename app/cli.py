@@ -17,6 +17,7 @@ from sqlalchemy import func, select
 from app.backup import BackupError
 from app.config import get_settings
 from app.errors import DomainError, field_path
+from app.signing.commands import add_key_commands
 
 
 def _database_url(args: argparse.Namespace) -> str:
@@ -319,6 +320,8 @@ def build_parser() -> argparse.ArgumentParser:
     validate = sub.add_parser("validate", help="run the reference cases; print the report")
     validate.add_argument("--output", help="write the report to this file")
     validate.set_defaults(func=cmd_validate)
+
+    add_key_commands(sub.add_parser("keys", help="the lab's signing keys (create, import, …)"))
     return parser
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -31,6 +32,11 @@ class Settings(BaseSettings):
     # one thread at a time, so more threads mostly fight over the interpreter lock:
     # measured on two cores, 4 gave PostgreSQL writes 45 % more throughput than 40.
     worker_threads: int = Field(default=4, ge=1, le=64)
+    # The lab's private signing keys live as files here, never in the database
+    # (docs/signatures.md); relative to the working directory.
+    key_dir: Path = Path("keys")
+    # The dashboard warns this many days before the signing key's certificate expires.
+    signing_key_warning_days: int = Field(default=60, ge=0)
 
 
 @lru_cache(maxsize=1)

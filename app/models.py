@@ -29,6 +29,7 @@ from app.horizon.models import (
 from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument
 from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
+from app.signing.models import SigningKey, SigningKeyRetirement
 from app.specifications.models import Specification
 
 __all__ = [
@@ -62,6 +63,8 @@ __all__ = [
     "ReadingSet",
     "Result",
     "SessionReview",
+    "SigningKey",
+    "SigningKeyRetirement",
     "Specification",
     "User",
     "WebSession",

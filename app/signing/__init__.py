@@ -1,0 +1,8 @@
+"""The lab's signature on its certificates: signing keys (certificates in the database,
+private keys as files in ``CAMCAL_KEY_DIR``), the PDF and DCC signers, and verification.
+
+Issuing signs in this order, so each signature covers what is final: render the DCC and
+sign it (:func:`app.signing.dcc.sign_dcc`), attach exactly those bytes to the PDF/A,
+render it and sign it last (:func:`app.signing.pdf.sign_pdf`), then store and hash the
+signed bytes. docs/signatures.md describes the keys and the customer's offline check.
+"""

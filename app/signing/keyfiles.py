@@ -39,11 +39,16 @@ OTHERS_ANY = stat.S_IRWXG | stat.S_IRWXO
 OTHERS_WRITE = stat.S_IWGRP | stat.S_IWOTH
 
 
+# A file's content as the file system tells it apart: device, inode, change time, size.
+FileIdentity = tuple[int, int, int, int]
+
+
 @dataclass(frozen=True)
 class LoadedKey:
     path: Path
     private_key: SigningPrivateKey
     public_key_sha256: str
+    identity: FileIdentity
 
 
 @dataclass(frozen=True)
@@ -87,9 +92,11 @@ def directory_problem(directory: Path) -> str | None:
     return None
 
 
-def read_key_file(path: Path) -> LoadedKey:
+def read_key_file(path: Path, known: dict[FileIdentity, LoadedKey] | None = None) -> LoadedKey:
     """The key in one file, after checking that nobody but its owner may touch it; the
-    check is made on the open file, so the file cannot be swapped in between."""
+    check is made on the open file, so the file cannot be swapped in between. A file
+    whose content is among ``known`` (the last reading) is not parsed again: parsing an
+    RSA key costs about a second of CPU."""
     try:
         with path.open("rb") as handle:
             info = os.fstat(handle.fileno())
@@ -102,6 +109,9 @@ def read_key_file(path: Path) -> LoadedKey:
                     f"{path} is open to its group or others (mode {_mode(info.st_mode)}): "
                     f"a private key must be readable by its owner alone; chmod 600 it",
                 )
+            identity = (info.st_dev, info.st_ino, info.st_ctime_ns, info.st_size)
+            if known is not None and identity in known:
+                return known[identity]
             data = handle.read()
     except OSError as exc:
         raise InvalidInput.on(
@@ -125,11 +135,17 @@ def read_key_file(path: Path) -> LoadedKey:
         raise InvalidInput.on("key_file", "key_type", f"{path}: {problem}")
     assert isinstance(key, SigningPrivateKey)
     return LoadedKey(
-        path=path, private_key=key, public_key_sha256=public_key_sha256(key.public_key())
+        path=path,
+        private_key=key,
+        public_key_sha256=public_key_sha256(key.public_key()),
+        identity=identity,
     )
 
 
-def read_key_directory(directory: Path) -> KeyDirectory:
+def read_key_directory(directory: Path, previous: KeyDirectory | None = None) -> KeyDirectory:
+    """Every key file of the directory, checked; unchanged files from ``previous``
+    reused as they were read."""
+    known = {k.identity: k for k in previous.keys.values()} if previous else None
     problem = directory_problem(directory)
     if problem:
         return KeyDirectory(path=directory, problem=problem)
@@ -139,7 +155,7 @@ def read_key_directory(directory: Path) -> KeyDirectory:
         if path.name.startswith(".") or path.suffix != KEY_SUFFIX:
             continue
         try:
-            loaded = read_key_file(path)
+            loaded = read_key_file(path, known)
         except InvalidInput as exc:
             refused.append(RefusedKeyFile(path, exc.errors[0].message))
             continue
@@ -185,8 +201,10 @@ class KeyRing:
         return self._current
 
     def reload(self) -> KeyDirectory:
+        """Read the directory again: new and changed files are parsed, permissions of
+        all are checked again."""
         with self._lock:
-            self._current = read_key_directory(self.directory)
+            self._current = read_key_directory(self.directory, self._current)
             return self._current
 
     def key_for(self, public_key_hash: str) -> LoadedKey | None:

@@ -19,9 +19,9 @@ from sqlalchemy.exc import DBAPIError
 from app.audit.models import AuditEvent
 from app.db import Database
 from app.errors import Conflict, InvalidInput
-from app.signing.credentials import certificate_pem
+from app.signing.credentials import Credentials, certificate_pem
 from app.signing.errors import NoSigningKey
-from app.signing.keyfiles import KeyRing, key_file_name
+from app.signing.keyfiles import KeyRing, key_file_name, write_key_file
 from app.signing.models import SigningKey
 from app.signing.queries import AlertKind, KeyState, key_state, signing_alerts
 from app.signing.service import create_key, import_key, retire_key
@@ -336,3 +336,18 @@ def test_the_dashboard_hears_of_no_key_a_missing_file_and_an_expiry(
     path.chmod(0o600)
     _create(db_handle, key_dir, "Successor", valid_days=365)
     assert kinds() == []
+
+
+def test_reading_the_directory_again_parses_only_what_changed(
+    lab_credentials: Credentials, tmp_path: Path
+) -> None:
+    key_dir = tmp_path / "keys"
+    path = write_key_file(key_dir, lab_credentials.private_key)
+    ring = KeyRing(key_dir)
+    [first] = ring.snapshot.keys.values()
+    assert ring.reload().keys[first.public_key_sha256] is first
+    path.chmod(0o640)  # the permissions are checked at every reading all the same
+    assert ring.reload().keys == {}
+    path.chmod(0o600)
+    again = ring.reload().keys[first.public_key_sha256]
+    assert again is not first and again.public_key_sha256 == first.public_key_sha256

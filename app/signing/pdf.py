@@ -17,7 +17,7 @@ without that destination gets the field in the bottom margin of its last page, l
 PDF/A-3b survives signing: the stamp's font is embedded (``app.signing.stamp_font``), the
 widget is printable with an appearance stream, and the output intent and the XMP
 identification stay. pyHanko rewrites the XMP with ``pdf:Producer`` = "pyHanko x.y" but
-appends ", pyHanko x.y" to the document information's Producer; PDF/A requires the two to
+appends "; pyHanko x.y" to the document information's Producer; PDF/A requires the two to
 agree, so the information dictionary's Producer is set to exactly what pyHanko writes in
 the XMP before it signs.
 """
@@ -35,6 +35,7 @@ from pyhanko.pdf_utils import generic
 from pyhanko.pdf_utils.incremental_writer import IncrementalPdfFileWriter
 from pyhanko.pdf_utils.layout import AxisAlignment, Margins, SimpleBoxLayoutRule
 from pyhanko.pdf_utils.metadata.model import VENDOR
+from pyhanko.pdf_utils.misc import PdfError
 from pyhanko.pdf_utils.reader import PdfFileReader
 from pyhanko.pdf_utils.text import TextBoxStyle
 from pyhanko.sign import fields, signers
@@ -180,11 +181,14 @@ def sign_pdf(
 ) -> bytes:
     """The PDF signed with the lab's key: PAdES B-B (CAdES detached, SHA-256, the
     signing certificate as a signed attribute), covering the whole file, with the
-    approval as the signature's reason and a visible field showing it."""
+    approval as the signature's reason and a visible field showing it.
+
+    pyHanko runs an event loop of its own for this: call it from a worker thread (the
+    approval's plain ``def`` route), never from the event loop."""
     signer.refuse_unless_valid_at(at or dt.datetime.now(dt.UTC))
     try:
         writer = IncrementalPdfFileWriter(io.BytesIO(pdf), strict=True)
-    except Exception as exc:  # pyHanko raises several kinds for a file it cannot read
+    except (PdfError, ValueError, KeyError, TypeError) as exc:
         raise SigningFailed(f"The PDF to sign cannot be read ({exc}).") from exc
     place = field_place(writer.prev)
     _producer_as_pyhanko_writes_it(writer)
@@ -192,7 +196,14 @@ def sign_pdf(
     style = TextStampStyle(
         stamp_text=text.replace("%", "%%"),
         text_box_style=TextBoxStyle(
-            font=StampFont(text, STAMP_FONT_PT), font_size=STAMP_FONT_PT, leading=STAMP_FONT_PT + 2
+            font=StampFont(text, STAMP_FONT_PT),
+            font_size=STAMP_FONT_PT,
+            leading=STAMP_FONT_PT + 2,
+            # The text box's own margins (10 pt by default) would shrink three lines of
+            # 7 pt to fit the field; the stamp's margins below are the only ones.
+            box_layout_rule=SimpleBoxLayoutRule(
+                x_align=AxisAlignment.ALIGN_MIN, y_align=AxisAlignment.ALIGN_MID
+            ),
         ),
         inner_content_layout=SimpleBoxLayoutRule(
             x_align=AxisAlignment.ALIGN_MIN,
@@ -205,7 +216,7 @@ def sign_pdf(
         field_name=FIELD_NAME,
         md_algorithm=DIGEST,
         subfilter=fields.SigSeedSubFilter.PADES,
-        reason=printable(approval.reason),
+        reason=approval.reason,
         name=signer.name,
     )
     pdf_signer = signers.PdfSigner(

@@ -1,6 +1,6 @@
 """Keys for the signing tests: one self-signed lab key and one CA-issued key, each made
-once per run (an RSA-3072 key takes a while to make and to load), and real databases
-from the API tests."""
+once per run (an RSA-3072 key takes a while to make and to load), and the API tests'
+running app (``lab``)."""
 
 from __future__ import annotations
 
@@ -16,9 +16,8 @@ from cryptography.x509.oid import NameOID
 from app.signing.credentials import Credentials, make_self_signed
 from app.signing.signer import LabSigner
 from tests.api.conftest import lab, sqlite_lab
-from tests.conftest import database, sqlite_database
 
-__all__ = ["database", "lab", "sqlite_database", "sqlite_lab"]
+__all__ = ["lab", "sqlite_lab"]
 
 NOW = dt.datetime.now(dt.UTC)
 

@@ -4,6 +4,7 @@ must leave intact (fonts embedded, XMP identification, output intent)."""
 
 from __future__ import annotations
 
+import datetime as dt
 import io
 import subprocess
 import xml.etree.ElementTree as ET
@@ -16,7 +17,7 @@ from pypdf import PdfReader
 from pypdf.generic import ContentStream
 
 from app.signing.credentials import certificate_pem
-from app.signing.errors import SigningKeyRefused
+from app.signing.errors import SigningFailed, SigningKeyRefused
 from app.signing.pdf import FIELD_NAME, PT_PER_MM, SIGNATURE_DESTINATION, Approval, sign_pdf
 from app.signing.signer import LabSigner
 from tests.signing.conftest import NOW
@@ -36,6 +37,7 @@ PDFSIG = ["pdfsig"]
 PDFAID = "{http://www.aiim.org/pdfa/ns/id/}"
 RDF = "{http://www.w3.org/1999/02/22-rdf-syntax-ns#}"
 PDF_NS = "{http://ns.adobe.com/pdf/1.3/}"
+XMP_NS = "{http://ns.adobe.com/xap/1.0/}"
 
 
 @pytest.fixture(scope="module")
@@ -128,6 +130,9 @@ def test_pdfa_identification_output_intent_and_attachments_survive(forms: Signed
     info = after.trailer["/Info"]
     assert info["/Producer"] == _xmp_value(xmp, f"{PDF_NS}Producer")
     assert info["/Title"] == before.trailer["/Info"]["/Title"]
+    modified = _xmp_value(xmp, f"{XMP_NS}ModifyDate")
+    assert modified is not None and after.metadata is not None
+    assert after.metadata.modification_date == dt.datetime.fromisoformat(modified)
     # The attachments are the forms as signed, byte for byte.
     number = forms.content.number
     assert after.attachments[f"{number}.xml"] == [forms.xml]
@@ -181,6 +186,10 @@ def test_the_visible_field_shows_name_role_and_time(forms: SignedForms) -> None:
         "Rita Reviewer, reviewer",
         "2026-03-14 09:30 UTC · digitally signed",
     ]
+    # Drawn at its 7 pt, not shrunk to fit: every transformation only moves.
+    stream = ContentStream(widget["/AP"]["/N"].get_object(), reader)
+    scales = [(o[0], o[3]) for o, op in stream.operations if op == b"cm"]
+    assert scales and all(scale == (1, 1) for scale in scales), scales
     # Without a place in the layout: the bottom margin of the last page, left.
     left, _, _, top = (float(v) for v in widget["/Rect"])
     assert left == pytest.approx(15 * PT_PER_MM, abs=1)
@@ -209,16 +218,22 @@ def test_the_field_goes_where_the_layout_marks_it(signer: LabSigner, tmp_path: P
 
 def test_characters_the_font_lacks_become_question_marks(signer: LabSigner, tmp_path: Path) -> None:
     content = sample_content()
-    approval = Approval(content.number, "Zoë Łukasiewicz 李", "reviewer", NOW)
+    approval = Approval(content.number, "Zoë Łukasiewicz 李", "reviewer (50%)", NOW)
     signed = sign_pdf(signed_forms(signer, content).unsigned_pdf, signer, approval)
     reader = PdfReader(io.BytesIO(signed))
     widget = _widget(reader, len(reader.pages) - 1)
     # The accented letters stay; the one DejaVu Sans lacks is drawn as "?".
-    assert _stamp_lines(reader, widget)[1] == "Zoë Łukasiewicz ?, reviewer"
+    # ("%" is not taken for a pyHanko template parameter.)
+    assert _stamp_lines(reader, widget)[1] == "Zoë Łukasiewicz ?, reviewer (50%)"
     fonts = subprocess.run(
         ["pdffonts", str(write(tmp_path, "c.pdf", signed))], capture_output=True, text=True
     )
     assert all(row.split()[-5] == "yes" for row in fonts.stdout.splitlines()[2:])
+
+
+def test_a_file_that_is_not_a_pdf_is_not_signed(signer: LabSigner, forms: SignedForms) -> None:
+    with pytest.raises(SigningFailed, match="cannot be read"):
+        sign_pdf(b"%PDF-1.7 truncated", signer, forms.approval)
 
 
 def test_an_expired_key_does_not_sign_the_pdf(signer: LabSigner, forms: SignedForms) -> None:

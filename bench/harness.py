@@ -11,20 +11,15 @@ import os
 import platform
 import re
 import shutil
-import signal
-import socket
 import subprocess
-import sys
 import tempfile
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-import httpx
+from bench.live_server import ServerProcess
 
-ROOT = Path(__file__).resolve().parent.parent
 LUA = Path(__file__).resolve().parent / "lua"
 
 
@@ -44,12 +39,6 @@ class Row:
     ratio: float
     target: str
     met: bool
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
 
 
 def wrk_path() -> str:
@@ -120,41 +109,21 @@ def run_wrk(
 class Server:
     url: str
     database_url: str
-    process: subprocess.Popen[bytes]
+    process: ServerProcess
 
 
 @contextmanager
 def server(database_url: str, *, workers: int = 2) -> Iterator[Server]:
     """camcal with the bench baseline routes, under uvicorn as deployed (two workers)."""
-    port = free_port()
-    env = {**os.environ, "CAMCAL_DATABASE_URL": database_url}
     log = Path(tempfile.mkstemp(prefix="camcal-bench-", suffix=".log")[1])
-    command = [
-        sys.executable, "-m", "uvicorn", "bench.bench_app:create_bench_app", "--factory",
-        "--host", "127.0.0.1", "--port", str(port), "--workers", str(workers),
-        "--log-level", "warning", "--no-access-log",
-    ]  # fmt: skip
-    with log.open("wb") as log_file:
-        process = subprocess.Popen(
-            command, cwd=ROOT, env=env, stdout=log_file, stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )  # fmt: skip
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                if httpx.get(f"{url}/health", timeout=1).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            if time.monotonic() > deadline or process.poll() is not None:
-                raise SystemExit(f"the bench server did not start; see {log}")
-            time.sleep(0.2)
-        yield Server(url, database_url, process)
-    finally:
-        os.killpg(process.pid, signal.SIGTERM)
-        process.wait(timeout=30)
+    running = ServerProcess(
+        {"CAMCAL_DATABASE_URL": database_url},
+        log,
+        app="bench.bench_app:create_bench_app",
+        workers=workers,
+    )
+    with running:
+        yield Server(running.url, database_url, running)
 
 
 def machine() -> str:

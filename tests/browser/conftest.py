@@ -1,5 +1,5 @@
-"""Browser tests: the real server (uvicorn in a subprocess, on a migrated SQLite file)
-driven by Debian's Chromium through Playwright.
+"""Browser tests: the real server (uvicorn in a subprocess, on a copy of the migrated
+SQLite template) driven by Debian's Chromium through Playwright.
 
 Chromium missing: the tests skip on a developer's machine and fail in CI (CI=true), where
 they must run. Every step saves a screenshot under test-artifacts/screenshots/.
@@ -11,10 +11,6 @@ import datetime as dt
 import os
 import re
 import shutil
-import socket
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +19,11 @@ from typing import Any
 import httpx
 import pytest
 
-PASSWORD = "a long enough password"
+from app.auth.roles import Role
+from bench.live_server import ServerProcess
+from bench.seed import add_user
+from tests.api.conftest import PASSWORD, _password_hash
+
 ROOT = Path(__file__).resolve().parents[2]
 SCREENSHOTS = ROOT / "test-artifacts" / "screenshots"
 CHROMIUM_ARGS = [
@@ -35,29 +35,6 @@ CHROMIUM_ARGS = [
     "--no-first-run",
 ]
 IN_CI = os.environ.get("CI", "").lower() == "true"
-STARTUP_S = 30.0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
-
-
-def _camcal(env: dict[str, str], *args: str, stdin: str | None = None) -> str:
-    done = subprocess.run(
-        [sys.executable, "-m", "app.cli", *args],
-        input=stdin,
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=ROOT,
-        check=False,
-        timeout=60,
-    )
-    assert done.returncode == 0, done.stderr
-    return done.stdout
 
 
 @dataclass
@@ -123,73 +100,22 @@ class Server:
         )
 
 
-def _wait_until_up(url: str, process: subprocess.Popen[str]) -> None:
-    deadline = time.monotonic() + STARTUP_S
-    while time.monotonic() < deadline:
-        if process.poll() is not None:
-            raise RuntimeError(f"the server exited with {process.returncode}")
-        try:
-            if httpx.get(url + "/health", timeout=1).status_code == 200:
-                return
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    raise RuntimeError(f"the server did not answer within {STARTUP_S:g} s")
-
-
 @pytest.fixture(scope="session")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+def server(sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     directory = tmp_path_factory.mktemp("browser-server")
-    env = {
-        **os.environ,
-        "CAMCAL_DATABASE_URL": f"sqlite:///{directory / 'camcal.db'}",
-        "CAMCAL_LAB_NAME": "Test calibration laboratory",
+    database = directory / "camcal.db"
+    shutil.copyfile(sqlite_template, database)
+    database_url = f"sqlite:///{database}"
+    # A technician, an admin and a viewer, signing in with PASSWORD; the admin's token
+    # sets up records through the API.
+    tokens = {
+        role: add_user(database_url, role, _password_hash(), f"{role.value}@lab.test")
+        for role in (Role.TECHNICIAN, Role.ADMIN, Role.VIEWER)
     }
-    _camcal(env, "migrate")
-    for role in ("technician", "admin", "viewer"):
-        _camcal(
-            env,
-            "create-user",
-            f"{role}@lab.test",
-            "--role",
-            role,
-            "--name",
-            f"{role.title()} Person",
-            stdin=PASSWORD + "\n",
-        )
-    token = _camcal(env, "create-token", "admin@lab.test", "--name", "browser tests").strip()
-    port = _free_port()
-    log = (directory / "server.log").open("w")
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "uvicorn",
-            "app.main:create_app",
-            "--factory",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-            "--log-level",
-            "warning",
-        ],
-        cwd=ROOT,
-        env=env,
-        stdout=log,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    url = f"http://127.0.0.1:{port}"
-    try:
-        _wait_until_up(url, process)
-        yield Server(url, token.splitlines()[0])
-    finally:
-        process.terminate()
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-        log.close()
+    env = {"CAMCAL_DATABASE_URL": database_url, "CAMCAL_LAB_NAME": "Test calibration laboratory"}
+    # One worker process: the tests are one person's browser at a time.
+    with ServerProcess(env, directory / "server.log", workers=1) as running:
+        yield Server(running.url, tokens[Role.ADMIN])
 
 
 @pytest.fixture(scope="session")

@@ -5,13 +5,11 @@ instrument refused; and the whole session again with JavaScript switched off."""
 from __future__ import annotations
 
 import re
-import statistics
-import time
 from typing import Any
 
 import pytest
 
-from tests.browser.conftest import SCREENSHOTS, Server, Shots, new_page, sign_in
+from tests.browser.conftest import Server, Shots, new_page, sign_in
 
 pytestmark = pytest.mark.browser
 
@@ -217,9 +215,7 @@ def test_the_admin_adds_an_instrument_through_the_form(
     page.context.close()
 
 
-def test_the_live_preview_answers_fast_and_writes_nothing(
-    browser: Any, server: Server, shot: Shots
-) -> None:
+def test_the_live_preview_writes_nothing(browser: Any, server: Server, shot: Shots) -> None:
     camera = server.camera()
     microscope = server.microscope()
     specs = server.api("GET", "/api/v1/specifications")["items"]
@@ -249,18 +245,11 @@ def test_the_live_preview_answers_fast_and_writes_nothing(
         + [f"value_{m}={v}" for m, v in MEASURING.items()]
     )
     url = f"{server.url}/sessions/{session['id']}/sets/preview?{query}"
-    timings = []
-    for _ in range(40):
-        started = time.perf_counter()
+    # The page asks again at every keystroke: asking repeatedly stores nothing. How fast
+    # it answers is measured by `make bench` (the live preview's p99 round trip).
+    for _ in range(3):
         response = page.request.get(url, headers={"HX-Request": "true"})
-        timings.append((time.perf_counter() - started) * 1000)
         assert response.ok and "+6.2″" in response.text()
-    timings.sort()
-    median, p90 = statistics.median(timings), timings[int(len(timings) * 0.9)]
-    report = SCREENSHOTS.parent / "preview-latency.txt"
-    report.write_text(f"preview GET over HTTP: median {median:.1f} ms, p90 {p90:.1f} ms, n=40\n")
-    # Well under the 300 ms typing debounce, so the figures follow the fingers.
-    assert median < 150, report.read_text()
     history = server.api("GET", f"/api/v1/sessions/{session['id']}/reading-sets")
     assert len(history) == 1
     page.context.close()

@@ -71,6 +71,27 @@ class PostgresServer:
         self.admin.dispose()
 
 
+# A test that uses one of these fixtures gets the marker, whether or not its author wrote
+# it: `make test-quick` selects by the markers, so a marker forgotten would put a slow or
+# server-bound test in the quick run (or keep it out of a PostgreSQL-only run).
+# The `database` fixture's "postgres" parameter carries its marker itself.
+MARKERS_OF_FIXTURES = {
+    "postgres": "postgres",
+    "postgres_template": "postgres",
+    "browser": "browser",
+    "chromium_path": "browser",
+    "live_server": "slow",
+}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        for fixture in getattr(item, "fixturenames", ()):
+            marker = MARKERS_OF_FIXTURES.get(fixture)
+            if marker is not None and item.get_closest_marker(marker) is None:
+                item.add_marker(marker)
+
+
 @pytest.fixture(scope="session")
 def postgres() -> Iterator[PostgresServer]:
     problem = _postgres_reachable()

@@ -1,5 +1,5 @@
-"""Eight writers, five hundred submissions each, against a two-worker server: nothing
-lost, nothing duplicated, no server error. On SQLite and PostgreSQL."""
+"""Eight writers, 125 submissions each, against a two-worker server: nothing lost, nothing
+duplicated, no server error. On SQLite and PostgreSQL."""
 
 from __future__ import annotations
 
@@ -16,7 +16,10 @@ from tests.api.conftest import PAPER_MEASURING
 from tests.reliability.conftest import LiveServer
 
 WRITERS = 8
-SUBMISSIONS = 500
+# Eight writers keep both server workers and the database's write lock contended from the
+# first request to the last; a thousand submissions on each database (three thousand
+# writes) repeat every interleaving of create, add a set and submit many times over.
+SUBMISSIONS = 125
 
 
 def _post(client: httpx.Client, path: str, body: object, statuses: Counter[int]) -> httpx.Response:

@@ -41,6 +41,8 @@ CHECKS = [
     response_schema_conformance,
     ignored_auth,
 ]
+pytestmark = pytest.mark.slow
+
 EXAMPLES_PER_OPERATION = 60
 MINIMUM_REQUESTS = 2000
 

@@ -192,20 +192,25 @@ def test_sigkill_during_imports_leaves_flights_whole_or_absent(live_server: Live
             _check(database, backend)
         server.start()
         # The server works on after all that: an import goes through, and other people's
-        # reads and writes are answered meanwhile.
-        waits: list[float] = []
+        # writes are answered meanwhile. Each answer notes the import's state just after
+        # it: an import that kept the write lock from start to end would leave every
+        # answer to after it had finished.
+        answered: list[str] = []
+        refused: list[str] = []
         done = threading.Event()
+        location = _upload(server, content, KILLS + 1)
+        last_job_id = int(location.rsplit("/", 1)[1])
 
         def someone_else_writes() -> None:
             with httpx.Client(base_url=server.url, headers=server.headers(), timeout=30) as c:
                 while not done.is_set():
-                    started = time.monotonic()
-                    response = c.post("/api/v1/customers", json={"name": f"c{len(waits)}"})
-                    assert response.status_code == 201, response.text
-                    waits.append(time.monotonic() - started)
+                    response = c.post("/api/v1/customers", json={"name": f"c{len(answered)}"})
+                    if response.status_code != 201:
+                        refused.append(response.text)
+                        return
+                    answered.append(_state(database, last_job_id)[0])
 
         other = threading.Thread(target=someone_else_writes)
-        location = _upload(server, content, KILLS + 1)
         other.start()
         while _job(server, location)["status"] in ("queued", "running"):
             time.sleep(0.05)
@@ -217,11 +222,13 @@ def test_sigkill_during_imports_leaves_flights_whole_or_absent(live_server: Live
     statuses = Counter(outcome.values())
     print(
         f"\n{backend}: kills landed in {dict(landed)}; outcome {dict(statuses)}; "
-        f"{len(waits)} writes by others during the last import, slowest {max(waits):.2f} s"
+        f"{len(answered)} writes by others during the last import"
     )
     assert outcome[max(outcome)] == "succeeded"
     # The kills did land mid-import (a kill may rarely come just after an import ends).
     assert statuses["interrupted"] >= KILLS - 2, landed
     assert landed["running/writing"] >= 3 and landed["running/reading"] >= 3, landed
-    # On SQLite a writer waits for the flight's one write transaction, no longer.
-    assert waits and max(waits) < 5.0, waits
+    # Others' writes were all answered, and not only once the import was over: on SQLite
+    # a writer waits for the flight's one write transaction, not for the whole import.
+    assert not refused, refused
+    assert any(state in ("queued", "running") for state in answered), answered

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
 
@@ -27,6 +28,11 @@ POSTGRES_ADMIN_URL = os.environ.get(
 )
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 _counter = itertools.count()
+
+# Hypothesis fails an example that takes longer than 200 ms by default: a speed assertion
+# in disguise, which a busy two-core machine trips. Speed is measured in bench/.
+settings.register_profile("camcal", deadline=None)
+settings.load_profile("camcal")
 
 
 def _postgres_reachable() -> str | None:

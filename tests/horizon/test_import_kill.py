@@ -60,7 +60,9 @@ def _upload(server: LiveServer, content: bytes, attempt: int) -> str:
         headers=server.headers(),
         files={"file": (f"kill-{attempt}.csv", content, "text/csv")},
         data={"flown_on": "2026-05-01", "label": f"attempt {attempt}"},
-        timeout=30,
+        # Only a guard against a hang: after a kill, uvicorn starts a new worker, which on
+        # a busy two-core machine takes many seconds to import the app before it reads.
+        timeout=120,
     )
     assert response.status_code == 202, response.text
     return str(response.headers["location"])

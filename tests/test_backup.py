@@ -8,6 +8,7 @@ import sys
 import threading
 from pathlib import Path
 
+import pytest
 from sqlalchemy import func, select
 
 from app.customers.models import Customer
@@ -31,6 +32,8 @@ def _camcal(url: str, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([*CAMCAL, *args], capture_output=True, text=True, env=env, timeout=300)
 
 
+# Four camcal processes and a writer running throughout: left out of test-quick.
+@pytest.mark.slow
 def test_backup_under_writes_and_restore(database: DatabaseUnderTest, tmp_path: Path) -> None:
     stop = threading.Event()
     written = [0]

@@ -8,9 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from app.calculations.fiducial_schemas import PAPER_REQUEST
 
 CAMCAL = [sys.executable, "-m", "app.cli"]
+# Each run is a new interpreter importing camcal (seconds of CPU): left out of test-quick.
+pytestmark = pytest.mark.slow
 
 
 def _run(args: list[str], db: Path, stdin: str = "") -> subprocess.CompletedProcess[str]:

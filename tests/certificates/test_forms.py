@@ -225,6 +225,7 @@ def test_numbers_and_revisions() -> None:
     assert not numbering.is_certificate_number("camcal-2026-7")
 
 
+@pytest.mark.slow  # a new interpreter rendering three certificates: left out of test-quick
 def test_a_process_that_rendered_certificates_exits_cleanly(tmp_path: Path) -> None:
     # The reused font configurations must be freed before interpreter teardown, or the
     # process (a server shutting down, the CLI) dies with a segmentation fault.

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
 
@@ -27,6 +28,11 @@ POSTGRES_ADMIN_URL = os.environ.get(
 )
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 _counter = itertools.count()
+
+# Hypothesis fails an example that takes longer than 200 ms by default: a speed assertion
+# in disguise, which a busy two-core machine trips. Speed is measured in bench/.
+settings.register_profile("camcal", deadline=None)
+settings.load_profile("camcal")
 
 
 def _postgres_reachable() -> str | None:
@@ -69,6 +75,27 @@ class PostgresServer:
         for name in reversed(self.made):
             self.drop(name)
         self.admin.dispose()
+
+
+# A test that uses one of these fixtures gets the marker, whether or not its author wrote
+# it: `make test-quick` selects by the markers, so a marker forgotten would put a slow or
+# server-bound test in the quick run (or keep it out of a PostgreSQL-only run).
+# The `database` fixture's "postgres" parameter carries its marker itself.
+MARKERS_OF_FIXTURES = {
+    "postgres": "postgres",
+    "postgres_template": "postgres",
+    "browser": "browser",
+    "chromium_path": "browser",
+    "live_server": "slow",
+}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        for fixture in getattr(item, "fixturenames", ()):
+            marker = MARKERS_OF_FIXTURES.get(fixture)
+            if marker is not None and item.get_closest_marker(marker) is None:
+                item.add_marker(marker)
 
 
 @pytest.fixture(scope="session")

@@ -4,21 +4,20 @@ from __future__ import annotations
 
 import secrets
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 from fastapi import Request
 from fastapi.responses import HTMLResponse, Response
 from jinja2_fragments.fastapi import Jinja2Blocks
 
-from app import __version__
+from app import __version__, resources
 from app.auth.dependencies import csrf_token_for
 from app.auth.principal import Principal
 from app.deps import SESSION_COOKIE
 from app.errors import FieldError
 
-TEMPLATES_DIR = Path(__file__).resolve().parent.parent / "templates"
-STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+TEMPLATES_DIR = resources.TEMPLATES_DIR
+STATIC_DIR = resources.STATIC_DIR
 LOGIN_CSRF_COOKIE = "camcal_login_csrf"
 
 templates = Jinja2Blocks(directory=str(TEMPLATES_DIR))

@@ -11,10 +11,10 @@ from __future__ import annotations
 import functools
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable
-from pathlib import Path
 
 import xmlschema
 
+from app import resources
 from app.certificates.content import (
     FULL_REPRODUCTION,
     ONLY_THIS_ITEM,
@@ -29,7 +29,7 @@ from app.certificates.content import (
 )
 from app.reductions.angles import ARCSEC_PER_RAD, DEG_PER_RAD
 
-XSD_DIR = Path(__file__).resolve().parent / "xsd"
+XSD_DIR = resources.DCC_XSD_DIR
 DCC_XSD = XSD_DIR / "dcc_3_2_0.xsd"
 DSI_XSD = XSD_DIR / "dsi_2_1_0.xsd"
 DS_XSD = XSD_DIR / "ds_0_1.xsd"

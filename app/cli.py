@@ -15,8 +15,11 @@ from pydantic import ValidationError
 from sqlalchemy import func, select
 
 from app.backup import BackupError
-from app.config import get_settings
+from app.config import get_settings, proxy_list
 from app.errors import DomainError, field_path
+
+# How long a server worker process may take to answer its supervisor (see cmd_serve).
+WORKER_STARTUP_S = 60
 
 
 def _database_url(args: argparse.Namespace) -> str:
@@ -64,6 +67,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
             f"http://{args.host}:{args.port}/login",
             flush=True,
         )
+    trusted_proxies = args.forwarded_allow_ips
+    if trusted_proxies is None:
+        trusted_proxies = get_settings().trusted_proxies
     uvicorn.run(
         "app.main:create_app",
         factory=True,
@@ -71,6 +77,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
         port=args.port,
         workers=args.workers,
         log_level="info",
+        # With no trusted proxy, uvicorn reads no forwarded header at all.
+        proxy_headers=bool(trusted_proxies),
+        forwarded_allow_ips=trusted_proxies or None,
+        # A new worker process imports this command's module before it can answer the
+        # supervisor's ping; on a busy two-core host that took longer than uvicorn's 5 s,
+        # and every worker was killed as dead and restarted, for ever.
+        timeout_worker_healthcheck=WORKER_STARTUP_S,
     )
     return 0
 
@@ -257,6 +270,13 @@ def cmd_restore(args: argparse.Namespace) -> int:
     return 0
 
 
+def _trusted_proxies(value: str) -> str:
+    try:
+        return proxy_list(value)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="camcal", description=__doc__)
     parser.add_argument("--database-url", help="overrides CAMCAL_DATABASE_URL")
@@ -266,6 +286,14 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--host", default="127.0.0.1")
     serve.add_argument("--port", type=int, default=8000)
     serve.add_argument("--workers", type=int, default=1)
+    serve.add_argument(
+        "--forwarded-allow-ips",
+        type=_trusted_proxies,
+        metavar="ADDRESSES",
+        help="the reverse proxies (comma-separated addresses or networks) whose "
+        "X-Forwarded-For and X-Forwarded-Proto are believed; default CAMCAL_TRUSTED_PROXIES, "
+        "which is none",
+    )
     serve.set_defaults(func=cmd_serve)
 
     migrate = sub.add_parser("migrate", help="bring the database schema up to date")

@@ -2,10 +2,26 @@
 
 from __future__ import annotations
 
+import ipaddress
 from functools import lru_cache
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+def proxy_list(value: str) -> str:
+    """``value`` as uvicorn's comma-separated list of trusted proxies, refusing anything
+    but IP addresses and networks: uvicorn would take a typo for a socket name and so
+    silently trust no one, or take ``*`` and trust everyone."""
+    entries = [entry.strip() for entry in value.split(",") if entry.strip()]
+    for entry in entries:
+        try:
+            ipaddress.ip_network(entry, strict=False)
+        except ValueError:
+            raise ValueError(
+                f"{entry!r} is not an IP address or network (e.g. 10.0.0.5, 10.0.0.0/24)"
+            ) from None
+    return ",".join(entries)
 
 
 class Settings(BaseSettings):
@@ -20,6 +36,11 @@ class Settings(BaseSettings):
     public_base_url: str = "http://127.0.0.1:8000"
     # Set behind TLS so the session cookie is only sent over HTTPS.
     secure_cookies: bool = False
+    # The reverse proxies (comma-separated addresses or networks) whose X-Forwarded-For and
+    # X-Forwarded-Proto are believed; from anyone else those headers are ignored. None by
+    # default: uvicorn's own default, 127.0.0.1, would let anyone on the host forge the
+    # client's address, and with it defeat the per-address sign-in throttle.
+    trusted_proxies: str = ""
     session_lifetime_s: int = Field(default=8 * 3600, gt=0)
     # The stateless reduction endpoints need a token unless the lab opens them.
     open_reductions: bool = False
@@ -31,6 +52,11 @@ class Settings(BaseSettings):
     # one thread at a time, so more threads mostly fight over the interpreter lock:
     # measured on two cores, 4 gave PostgreSQL writes 45 % more throughput than 40.
     worker_threads: int = Field(default=4, ge=1, le=64)
+
+    @field_validator("trusted_proxies")
+    @classmethod
+    def _addresses_or_networks(cls, value: str) -> str:
+        return proxy_list(value)
 
 
 @lru_cache(maxsize=1)

@@ -16,6 +16,7 @@ from pydantic import BaseModel
 from sqlalchemy import text
 
 from app import __version__
+from app.api_docs import router as api_docs_pages
 from app.audit.api import router as audit_router
 from app.auth.api import router as auth_router
 from app.auth.dependencies import Public, access_of
@@ -123,6 +124,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=__version__,
         summary="Calibration records, reductions and certificates for aerial mapping cameras.",
         lifespan=lifespan,
+        # /docs and /redoc are app.api_docs's, with their scripts served by camcal itself.
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.settings = settings
     access_rules: list[AccessRule] = []
@@ -153,6 +157,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         set_pages,
         certificate_pages,
         horizon_pages,
+        api_docs_pages,
     ):
         access_rules += declare_access(router)
         app.include_router(router, responses=ERROR_RESPONSES)

@@ -38,7 +38,8 @@ RUN /opt/camcal/bin/pip install --no-cache-dir --quiet --no-deps /tmp/dist/camca
     && install -d -o camcal -g camcal -m 0750 /var/lib/camcal /var/lib/camcal/keys
 
 # Everything camcal keeps lives in /var/lib/camcal: the SQLite file (when no PostgreSQL is
-# configured) and the key directory of certificate signing.
+# configured) and the key directory of certificate signing. Fontconfig's cache goes to
+# /tmp rather than into that volume.
 ENV PATH=/opt/camcal/bin:$PATH \
     CAMCAL_DATABASE_URL=sqlite:////var/lib/camcal/camcal.db \
     CAMCAL_KEY_DIR=/var/lib/camcal/keys \

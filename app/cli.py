@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import func, select
+from sqlalchemy import func, make_url, select
 
 from app.backup import BackupError
 from app.config import get_settings, proxy_list
@@ -31,12 +31,14 @@ def cmd_migrate(args: argparse.Namespace) -> int:
     from app.migrate import downgrade, upgrade
 
     url = _database_url(args)
+    # The prestart of a deployment logs this line: never with the database password.
+    shown = make_url(url).render_as_string(hide_password=True)
     if args.downgrade:
         downgrade(url, args.downgrade)
-        print(f"Downgraded {url} to {args.downgrade}.")
+        print(f"Downgraded {shown} to {args.downgrade}.")
     else:
         upgrade(url)
-        print(f"Migrated {url} to the latest schema.")
+        print(f"Migrated {shown} to the latest schema.")
     return 0
 
 

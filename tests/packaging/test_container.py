@@ -24,6 +24,7 @@ from typing import Any
 import httpx
 import pytest
 import yaml
+from sqlalchemy import make_url
 
 from tests.conftest import PostgresServer
 from tests.packaging.serving import (
@@ -43,6 +44,7 @@ DEBIAN_MIRROR = os.environ.get("CAMCAL_TEST_DEBIAN_MIRROR", "http://deb.debian.o
 LOCAL_CAS = Path("/usr/local/share/ca-certificates")
 # podman's defaults ask for more open files and processes than a sandboxed root may
 # grant, and crun refuses this host's hybrid cgroup layout; runc and modest limits work.
+SECRET = "never-printed-password"
 RUN_LIMITS = ["--ulimit", "nofile=4096:4096", "--ulimit", "nproc=4096:4096"]
 
 
@@ -252,7 +254,11 @@ def test_the_compose_prestart_and_app_run_against_postgresql(
         key: _interpolated(str(value), variables)
         for key, value in compose["services"]["app"]["environment"].items()
     }
-    environment["CAMCAL_DATABASE_URL"] = database_url
+    # The local server trusts its clients, so the password is never asked for: it is there
+    # to show that the prestart's log does not print it.
+    environment["CAMCAL_DATABASE_URL"] = (
+        make_url(database_url).set(password=SECRET).render_as_string(hide_password=False)
+    )
     env_options = [
         option for key, value in environment.items() for option in ("--env", f"{key}={value}")
     ]
@@ -266,6 +272,7 @@ def test_the_compose_prestart_and_app_run_against_postgresql(
     ]
     migrated = containers.run(*network, *env_options, *volume, command=prestart)
     assert "Migrated postgresql" in migrated
+    assert SECRET not in migrated
 
     # The app's command as compose runs it, on a free port of the host's network.
     command = list(compose["services"]["app"]["command"])

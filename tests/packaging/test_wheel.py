@@ -55,9 +55,13 @@ def _run(
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("dist")
-    _run([sys.executable, "-m", "pip", "wheel", ".", "--no-deps", "-w", str(out)])
-    (built,) = out.glob("camcal-*.whl")
-    return built
+    built = _run([sys.executable, "-m", "pip", "wheel", ".", "--no-deps", "-w", str(out)])
+    # The build backend has nothing to warn about in pyproject.toml (pip's own notes on
+    # this machine's index configuration are not the project's).
+    output = (built.stdout + built.stderr).lower()
+    assert "deprecat" not in output and "backendwarning" not in output, output
+    (wheel,) = out.glob("camcal-*.whl")
+    return wheel
 
 
 def test_the_wheel_carries_every_run_time_file_and_no_warning_of_ours(wheel: Path) -> None:

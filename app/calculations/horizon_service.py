@@ -13,6 +13,7 @@ from typing import Any
 from pydantic import ValidationError
 from pydantic_core import to_json
 
+from app.calculations.horizon_records import exposure_records
 from app.calculations.horizon_schemas import HorizonCameraIn, HorizonReductionRequest
 from app.errors import FieldError, InvalidInput, field_path
 from app.reductions import horizon
@@ -95,7 +96,7 @@ def reduce(
 def response_records(result: horizon.HorizonBatchResult) -> list[dict[str, Any]]:
     """The result's records, each camera's up vector added (clients calibrate mounts
     from it: u does not depend on the mount)."""
-    records: list[dict[str, Any]] = [dict(r) for r in result.records()]
+    records: list[dict[str, Any]] = [dict(r) for r in exposure_records(result)]
     for label, camera in result.per_camera.items():
         ups = [None if any(math.isnan(c) for c in row) else row for row in camera.up.tolist()]
         for record, up in zip(records, ups, strict=True):

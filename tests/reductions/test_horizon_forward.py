@@ -143,7 +143,7 @@ def test_chunks_threads_and_single_exposures_agree(monkeypatch: pytest.MonkeyPat
     cams = cameras_of(sims)
     batch = batch_of(flight)
     whole = horizon.reduce_batch(cams, batch, workers=1)
-    monkeypatch.setattr(horizon, "_CHUNK", 7)
+    monkeypatch.setattr(horizon.batch, "CHUNK_EXPOSURES", 7)
     chunked = horizon.reduce_batch(cams, batch, workers=2)
     for name in ("roll_deg", "pitch_deg", "residual_rms_arcsec", "disagreement_deg", "asp_phi_deg"):
         np.testing.assert_allclose(getattr(chunked, name), getattr(whole, name), atol=1e-9)

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from app.calculations.horizon_records import exposure_records
 from app.reductions import horizon
 
 from .horizon_simulation import SimCamera, c_to_level, dip_rad, horizon_y, mount_axes
@@ -264,7 +265,7 @@ def test_records_are_json_ready() -> None:
         [FORWARD],
         batch({"forward": [GOOD, GOOD]}, altitude_m=[np.nan, 3048.0], heading=[np.nan, 12.0]),
     )
-    records = result.records()
+    records = exposure_records(result)
     text = json.dumps(records, allow_nan=False)
     assert '"roll_deg": null' in text
     assert records[1]["asp_omega_deg"] is not None

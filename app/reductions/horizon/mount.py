@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.reductions.horizon_errors import HorizonInputError
-from app.reductions.horizon_geometry import ARCSEC_PER_RAD, mount_angles
+from app.reductions.horizon.errors import HorizonInputError
+from app.reductions.horizon.geometry import ARCSEC_PER_RAD, mount_angles
 
 FloatArray = NDArray[np.float64]
 

@@ -45,9 +45,16 @@ class Settings(BaseSettings):
     session_lifetime_s: int = Field(default=8 * 3600, gt=0)
     # The stateless reduction endpoints need a token unless the lab opens them.
     open_reductions: bool = False
-    login_failures_per_account: int = Field(default=5, gt=0)
-    login_failures_per_address: int = Field(default=20, gt=0)
-    login_window_s: int = Field(default=15 * 60, gt=0)
+    # Sign-in throttling (app/auth/throttle.py): free failures per scope, then a delay
+    # from login_base_delay_s doubling with each failure, up to the scope's ceiling. The
+    # account-wide ceiling is short so that a stranger cannot lock the owner out.
+    login_window_s: int = Field(default=3600, gt=0)
+    login_base_delay_s: float = Field(default=1.0, gt=0)
+    login_free_failures_per_account_address: int = Field(default=3, ge=0)
+    login_free_failures_per_address: int = Field(default=20, ge=0)
+    login_free_failures_per_account: int = Field(default=10, ge=0)
+    login_max_delay_s: float = Field(default=900.0, gt=0)
+    login_max_account_delay_s: float = Field(default=30.0, gt=0)
     instrument_due_soon_days: int = Field(default=30, ge=0)
     # Worker threads per server process for the plain routes' blocking work. Python runs
     # one thread at a time, so more threads mostly fight over the interpreter lock:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -40,6 +41,14 @@ def test_users_and_tokens_from_the_command_line(tmp_path: Path) -> None:
     token = _run(["create-token", "a@lab.local", "--name", "LIMS"], db)
     assert token.returncode == 0 and token.stdout.startswith("ccl_")
     assert "shown once" in token.stderr
+    with sqlite3.connect(db) as connection:
+        actors = dict(
+            connection.execute(
+                "SELECT action, actor_label FROM audit_event"
+                " WHERE action IN ('create', 'token_created')"
+            ).fetchall()
+        )
+    assert actors == {"create": "command line", "token_created": "command line"}
 
 
 def test_reduce_a_json_request_and_a_csv_of_sets(tmp_path: Path) -> None:

@@ -1,9 +1,9 @@
 from __future__ import annotations
 
-from fastapi import status
+from fastapi import Request, status
 
 from app.auth import service
-from app.auth.dependencies import Admin, Viewer
+from app.auth.dependencies import Admin, Viewer, session_token_sha256
 from app.auth.schemas import (
     Me,
     PasswordChange,
@@ -28,9 +28,16 @@ def who_am_i(actor: Viewer) -> Me:
 
 
 @router.post("/me/password", status_code=status.HTTP_204_NO_CONTENT)
-def change_my_password(data: PasswordChange, db: Db, actor: Viewer) -> None:
+def change_my_password(request: Request, data: PasswordChange, db: Db, actor: Viewer) -> None:
+    """A new password: every other browser session of yours ends (the one making this call
+    stays), and with ``revoke_tokens`` every API token of yours too, the calling one included."""
     service.change_password(
-        db, actor, data.current_password.get_secret_value(), data.new_password.get_secret_value()
+        db,
+        actor,
+        data.current_password.get_secret_value(),
+        data.new_password.get_secret_value(),
+        keep_session_sha256=session_token_sha256(request),
+        revoke_tokens=data.revoke_tokens,
     )
 
 

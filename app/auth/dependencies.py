@@ -47,6 +47,18 @@ def csrf_token_for(secret: str, session_cookie: str) -> str:
     return hmac.new(secret.encode(), b"csrf|" + session_cookie.encode(), hashlib.sha256).hexdigest()
 
 
+def session_token_sha256(request: Request) -> str | None:
+    """The hash of the request's own browser session token (None without a valid cookie)."""
+    cookie = request.cookies.get(SESSION_COOKIE)
+    if cookie is None:
+        return None
+    try:
+        raw = session_signer(_secret(request)).unsign(cookie).decode()
+    except BadSignature:
+        return None
+    return sha256_hex(raw)
+
+
 def client_address(request: Request) -> str:
     return request.client.host if request.client else "unknown"
 

@@ -14,8 +14,10 @@ from app.auth.dependencies import (
     Viewer,
     client_address,
     session_signer,
+    session_token_sha256,
 )
 from app.auth.secrets import same
+from app.auth.throttle import policy_from
 from app.deps import SESSION_COOKIE, Db
 from app.errors import InvalidInput
 from app.routing import api_router
@@ -80,15 +82,15 @@ def login(
         email,
         password,
         client_address(request),
-        max_per_account=settings.login_failures_per_account,
-        max_per_address=settings.login_failures_per_address,
-        window_s=settings.login_window_s,
+        policy=policy_from(settings),
         session_lifetime_s=settings.session_lifetime_s,
     )
     if outcome.throttled_message:
-        return _login_page(
+        page = _login_page(
             request, next_path=_safe_next(next), error=outcome.throttled_message, status_code=429
         )
+        page.headers["Retry-After"] = str(outcome.retry_after_s)
+        return page
     if not outcome.ok or outcome.session_token is None:
         return _login_page(
             request, next_path=_safe_next(next), error=service.SIGN_IN_FAILED, status_code=401
@@ -116,15 +118,22 @@ def logout(request: Request, db: Db, _: Viewer) -> Response:
         except BadSignature:
             raw = None
         if raw is not None:
-            service.sign_out(db, raw)
+            service.sign_out(db, raw, client_address(request))
     response = RedirectResponse("/login", status_code=303)
     response.delete_cookie(SESSION_COOKIE)
     return response
 
 
+def _account_page(
+    request: Request, db: Db, actor: Viewer, status_code: int = 200, **context: object
+) -> HTMLResponse:
+    context["live_tokens"] = service.live_token_count(db, actor.user_id)
+    return render(request, "auth/account.html", context, principal=actor, status_code=status_code)
+
+
 @router.get("/account")
-def account(request: Request, actor: Viewer, saved: bool = False) -> HTMLResponse:
-    return render(request, "auth/account.html", {"saved": saved}, principal=actor)
+def account(request: Request, db: Db, actor: Viewer, saved: bool = False) -> HTMLResponse:
+    return _account_page(request, db, actor, saved=saved)
 
 
 @router.post("/account/password")
@@ -134,15 +143,19 @@ def change_password(
     actor: Viewer,
     current_password: Annotated[str, Form(max_length=1000)],
     new_password: Annotated[str, Form(max_length=1000)],
+    revoke_tokens: Annotated[bool, Form()] = False,
 ) -> Response:
     try:
-        service.change_password(db, actor, current_password, new_password)
+        service.change_password(
+            db,
+            actor,
+            current_password,
+            new_password,
+            keep_session_sha256=session_token_sha256(request),
+            revoke_tokens=revoke_tokens,
+        )
     except InvalidInput as exc:
-        return render(
-            request,
-            "auth/account.html",
-            {"errors": {e.field: e.message for e in exc.errors}},
-            principal=actor,
-            status_code=422,
+        return _account_page(
+            request, db, actor, status_code=422, errors={e.field: e.message for e in exc.errors}
         )
     return RedirectResponse("/account?saved=true", status_code=303)

@@ -40,6 +40,8 @@ class UserPage(PageMeta):
 class PasswordChange(InputSchema):
     current_password: SecretStr
     new_password: SecretStr
+    # Every other browser session ends in any case; the tokens only when asked.
+    revoke_tokens: bool = False
 
 
 class TokenCreate(InputSchema):

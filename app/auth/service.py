@@ -3,19 +3,23 @@
 from __future__ import annotations
 
 import datetime as dt
+import math
 import secrets
 from dataclasses import dataclass
 
 from sqlalchemy import func, select
-from sqlalchemy.orm import InstrumentedAttribute, Session
+from sqlalchemy.orm import Session
 
+from app.audit.models import AuditEvent
 from app.audit.service import record_event, snapshot
+from app.auth import throttle
 from app.auth.models import ApiToken, LoginAttempt, User, WebSession
 from app.auth.passwords import hash_password, password_problem, verify_password
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.auth.schemas import TokenCreate, UserCreate, UserUpdate
 from app.auth.secrets import new_token, sha256_hex
+from app.auth.throttle import ThrottlePolicy
 from app.db import utcnow
 from app.errors import Conflict, InvalidInput, NotFound
 from app.records import flush_or_conflict, get_or_404, refuse_null_for_required
@@ -34,7 +38,7 @@ def _user_snapshot(user: User) -> dict[str, object]:
 
 def create_user(db: Session, actor: Principal | None, data: UserCreate) -> User:
     password = data.password.get_secret_value()
-    problem = password_problem(password)
+    problem = password_problem(password, user_inputs=(data.email, data.name))
     if problem:
         raise InvalidInput.on("password", "password_strength", problem)
     user = User(
@@ -88,6 +92,12 @@ def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -
         user.deactivated_at = None if user.active else utcnow()
         if not user.active:
             _end_sessions(db, user.id)
+            # For good: reactivating the account later must not bring old tokens back.
+            revoked = _revoke_tokens(db, user.id)
+            if revoked:
+                record_event(
+                    db, actor, "tokens_revoked", "user", user.id, after={"tokens": revoked}
+                )
     db.flush()
     after = _user_snapshot(user)
     diff = {k: v for k, v in after.items() if before.get(k) != v}
@@ -109,27 +119,75 @@ def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -
     return user
 
 
-def _end_sessions(db: Session, user_id: int) -> None:
+def _end_sessions(db: Session, user_id: int, *, keep_sha256: str | None = None) -> int:
+    """End the user's open browser sessions (but the one whose token hashes to
+    ``keep_sha256``); returns how many were ended."""
     now = utcnow()
-    for web_session in db.scalars(
-        select(WebSession).where(WebSession.user_id == user_id, WebSession.ended_at.is_(None))
-    ):
+    ended = 0
+    query = select(WebSession).where(WebSession.user_id == user_id, WebSession.ended_at.is_(None))
+    if keep_sha256 is not None:
+        query = query.where(WebSession.token_sha256 != keep_sha256)
+    for web_session in db.scalars(query):
         web_session.ended_at = now
+        ended += 1
+    return ended
 
 
-def change_password(db: Session, actor: Principal, current: str, new: str) -> None:
+def _revoke_tokens(db: Session, user_id: int) -> list[int]:
+    """Revoke every live API token of the user, for good; returns their ids."""
+    now = utcnow()
+    revoked = []
+    for token in db.scalars(
+        select(ApiToken).where(ApiToken.user_id == user_id, ApiToken.revoked_at.is_(None))
+    ):
+        token.revoked_at = now
+        revoked.append(token.id)
+    return revoked
+
+
+def live_token_count(db: Session, user_id: int) -> int:
+    return int(
+        db.scalar(
+            select(func.count())
+            .select_from(ApiToken)
+            .where(ApiToken.user_id == user_id, ApiToken.revoked_at.is_(None))
+        )
+        or 0
+    )
+
+
+def change_password(
+    db: Session,
+    actor: Principal,
+    current: str,
+    new: str,
+    *,
+    keep_session_sha256: str | None = None,
+    revoke_tokens: bool = False,
+) -> None:
+    """A new password for the actor. Every other browser session of theirs ends (whoever
+    knew the old password is signed out); their API tokens too if they ask."""
     user = get_user(db, actor.user_id)
     if not verify_password(current, user.password_hash):
         raise InvalidInput.on("current_password", "matches", "the current password is not right")
-    problem = password_problem(new)
+    problem = password_problem(new, user_inputs=(user.email, user.name))
     if problem:
         raise InvalidInput.on("new_password", "password_strength", problem)
     if current == new:
         raise InvalidInput.on("new_password", "differs", "must differ from the current password")
     user.password_hash = hash_password(new)
     user.password_changed_at = utcnow()
+    ended = _end_sessions(db, user.id, keep_sha256=keep_session_sha256)
+    revoked = _revoke_tokens(db, user.id) if revoke_tokens else []
     db.flush()
-    record_event(db, actor, "password_changed", "user", user.id)
+    record_event(
+        db,
+        actor,
+        "password_changed",
+        "user",
+        user.id,
+        after={"other_sessions_ended": ended, "tokens_revoked": revoked},
+    )
 
 
 def set_password(db: Session, email: str, new: str) -> User:
@@ -137,7 +195,7 @@ def set_password(db: Session, email: str, new: str) -> User:
     user = user_by_email(db, email)
     if user is None:
         raise NotFound(f"There is no user {email}.")
-    problem = password_problem(new)
+    problem = password_problem(new, user_inputs=(user.email, user.name))
     if problem:
         raise InvalidInput.on("password", "password_strength", problem)
     user.password_hash = hash_password(new)
@@ -155,21 +213,32 @@ class SignIn:
     user: User | None = None
     session_token: str | None = None
     throttled_message: str | None = None
+    retry_after_s: int = 0
 
     @property
     def ok(self) -> bool:
         return self.session_token is not None
 
 
-def _recent_failures(
-    db: Session, column: InstrumentedAttribute[str], value: str, since: dt.datetime
-) -> int:
-    count = db.scalar(
-        select(func.count())
-        .select_from(LoginAttempt)
-        .where(column == value, LoginAttempt.succeeded.is_(False), LoginAttempt.at >= since)
+def _wait_message(seconds: int) -> str:
+    if seconds < 90:
+        return f"Too many failed sign-ins: try again in {seconds} seconds."
+    return f"Too many failed sign-ins: try again in {math.ceil(seconds / 60)} minutes."
+
+
+def _throttled_already_audited(
+    db: Session, email: str, address: str, latest_failure: dt.datetime | None
+) -> bool:
+    """Whether a refused try since the latest failure was audited: one event per failure
+    it follows is enough to show the guessing, and keeps the trail's growth bounded."""
+    query = select(AuditEvent.id).where(
+        AuditEvent.action == "login_throttled",
+        AuditEvent.entity_id == email,
+        AuditEvent.address == address,
     )
-    return int(count or 0)
+    if latest_failure is not None:
+        query = query.where(AuditEvent.at >= latest_failure)
+    return db.scalar(query.limit(1)) is not None
 
 
 def sign_in(
@@ -178,35 +247,31 @@ def sign_in(
     password: str,
     address: str,
     *,
-    max_per_account: int,
-    max_per_address: int,
-    window_s: int,
+    policy: ThrottlePolicy,
     session_lifetime_s: int,
 ) -> SignIn:
-    """Check a password, with throttling per account and per address.
+    """Check a password, with growing delays after failures (app.auth.throttle).
 
     A wrong e-mail and a wrong password give the same outcome (and cost the same time).
-    Every failure is recorded and audited, so the caller returns its refusal as a response
-    rather than raising: the request's transaction must commit.
+    Failures are recorded and audited, so the caller returns its refusal as a response
+    rather than raising: the request's transaction must commit. The account's row is
+    locked first, so that parallel guesses at one account queue behind each other's
+    failures instead of all passing the throttle at once.
     """
     email = normalise_email(email)
-    since = utcnow() - dt.timedelta(seconds=window_s)
-    if (
-        _recent_failures(db, LoginAttempt.email, email, since) >= max_per_account
-        or _recent_failures(db, LoginAttempt.address, address, since) >= max_per_address
-    ):
-        record_event(
-            db, None, "login_throttled", "login", email, actor_label=email, address=address
-        )
-        return SignIn(
-            throttled_message=(
-                f"Too many failed sign-ins: wait {window_s // 60} minutes and try again."
+    now = utcnow()
+    user = db.scalar(select(User).where(User.email == email).with_for_update())
+    wait, latest_failure = throttle.wait_seconds(db, email, address, now, policy)
+    if wait > 0:
+        if not _throttled_already_audited(db, email, address, latest_failure):
+            record_event(
+                db, None, "login_throttled", "login", email, actor_label=email, address=address
             )
-        )
-    user = user_by_email(db, email)
+        seconds = max(1, math.ceil(wait))
+        return SignIn(throttled_message=_wait_message(seconds), retry_after_s=seconds)
     usable = user is not None and user.active
     ok = verify_password(password, user.password_hash if usable and user else None)
-    db.add(LoginAttempt(email=email, address=address, succeeded=ok))
+    db.add(LoginAttempt(email=email, address=address, succeeded=ok, at=now))
     if not ok or user is None:
         record_event(db, None, "login_failed", "login", email, actor_label=email, address=address)
         db.flush()
@@ -216,19 +281,24 @@ def sign_in(
         WebSession(
             user_id=user.id,
             token_sha256=sha256_hex(raw),
-            expires_at=utcnow() + dt.timedelta(seconds=session_lifetime_s),
+            expires_at=now + dt.timedelta(seconds=session_lifetime_s),
         )
     )
     db.flush()
+    who = Principal(user.id, user.email, user.name, Role(user.role), "cookie", address=address)
+    record_event(db, who, "sign_in", "user", user.id)
     return SignIn(user, raw)
 
 
-def sign_out(db: Session, raw_session_token: str) -> None:
+def sign_out(db: Session, raw_session_token: str, address: str | None = None) -> None:
     web_session = db.scalar(
         select(WebSession).where(WebSession.token_sha256 == sha256_hex(raw_session_token))
     )
     if web_session is not None and web_session.ended_at is None:
         web_session.ended_at = utcnow()
+        user = get_user(db, web_session.user_id)
+        who = Principal(user.id, user.email, user.name, Role(user.role), "cookie", address=address)
+        record_event(db, who, "sign_out", "user", user.id)
 
 
 def create_token(db: Session, actor: Principal, data: TokenCreate) -> tuple[ApiToken, str]:
@@ -247,13 +317,15 @@ def create_token(db: Session, actor: Principal, data: TokenCreate) -> tuple[ApiT
     )
     db.add(token)
     db.flush()
+    from_cli = actor.via == "cli"
     record_event(
         db,
-        actor,
+        None if from_cli else actor,
         "token_created",
         "api_token",
         token.id,
         after=snapshot(token, exclude=("token_sha256",)),
+        actor_label="command line" if from_cli else None,
     )
     return token, raw
 

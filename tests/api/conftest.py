@@ -143,6 +143,13 @@ def lab(database: DatabaseUnderTest) -> Iterator[Lab]:
 
 
 @pytest.fixture
+def slow_lab(database: DatabaseUnderTest) -> Iterator[Lab]:
+    """A lab whose sign-in delays start at a minute, so that a test's tries, however slow
+    the machine, land inside them."""
+    yield from make_lab(database, login_base_delay_s=60.0)
+
+
+@pytest.fixture
 def sqlite_lab(sqlite_database: DatabaseUnderTest) -> Iterator[Lab]:
     yield from make_lab(sqlite_database)
 

@@ -61,8 +61,10 @@ def test_wrong_user_and_wrong_password_look_the_same_and_are_audited(lab: Lab) -
     assert page.status_code == 403, "a login post without the form's token is refused"
 
 
-def test_sign_in_is_throttled_per_account_even_with_the_right_password(lab: Lab) -> None:
-    for _ in range(5):
+def test_sign_in_is_throttled_per_account_even_with_the_right_password(slow_lab: Lab) -> None:
+    # Three free failures, then a delay before the next try (tests/api/test_account_safety.py).
+    lab = slow_lab
+    for _ in range(4):
         assert _sign_in(lab.client, "reviewer@lab.test", "wrong password here") == 401
     assert _sign_in(lab.client, "reviewer@lab.test") == 429
     assert _events(lab, "login_throttled")

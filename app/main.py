@@ -21,6 +21,8 @@ from app.audit.api import router as audit_router
 from app.auth.api import router as auth_router
 from app.auth.dependencies import Public, access_of
 from app.auth.pages import router as auth_pages
+from app.auth.people_pages import link_router as password_link_pages
+from app.auth.people_pages import router as people_pages
 from app.auth.secrets import load_signing_secret
 from app.calculations.api import router as reductions_router
 from app.cameras.api import router as cameras_router
@@ -149,6 +151,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         certificates_router,
         verify_router,
         auth_pages,
+        people_pages,
+        password_link_pages,
         dashboard_pages,
         camera_pages,
         instrument_pages,

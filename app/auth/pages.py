@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Form, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
@@ -16,10 +16,15 @@ from app.auth.dependencies import (
     session_signer,
     session_token_sha256,
 )
+from app.auth.principal import Principal
+from app.auth.roles import Role
+from app.auth.schemas import TokenCreate
 from app.auth.secrets import same
 from app.auth.throttle import policy_from
 from app.deps import SESSION_COOKIE, Db
 from app.errors import InvalidInput
+from app.forms import FormFields, discard_changes, errors_by_field, validate
+from app.pagination import PathId
 from app.routing import api_router
 from app.web import LOGIN_CSRF_COOKIE, new_login_csrf, render
 
@@ -35,13 +40,18 @@ def _safe_next(target: str | None) -> str:
 
 
 def _login_page(
-    request: Request, *, next_path: str, error: str | None = None, status_code: int = 200
+    request: Request,
+    *,
+    next_path: str,
+    error: str | None = None,
+    status_code: int = 200,
+    notice: str | None = None,
 ) -> HTMLResponse:
     login_csrf = request.cookies.get(LOGIN_CSRF_COOKIE) or new_login_csrf()
     response = render(
         request,
         "auth/login.html",
-        {"next": next_path, "error": error, "login_csrf": login_csrf},
+        {"next": next_path, "error": error, "login_csrf": login_csrf, "notice": notice},
         status_code=status_code,
     )
     response.set_cookie(
@@ -55,8 +65,11 @@ def _login_page(
 
 
 @router.get("/login", dependencies=[Public])
-def login_form(request: Request, next: str | None = None) -> HTMLResponse:
-    return _login_page(request, next_path=_safe_next(next))
+def login_form(
+    request: Request, next: str | None = None, password_set: bool = False
+) -> HTMLResponse:
+    notice = "Your password is set: sign in with it." if password_set else None
+    return _login_page(request, next_path=_safe_next(next), notice=notice)
 
 
 @router.post("/login", dependencies=[Public])
@@ -124,16 +137,39 @@ def logout(request: Request, db: Db, _: Viewer) -> Response:
     return response
 
 
-def _account_page(
-    request: Request, db: Db, actor: Viewer, status_code: int = 200, **context: object
+def account_page(
+    request: Request, db: Db, actor: Principal, status_code: int = 200, **context: object
 ) -> HTMLResponse:
     context["live_tokens"] = service.live_token_count(db, actor.user_id)
+    context["tokens"] = service.list_tokens(db, actor, everyone=False)
+    context["roles"] = [(r.value, r.value.title()) for r in Role if actor.role.at_least(r)]
     return render(request, "auth/account.html", context, principal=actor, status_code=status_code)
 
 
 @router.get("/account")
 def account(request: Request, db: Db, actor: Viewer, saved: bool = False) -> HTMLResponse:
-    return _account_page(request, db, actor, saved=saved)
+    return account_page(request, db, actor, saved=saved)
+
+
+@router.post("/account/tokens")
+def create_own_token(request: Request, db: Db, actor: Viewer, fields: FormFields) -> Response:
+    """A token of one's own, shown this once on the page that answers."""
+    data: dict[str, Any] = {"name": fields.get("token_name", "")}
+    if fields.get("token_role"):
+        data["role"] = fields["token_role"]
+    try:
+        token, raw = service.create_token(db, actor, validate(TokenCreate, data))
+    except InvalidInput as exc:
+        discard_changes(db)
+        errors = errors_by_field(exc, rename={"name": "token_name", "role": "token_role"})
+        return account_page(request, db, actor, status_code=422, token_errors=errors)
+    return account_page(request, db, actor, new_token=raw, new_token_name=token.name)
+
+
+@router.post("/account/tokens/{token_id}/revoke")
+def revoke_own_token(db: Db, actor: Viewer, token_id: PathId) -> Response:
+    service.revoke_token(db, actor, token_id)
+    return RedirectResponse("/account", status_code=303)
 
 
 @router.post("/account/password")
@@ -155,7 +191,8 @@ def change_password(
             revoke_tokens=revoke_tokens,
         )
     except InvalidInput as exc:
-        return _account_page(
+        discard_changes(db)
+        return account_page(
             request, db, actor, status_code=422, errors={e.field: e.message for e in exc.errors}
         )
     return RedirectResponse("/account?saved=true", status_code=303)

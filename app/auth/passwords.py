@@ -27,6 +27,10 @@ ACCEPTED = (
     "for example four or five unrelated words, or a long random string from a password manager"
 )
 
+# The hash of an account whose person has not set a password yet (an invitation is
+# open): no password verifies against it.
+NO_PASSWORD = "!no password set"
+
 _hasher = PasswordHash((Argon2Hasher(),))
 
 
@@ -43,7 +47,7 @@ def hash_password(password: str) -> str:
 
 
 def verify_password(password: str, password_hash: str | None) -> bool:
-    if password_hash is None:
+    if password_hash is None or password_hash == NO_PASSWORD:
         _hasher.verify(password, _dummy_hash())
         return False
     return _hasher.verify(password, password_hash)

@@ -32,7 +32,7 @@ def normalise_email(email: str) -> str:
     return email.strip().lower()
 
 
-def _user_snapshot(user: User) -> dict[str, object]:
+def user_snapshot(user: User) -> dict[str, object]:
     return snapshot(user, exclude=_USER_HIDDEN)
 
 
@@ -56,7 +56,7 @@ def create_user(db: Session, actor: Principal | None, data: UserCreate) -> User:
         "create",
         "user",
         user.id,
-        after=_user_snapshot(user),
+        after=user_snapshot(user),
         actor_label="command line" if actor is None else None,
     )
     return user
@@ -82,7 +82,7 @@ def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -
         changes.get("active") is False or changes.get("role") not in (None, Role.ADMIN)
     ):
         raise Conflict("You cannot deactivate yourself or lower your own role.")
-    before = _user_snapshot(user)
+    before = user_snapshot(user)
     if "name" in changes:
         user.name = changes["name"]
     if "role" in changes and changes["role"] is not None:
@@ -91,7 +91,7 @@ def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -
         user.active = changes["active"]
         user.deactivated_at = None if user.active else utcnow()
         if not user.active:
-            _end_sessions(db, user.id)
+            end_sessions(db, user.id)
             # For good: reactivating the account later must not bring old tokens back.
             revoked = _revoke_tokens(db, user.id)
             if revoked:
@@ -99,7 +99,7 @@ def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -
                     db, actor, "tokens_revoked", "user", user.id, after={"tokens": revoked}
                 )
     db.flush()
-    after = _user_snapshot(user)
+    after = user_snapshot(user)
     diff = {k: v for k, v in after.items() if before.get(k) != v}
     if diff:
         action = (
@@ -119,7 +119,7 @@ def update_user(db: Session, actor: Principal, user_id: int, data: UserUpdate) -
     return user
 
 
-def _end_sessions(db: Session, user_id: int, *, keep_sha256: str | None = None) -> int:
+def end_sessions(db: Session, user_id: int, *, keep_sha256: str | None = None) -> int:
     """End the user's open browser sessions (but the one whose token hashes to
     ``keep_sha256``); returns how many were ended."""
     now = utcnow()
@@ -156,6 +156,16 @@ def live_token_count(db: Session, user_id: int) -> int:
     )
 
 
+def live_token_counts(db: Session) -> dict[int, int]:
+    """Per user id, how many API tokens are not revoked."""
+    rows = db.execute(
+        select(ApiToken.user_id, func.count())
+        .where(ApiToken.revoked_at.is_(None))
+        .group_by(ApiToken.user_id)
+    )
+    return {int(user_id): int(count) for user_id, count in rows}
+
+
 def change_password(
     db: Session,
     actor: Principal,
@@ -177,7 +187,7 @@ def change_password(
         raise InvalidInput.on("new_password", "differs", "must differ from the current password")
     user.password_hash = hash_password(new)
     user.password_changed_at = utcnow()
-    ended = _end_sessions(db, user.id, keep_sha256=keep_session_sha256)
+    ended = end_sessions(db, user.id, keep_sha256=keep_session_sha256)
     revoked = _revoke_tokens(db, user.id) if revoke_tokens else []
     db.flush()
     record_event(
@@ -200,7 +210,7 @@ def set_password(db: Session, email: str, new: str) -> User:
         raise InvalidInput.on("password", "password_strength", problem)
     user.password_hash = hash_password(new)
     user.password_changed_at = utcnow()
-    _end_sessions(db, user.id)
+    end_sessions(db, user.id)
     db.flush()
     record_event(db, None, "password_reset", "user", user.id, actor_label="command line")
     return user

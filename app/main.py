@@ -32,6 +32,7 @@ from app.certificates.api import router as certificates_router
 from app.certificates.pages import router as certificate_pages
 from app.config import Settings, get_settings
 from app.customers.api import router as customers_router
+from app.customers.pages import router as customer_pages
 from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
@@ -155,6 +156,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         password_link_pages,
         dashboard_pages,
         camera_pages,
+        customer_pages,
         instrument_pages,
         specification_pages,
         session_pages,

@@ -16,7 +16,7 @@ from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras import service
 from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate, FiducialLayout
-from app.customers.service import list_customers
+from app.customers.service import find_customer, list_customers
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
@@ -74,7 +74,14 @@ def _form_page(
     camera_id: int | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
-    customers = list_customers(db, q=None, limit=500, offset=0)
+    customers = list_customers(db, q=None, limit=500, offset=0, active_only=True)
+    current = str(values.get("customer_id") or "")
+    offered = [(str(c.id), c.name) for c in customers]
+    if current and current not in {value for value, _ in offered}:
+        # A deactivated customer stays on the cameras that already have it.
+        kept = find_customer(db, int(current)) if current.isdigit() else None
+        if kept is not None:
+            offered.append((current, f"{kept.name} (deactivated)"))
     return render(
         request,
         "cameras/form.html",
@@ -83,7 +90,7 @@ def _form_page(
             "errors": errors or {},
             "labels": LABELS,
             "camera_id": camera_id,
-            "customers": [(str(c.id), c.name) for c in customers],
+            "customers": offered,
             "layouts": [(v.value, v.value.replace("_", " and ")) for v in FiducialLayout],
         },
         principal=actor,

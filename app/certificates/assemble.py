@@ -108,13 +108,12 @@ def instruments_used(db: Session, session: CalibrationSession) -> list[Instrumen
     return used
 
 
-def _customer(db: Session, camera: CameraBody) -> Party:
+def _customer(db: Session, camera: CameraBody, lab: LabIdentity) -> Party:
+    """The customer on the certificate (ISO/IEC 17025 §7.8.2.1 e): the camera's owner, or
+    the laboratory itself for a camera of its own."""
     customer = db.get(Customer, camera.customer_id) if camera.customer_id else None
     if customer is None:
-        raise Conflict(
-            f"Camera {camera.serial} has no customer: ISO/IEC 17025 §7.8.2.1 requires the "
-            "customer on the certificate. Assign one to the camera, then approve."
-        )
+        return Party(name=lab.name, address=lab.address, email=None)
     return Party(name=customer.name, address=customer.address, email=customer.contact_email)
 
 
@@ -176,7 +175,7 @@ def build_content(
         base_number=base_number,
         revision=revision,
         lab=Party(name=lab.name, address=lab.address, country=lab.country),
-        customer=_customer(db, camera),
+        customer=_customer(db, camera, lab),
         item=_item(camera),
         method=session.method,
         method_text=METHOD_TEXT[session.method],

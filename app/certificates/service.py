@@ -16,6 +16,7 @@ from sqlalchemy.orm import InstrumentedAttribute, Session, undefer
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
+from app.cameras.models import CameraBody
 from app.certificates import numbering
 from app.certificates.assemble import LabIdentity, build_content, instruments_used
 from app.certificates.content import CertificateContent, Supersession
@@ -228,10 +229,20 @@ def list_certificates(
     issued_from: dt.date | None,
     issued_to: dt.date | None,
     session_id: int | None = None,
+    customer_id: int | None = None,
     limit: int,
     offset: int,
 ) -> list[tuple[Certificate, Result]]:
     query = select(Certificate, Result).join(Result, Result.id == Certificate.result_id)
+    if customer_id is not None:
+        # The customer owns the camera now; certificates name the customer of their day.
+        query = query.join(
+            CalibrationSession, CalibrationSession.id == Certificate.session_id
+        ).where(
+            CalibrationSession.camera_id.in_(
+                select(CameraBody.id).where(CameraBody.customer_id == customer_id)
+            )
+        )
     if camera_serial:
         query = query.where(Certificate.camera_serial == camera_serial)
     if session_id is not None:

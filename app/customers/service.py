@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from sqlalchemy import select
+from sqlalchemy import or_, select
 from sqlalchemy.orm import Session
 
 from app.auth.principal import Principal
@@ -23,10 +23,26 @@ def get_customer(db: Session, customer_id: int) -> Customer:
     return get_or_404(db, Customer, customer_id, "customer")
 
 
-def list_customers(db: Session, *, q: str | None, limit: int, offset: int) -> list[Customer]:
+def find_customer(db: Session, customer_id: int) -> Customer | None:
+    return db.get(Customer, customer_id)
+
+
+def list_customers(
+    db: Session, *, q: str | None, limit: int, offset: int, active_only: bool = False
+) -> list[Customer]:
+    """Customers by name; ``q`` searches the name, the contact's name and e-mail."""
     query = select(Customer).order_by(Customer.name)
     if q:
-        query = query.where(Customer.name.ilike(f"%{q}%"))
+        pattern = f"%{q}%"
+        query = query.where(
+            or_(
+                Customer.name.ilike(pattern),
+                Customer.contact_name.ilike(pattern),
+                Customer.contact_email.ilike(pattern),
+            )
+        )
+    if active_only:
+        query = query.where(Customer.active.is_(True))
     return list(db.scalars(query.limit(limit).offset(offset)))
 
 

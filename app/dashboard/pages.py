@@ -28,6 +28,12 @@ def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
     return render(
         request,
         "dashboard/index.html",
-        {"mine": mine, "waiting": waiting, "instruments": instruments, "names": names},
+        {
+            "mine": mine,
+            "waiting": waiting,
+            "instruments": instruments,
+            "any_instruments": bool(instruments) or service.has_instruments(db),
+            "names": names,
+        },
         principal=actor,
     )

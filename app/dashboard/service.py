@@ -54,6 +54,11 @@ def sessions_awaiting_review(db: Session) -> list[SessionLine]:
     return _sessions(db, CalibrationSession.status == SessionStatus.SUBMITTED.value)
 
 
+def has_instruments(db: Session) -> bool:
+    """Whether any instrument is in use, so that an empty list can say what is true."""
+    return db.scalar(select(Instrument.id).where(Instrument.active.is_(True)).limit(1)) is not None
+
+
 def instruments_needing_attention(
     db: Session, on: dt.date, due_soon_days: int
 ) -> list[InstrumentLine]:

@@ -175,3 +175,9 @@ def sign_in(page: Any, server: Server, role: str) -> None:
     page.get_by_label("Password").fill(PASSWORD)
     page.get_by_role("button", name="Sign in").click()
     page.wait_for_url(server.url + "/")
+
+
+def open_lab_menu(page: Any, link: str) -> None:
+    """Follow ``link`` in the top bar's "Lab" menu, opening it as a person would."""
+    page.locator(".navmenu summary").click()
+    page.locator(".navmenu .menu").get_by_role("link", name=link, exact=True).click()

@@ -7,7 +7,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from tests.browser.conftest import Server, Shots, new_page, sign_in
+from tests.browser.conftest import Server, Shots, new_page, open_lab_menu, sign_in
 
 NEW_PASSWORD = "pale lantern over quiet harbour"
 
@@ -18,7 +18,9 @@ def test_an_admin_invites_a_person_who_sets_a_password_and_makes_a_token(
     email = f"{server.unique('invited')}@lab.test"
     admin = new_page(browser)
     sign_in(admin, server, "admin")
-    admin.get_by_role("link", name="People", exact=True).click()
+    admin.locator(".navmenu summary").click()
+    shot(admin, "lab-menu-open")
+    admin.locator(".navmenu .menu").get_by_role("link", name="People", exact=True).click()
     brand = admin.locator(".topbar .brand").bounding_box()
     sign_out = admin.get_by_role("button", name="Sign out").bounding_box()
     assert brand and sign_out and abs(sign_out["y"] - brand["y"]) < brand["height"], (
@@ -59,7 +61,7 @@ def test_an_admin_invites_a_person_who_sets_a_password_and_makes_a_token(
     assert token.startswith("ccl_")
     shot(person, "token-made")
 
-    admin.get_by_role("link", name="People", exact=True).click()
+    open_lab_menu(admin, "People")
     admin.get_by_role("link", name="Ivo Invited").click()
     assert "Plate scanner" in admin.content()
     shot(admin, "person-with-token")

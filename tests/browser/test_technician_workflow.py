@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from tests.browser.conftest import Server, Shots, new_page, sign_in
+from tests.browser.conftest import Server, Shots, new_page, open_lab_menu, sign_in
 
 pytestmark = pytest.mark.browser
 
@@ -195,7 +195,7 @@ def test_the_admin_adds_an_instrument_through_the_form(
 ) -> None:
     page = new_page(browser, width=820)  # a tablet held upright
     sign_in(page, server, "admin")
-    page.get_by_role("link", name="Instruments").click()
+    open_lab_menu(page, "Instruments")
     page.get_by_role("link", name="Add an instrument").click()
     page.get_by_label("Name").fill("Measuring microscope M9")
     page.get_by_label("Serial number").fill(server.unique("M9"))

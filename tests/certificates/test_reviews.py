@@ -111,12 +111,11 @@ def test_only_a_submitted_session_is_reviewed(lab: Lab) -> None:
     assert _certificates(lab) == 1
 
 
-def test_an_approval_without_a_customer_issues_nothing(lab: Lab) -> None:
-    sid = submitted_session(lab, camera=lab.camera(serial="NO-CUSTOMER"))["id"]
-    refused = lab.post(f"/api/v1/sessions/{sid}/approve", {}, role=Role.REVIEWER)
-    assert refused.status_code == 409
-    assert "customer" in refused.json()["detail"]
-    # The whole approval rolled back: still submitted, no review, no number drawn.
-    assert lab.get(f"/api/v1/sessions/{sid}").json()["status"] == "submitted"
-    assert lab.get(f"/api/v1/sessions/{sid}/reviews").json() == []
-    assert _certificates(lab) == 0
+def test_a_camera_of_the_labs_own_is_certified_with_the_lab_as_customer(lab: Lab) -> None:
+    sid = submitted_session(lab, camera=lab.camera(serial="LAB-OWN"))["id"]
+    issued = approve(lab, sid)
+    dcc = lab.get(f"/api/v1/certificates/{issued['number']}/xml").text
+    customer = dcc.split("<dcc:customer>", 1)[1].split("</dcc:customer>", 1)[0]
+    lab_name = lab.client.app.state.settings.lab_name
+    assert lab_name in customer, "never a dead end: the lab is its own camera's customer"
+    assert _certificates(lab) == 1

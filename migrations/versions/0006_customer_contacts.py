@@ -1,7 +1,7 @@
 """Customers' contact person, phone and country, and deactivation.
 
-Revision ID: 0005_customer_contacts
-Revises: 0004_signing_keys
+Revision ID: 0006_customer_contacts
+Revises: 0005_password_links
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0005_customer_contacts"
-down_revision: str | None = "0004_signing_keys"
+revision: str = "0006_customer_contacts"
+down_revision: str | None = "0005_password_links"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 

@@ -13,6 +13,7 @@ from pydantic_core import ErrorDetails
 from sqlalchemy.orm import Session
 
 from app.auth.dependencies import CSRF_FIELD
+from app.characters import is_identifier, text_problem
 from app.errors import FieldError, InvalidInput
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
@@ -28,11 +29,13 @@ async def form_fields(request: Request) -> dict[str, str]:
     parsed form, which the CSRF guard has usually read already.
     """
     form = await request.form()
-    return {
-        key: value.strip()
-        for key, value in form.items()
-        if isinstance(value, str) and key != CSRF_FIELD
-    }
+    return clean_fields(
+        {
+            key: value.strip()
+            for key, value in form.items()
+            if isinstance(value, str) and key != CSRF_FIELD
+        }
+    )
 
 
 FormFields = Annotated[dict[str, str], Depends(form_fields)]
@@ -40,7 +43,20 @@ FormFields = Annotated[dict[str, str], Depends(form_fields)]
 
 def query_fields(request: Request) -> dict[str, str]:
     """The same shape from a GET form (the live preview sends the form as a query)."""
-    return {k: v.strip() for k, v in request.query_params.items() if k != CSRF_FIELD}
+    return clean_fields({k: v.strip() for k, v in request.query_params.items() if k != CSRF_FIELD})
+
+
+def clean_fields(fields: dict[str, str]) -> dict[str, str]:
+    """``fields``, or InvalidInput naming each one holding a character that no record may
+    (app.characters): the same rules as the API's request bodies, for every form."""
+    errors = [
+        FieldError(name, "characters", problem)
+        for name, value in fields.items()
+        if (problem := text_problem(value, identifier=is_identifier(name))) is not None
+    ]
+    if errors:
+        raise InvalidInput("; ".join(f"{e.field}: {e.message}" for e in errors), errors=errors)
+    return fields
 
 
 def filled(fields: Mapping[str, str], names: Sequence[str]) -> dict[str, Any]:

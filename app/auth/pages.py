@@ -19,6 +19,7 @@ from app.auth.secrets import same
 from app.deps import SESSION_COOKIE, Db
 from app.errors import InvalidInput
 from app.routing import api_router
+from app.schemas import Text
 from app.web import LOGIN_CSRF_COOKIE, new_login_csrf, render
 
 router = api_router(include_in_schema=False)
@@ -53,7 +54,7 @@ def _login_page(
 
 
 @router.get("/login", dependencies=[Public])
-def login_form(request: Request, next: str | None = None) -> HTMLResponse:
+def login_form(request: Request, next: Text | None = None) -> HTMLResponse:
     return _login_page(request, next_path=_safe_next(next))
 
 
@@ -61,10 +62,10 @@ def login_form(request: Request, next: str | None = None) -> HTMLResponse:
 def login(
     request: Request,
     db: Db,
-    email: Annotated[str, Form(max_length=254)],
+    email: Annotated[Text, Form(max_length=254)],
     password: Annotated[str, Form(max_length=1000)],
     csrf_token: Annotated[str, Form(max_length=200)],
-    next: Annotated[str, Form(max_length=2000)] = "/",
+    next: Annotated[Text, Form(max_length=2000)] = "/",
 ) -> Response:
     settings = request.app.state.settings
     expected = request.cookies.get(LOGIN_CSRF_COOKIE)

@@ -22,6 +22,7 @@ from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
 from app.pagination import PathId
 from app.routing import api_router
+from app.schemas import IdentifierText
 from app.sessions.drawings import HistoryPoint, history_svg
 from app.sessions.queries import HistoryRow, camera_history
 from app.web import render
@@ -51,7 +52,7 @@ LABELS = {
 
 
 @router.get("")
-def camera_list(request: Request, db: Db, actor: Viewer, q: str = "") -> HTMLResponse:
+def camera_list(request: Request, db: Db, actor: Viewer, q: IdentifierText = "") -> HTMLResponse:
     cameras = service.list_cameras(
         db, serial=q.strip() or None, customer_id=None, limit=SEARCH_LIMIT, offset=0
     )

@@ -34,6 +34,7 @@ from app.errors import InvalidInput
 from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
 from app.routing import api_router
+from app.schemas import IdentifierText
 from app.sessions.models import Result
 
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
@@ -148,7 +149,7 @@ def list_certificates(
     request: Request,
     db: Db,
     _: Viewer,
-    camera_serial: str | None = None,
+    camera_serial: IdentifierText | None = None,
     issued_from: dt.date | None = None,
     issued_to: dt.date | None = None,
     session_id: QueryId | None = None,
@@ -172,7 +173,7 @@ def list_certificates(
 
 
 @router.get("/{number}")
-def get_certificate(number: str, request: Request, db: Db, _: Viewer) -> CertificateRead:
+def get_certificate(number: IdentifierText, request: Request, db: Db, _: Viewer) -> CertificateRead:
     return read_one(db, service.get_certificate(db, number), lab_identity(request))
 
 
@@ -204,27 +205,27 @@ def download(request: Request, db: Session, number: str, form: CertificateForm) 
 
 @router.get("/{number}/pdf", response_class=Response, responses=form_responses("application/pdf"))
 @short_read
-def download_pdf(number: str, request: Request, db: Db, _: Viewer) -> Response:
+def download_pdf(number: IdentifierText, request: Request, db: Db, _: Viewer) -> Response:
     """The PDF/A-3b document; it carries the CSV and the DCC XML as associated files."""
     return download(request, db, number, CertificateForm.PDF)
 
 
 @router.get("/{number}/csv", response_class=Response, responses=form_responses("text/csv"))
 @short_read
-def download_csv(number: str, request: Request, db: Db, _: Viewer) -> Response:
+def download_csv(number: IdentifierText, request: Request, db: Db, _: Viewer) -> Response:
     return download(request, db, number, CertificateForm.CSV)
 
 
 @router.get("/{number}/xml", response_class=Response, responses=form_responses("application/xml"))
 @short_read
-def download_xml(number: str, request: Request, db: Db, _: Viewer) -> Response:
+def download_xml(number: IdentifierText, request: Request, db: Db, _: Viewer) -> Response:
     """The Digital Calibration Certificate (PTB DCC 3.2.0), validated before issue."""
     return download(request, db, number, CertificateForm.XML)
 
 
 @router.post("/{number}/amend", status_code=status.HTTP_201_CREATED)
 def amend_certificate(
-    number: str, data: AmendRequest, request: Request, db: Db, actor: Reviewer
+    number: IdentifierText, data: AmendRequest, request: Request, db: Db, actor: Reviewer
 ) -> CertificateRead:
     """Issue the next revision; this one is marked superseded and stays retrievable."""
     lab = lab_identity(request)
@@ -234,7 +235,7 @@ def amend_certificate(
 
 @router.post("/{number}/revoke")
 def revoke_certificate(
-    number: str, data: RevokeRequest, request: Request, db: Db, actor: Reviewer
+    number: IdentifierText, data: RevokeRequest, request: Request, db: Db, actor: Reviewer
 ) -> CertificateRead:
     certificate = service.revoke_certificate(db, actor, number, data.reason)
     return read_one(db, certificate, lab_identity(request))
@@ -285,7 +286,7 @@ def _checked_digest(sha256: str | None) -> str | None:
 
 
 @verify_router.get("/{number}", dependencies=[Public])
-def verify(number: str, db: Db, sha256: str | None = None) -> VerificationRead:
+def verify(number: IdentifierText, db: Db, sha256: str | None = None) -> VerificationRead:
     """Whether certificate ``number`` stands; with ``sha256``, whether a file with that
     digest is one of its forms as issued."""
     return verification(db, number, _checked_digest(sha256))
@@ -293,6 +294,8 @@ def verify(number: str, db: Db, sha256: str | None = None) -> VerificationRead:
 
 @verify_router.post("/{number}", dependencies=[Public])
 @read_only
-def verify_upload(number: str, db: Db, file: Annotated[UploadFile, File()]) -> VerificationRead:
+def verify_upload(
+    number: IdentifierText, db: Db, file: Annotated[UploadFile, File()]
+) -> VerificationRead:
     """Check an uploaded file against the stored hashes of certificate ``number``."""
     return verification(db, number, upload_digest(file))

@@ -21,6 +21,7 @@ from app.deps import Db, read_only
 from app.errors import Conflict, DomainError, NotFound, PermissionDenied
 from app.pagination import PathId
 from app.routing import api_router
+from app.schemas import IdentifierText, Text
 from app.sessions.schemas import SessionStatus
 from app.web import render
 
@@ -93,7 +94,7 @@ def approve(
     request: Request,
     db: Db,
     actor: Reviewer,
-    comment: Annotated[str, Form(max_length=2000)] = "",
+    comment: Annotated[Text, Form(max_length=2000)] = "",
 ) -> Response:
     def act() -> Response:
         certificate = reviews.approve_session(
@@ -110,7 +111,7 @@ def return_to_technician(
     request: Request,
     db: Db,
     actor: Reviewer,
-    comment: Annotated[str, Form(max_length=2000)] = "",
+    comment: Annotated[Text, Form(max_length=2000)] = "",
 ) -> Response:
     if len(comment.strip()) < 3:
         return _queue_page(
@@ -134,7 +135,7 @@ def certificate_list(
     request: Request,
     db: Db,
     actor: Viewer,
-    camera_serial: str | None = None,
+    camera_serial: IdentifierText | None = None,
     issued_from: dt.date | None = None,
     issued_to: dt.date | None = None,
 ) -> HTMLResponse:
@@ -168,7 +169,7 @@ def _certificate_page(
     request: Request,
     db: Db,
     actor: Principal,
-    number: str,
+    number: IdentifierText,
     *,
     notice: str | None = None,
     error: str | None = None,
@@ -196,7 +197,7 @@ def _certificate_page(
 
 @router.get("/certificates/{number}")
 def certificate_page(
-    number: str, request: Request, db: Db, actor: Viewer, issued: bool = False
+    number: IdentifierText, request: Request, db: Db, actor: Viewer, issued: bool = False
 ) -> HTMLResponse:
     notice = f"Certificate {number} was issued." if issued else None
     return _certificate_page(request, db, actor, number, notice=notice)
@@ -221,11 +222,11 @@ def _certificate_action(
 
 @router.post("/certificates/{number}/amend")
 def amend(
-    number: str,
+    number: IdentifierText,
     request: Request,
     db: Db,
     actor: Reviewer,
-    reason: Annotated[str, Form(max_length=2000)] = "",
+    reason: Annotated[Text, Form(max_length=2000)] = "",
 ) -> Response:
     def act() -> str:
         lab = lab_identity(request)
@@ -236,11 +237,11 @@ def amend(
 
 @router.post("/certificates/{number}/revoke")
 def revoke(
-    number: str,
+    number: IdentifierText,
     request: Request,
     db: Db,
     actor: Reviewer,
-    reason: Annotated[str, Form(max_length=2000)] = "",
+    reason: Annotated[Text, Form(max_length=2000)] = "",
 ) -> Response:
     def act() -> str:
         return service.revoke_certificate(db, actor, number, reason.strip()).number
@@ -251,7 +252,7 @@ def revoke(
 def _verify_page(
     request: Request,
     db: Db,
-    number: str,
+    number: IdentifierText,
     checked: str | None,
     principal: Principal | None,
     *,
@@ -276,7 +277,7 @@ def _viewer_or_none(request: Request, db: Db) -> Principal | None:
 
 
 @router.get("/verify", dependencies=[Public])
-def verify_form(request: Request, db: Db, number: str | None = None) -> Response:
+def verify_form(request: Request, db: Db, number: IdentifierText | None = None) -> Response:
     if number and numbering.is_certificate_number(number.strip().upper()):
         return RedirectResponse(f"/verify/{number.strip().upper()}", status_code=303)
     return render(
@@ -288,14 +289,14 @@ def verify_form(request: Request, db: Db, number: str | None = None) -> Response
 
 
 @router.get("/verify/{number}", dependencies=[Public])
-def verify_page(request: Request, db: Db, number: str) -> HTMLResponse:
+def verify_page(request: Request, db: Db, number: IdentifierText) -> HTMLResponse:
     return _verify_page(request, db, number, None, _viewer_or_none(request, db))
 
 
 @router.post("/verify/{number}", dependencies=[Public])
 @read_only
 def verify_upload_page(
-    request: Request, db: Db, number: str, file: Annotated[UploadFile, File()]
+    request: Request, db: Db, number: IdentifierText, file: Annotated[UploadFile, File()]
 ) -> HTMLResponse:
     checked = upload_digest(file)
     return _verify_page(request, db, number, checked, _viewer_or_none(request, db))

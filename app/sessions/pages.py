@@ -29,6 +29,7 @@ from app.pagination import PathId
 from app.reductions.conformity import DecisionRule
 from app.reductions.fiducial import Method
 from app.routing import api_router
+from app.schemas import IdentifierText, Text
 from app.sessions import service
 from app.sessions.drawings import cross_svg, gauge_svg
 from app.sessions.forms import SetKind
@@ -74,7 +75,7 @@ LIST_LIMIT = 200
 
 @router.get("")
 def session_list(
-    request: Request, db: Db, actor: Viewer, status: str = "", camera: str = ""
+    request: Request, db: Db, actor: Viewer, status: Text = "", camera: IdentifierText = ""
 ) -> HTMLResponse:
     chosen = SessionStatus(status) if status in {s.value for s in SessionStatus} else None
     rows = session_summaries(

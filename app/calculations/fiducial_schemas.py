@@ -6,6 +6,12 @@ from typing import Any
 
 from pydantic import BaseModel, Field
 
+from app.calculations.limits import (
+    ComparatorMm,
+    DivisionMm,
+    FiducialDistanceMm,
+    ReadingNumber,
+)
 from app.reductions.conformity import DecisionRule, Verdict
 from app.reductions.fiducial import Method, Orientation, ReadingUnit
 from app.schemas import InputSchema
@@ -18,11 +24,11 @@ MAX_READING_MM = 5.0
 class NearFar(InputSchema):
     """Readings to the near and to the far edge of a dot-shaped positive image."""
 
-    near: float
-    far: float
+    near: ReadingNumber
+    far: ReadingNumber
 
 
-ReadingValue = float | NearFar
+ReadingValue = ReadingNumber | NearFar
 
 
 class Readings(InputSchema):
@@ -46,10 +52,10 @@ class ReadingSetIn(InputSchema):
 class Coordinates(InputSchema):
     """Comparator coordinates (x, y) in mm of the four images of the negative."""
 
-    N: tuple[float, float]
-    W: tuple[float, float]
-    S: tuple[float, float]
-    E: tuple[float, float]
+    N: tuple[ComparatorMm, ComparatorMm]
+    W: tuple[ComparatorMm, ComparatorMm]
+    S: tuple[ComparatorMm, ComparatorMm]
+    E: tuple[ComparatorMm, ComparatorMm]
 
 
 PAPER_CONTROL_SET: dict[str, Any] = {
@@ -77,11 +83,11 @@ class FiducialReductionRequest(InputSchema):
     model_config = InputSchema.model_config | {"json_schema_extra": {"examples": [PAPER_REQUEST]}}
 
     method: Method = Method.SUPERPOSITION
-    s_mm: float | None = Field(default=None, gt=0, lt=2000)
-    s_ac_mm: float | None = Field(default=None, gt=0, lt=2000)
-    s_bd_mm: float | None = Field(default=None, gt=0, lt=2000)
+    s_mm: FiducialDistanceMm | None = None
+    s_ac_mm: FiducialDistanceMm | None = None
+    s_bd_mm: FiducialDistanceMm | None = None
     s_u_mm: float = Field(default=0.0, ge=0, lt=10)
-    division_mm: float | None = Field(default=None, gt=0, lt=10)
+    division_mm: DivisionMm | None = None
     division_u_mm: float = Field(default=0.0, ge=0, lt=1)
     reading_u_div: float | None = Field(default=None, ge=0, lt=100)
     reading_u_mm: float | None = Field(default=None, ge=0, lt=10)

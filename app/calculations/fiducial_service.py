@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from typing import Any
+
+import numpy as np
 
 from app.calculations.fiducial_schemas import (
     MAX_READING_MM,
@@ -16,6 +19,7 @@ from app.calculations.fiducial_schemas import (
     SetOut,
     WarningOut,
 )
+from app.calculations.limits import PLAUSIBLE_MARK_SPAN_MM
 from app.errors import FieldError, InvalidInput
 from app.reductions import fiducial
 from app.reductions.angles import ARCSEC_PER_RAD
@@ -142,11 +146,58 @@ def _set_out(result: fiducial.SetResult) -> SetOut:
     )
 
 
+def _unit_slip_warnings(request: FiducialReductionRequest) -> list[WarningOut]:
+    """A warning when the comparator's marks span what no plate does: the coordinates are
+    probably in another unit (µm, cm) than mm. Not an error: the numbers are possible."""
+    if request.coordinates_mm is None:
+        return []
+    low, high = PLAUSIBLE_MARK_SPAN_MM
+    spans = [
+        math.dist(getattr(request.coordinates_mm, a), getattr(request.coordinates_mm, b))
+        for a, b in (("N", "S"), ("W", "E"))
+    ]
+    if all(low <= span <= high for span in spans):
+        return []
+    return [
+        WarningOut(
+            code="coordinates_unit",
+            message=f"opposite marks lie {min(spans):.4g} mm and {max(spans):.4g} mm apart; "
+            f"a plate's lie {low:g} to {high:g} mm apart: are the coordinates in mm?",
+        )
+    ]
+
+
+def _check_finite(result: fiducial.FiducialResult, request: FiducialReductionRequest) -> None:
+    """Refuse a result that is not a number: it must never be stored or certified."""
+    figures = [
+        result.theta_rad,
+        result.standard_uncertainty_rad,
+        result.expanded_uncertainty_arcsec,
+        *(s.theta_rad for s in (*result.controls, *result.sets)),
+        *(s.expanded_uncertainty_arcsec for s in (*result.controls, *result.sets)),
+        *(c.standard_uncertainty_arcsec for c in result.budget),
+    ]
+    if not np.isfinite(np.asarray(figures, dtype=float)).all():
+        field = "coordinates_mm" if request.method == fiducial.Method.COMPARATOR else "sets"
+        raise InvalidInput.on(
+            field,
+            "finite_result",
+            "these inputs give a reduction that is not a finite number; check their units",
+        )
+
+
 def reduce_request(request: FiducialReductionRequest) -> FiducialReductionResponse:
     try:
-        result = fiducial.reduce_fiducial(to_fiducial_input(request))
+        with np.errstate(all="ignore"):
+            result = fiducial.reduce_fiducial(to_fiducial_input(request))
     except fiducial.FiducialInputError as exc:
         raise InvalidInput.on(exc.field, "fiducial", str(exc)) from exc
+    except (ArithmeticError, ValueError) as exc:
+        # Overflow or a domain error inside the reduction: the inputs, not the server.
+        raise InvalidInput.on(
+            "body", "finite_result", f"these inputs cannot be reduced ({exc}); check their units"
+        ) from exc
+    _check_finite(result, request)
     return FiducialReductionResponse(
         method=result.method,
         theta_rad=result.theta_rad,
@@ -173,7 +224,8 @@ def reduce_request(request: FiducialReductionRequest) -> FiducialReductionRespon
             )
             for c in result.budget
         ],
-        warnings=[WarningOut(code=w.code, message=w.message) for w in result.warnings],
+        warnings=[WarningOut(code=w.code, message=w.message) for w in result.warnings]
+        + _unit_slip_warnings(request),
         algorithm_version=result.algorithm_version,
     )
 

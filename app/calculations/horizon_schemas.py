@@ -7,6 +7,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, Field, StringConstraints
 
+from app.calculations.limits import MAX_FILM_MM, MIN_FOCAL_LENGTH_MM, MIN_POINT_U_MM
 from app.reductions.horizon import FilmOrientation
 from app.schemas import InputSchema
 
@@ -15,8 +16,8 @@ CameraLabel = Annotated[
     str, StringConstraints(min_length=1, max_length=40, pattern=r"^[A-Za-z0-9_-]+$")
 ]
 ExposureId = Annotated[str, StringConstraints(min_length=1, max_length=40)]
-# Film coordinates beyond a metre are not a horizon camera's: a unit slip (µm for mm).
-FilmMm = Annotated[float, Field(ge=-1000.0, le=1000.0)]
+# Film coordinates beyond MAX_FILM_MM are not a horizon camera's: a unit slip (µm for mm).
+FilmMm = Annotated[float, Field(ge=-MAX_FILM_MM, le=MAX_FILM_MM)]
 FilmPoint = tuple[FilmMm, FilmMm]
 # Flying heights above 100 000 ft are no aircraft's; the dip formula is not meant for them.
 MAX_ALTITUDE_FT = 100_000.0
@@ -37,7 +38,7 @@ class MountDeg(InputSchema):
 
 class HorizonCameraIn(InputSchema):
     label: CameraLabel
-    focal_length_mm: float = Field(gt=0.0, lt=1000.0)
+    focal_length_mm: float = Field(ge=MIN_FOCAL_LENGTH_MM, lt=1000.0)
     mount_deg: MountDeg
 
 
@@ -81,7 +82,7 @@ class HorizonReductionRequest(InputSchema):
     )
     horizon_cameras: list[HorizonCameraIn] = Field(min_length=1, max_length=MAX_CAMERAS)
     exposures: list[ExposureIn] = Field(min_length=1, max_length=MAX_EXPOSURES)
-    point_u_mm: float = Field(default=0.002, gt=0.0, lt=1.0)
+    point_u_mm: float = Field(default=0.002, ge=MIN_POINT_U_MM, lt=1.0)
     estimate_dip: bool = False
     max_tilt_deg: float = Field(default=20.0, gt=0.0, le=90.0)
     min_point_span_deg: float = Field(default=10.0, gt=0.0, lt=180.0)

@@ -6,10 +6,12 @@ many exposures it holds: the reduction runs on arrays, never in a loop per expos
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 from pydantic_core import to_json
 
@@ -76,20 +78,46 @@ def reduce(
     min_point_span_deg: float = 10.0,
     residual_factor: float = 3.0,
 ) -> horizon.HorizonBatchResult:
-    """:func:`horizon.reduce_batch`, its refusals as InvalidInput."""
+    """:func:`horizon.reduce_batch`, its refusals as InvalidInput, and so a result that
+    is infinite (NaN only says "not computed")."""
     try:
-        return horizon.reduce_batch(
-            cameras,
-            batch,
-            film_orientation,
-            point_u_mm=point_u_mm,
-            estimate_dip=estimate_dip,
-            max_tilt_deg=max_tilt_deg,
-            min_point_span_deg=min_point_span_deg,
-            residual_factor=residual_factor,
-        )
+        with np.errstate(all="ignore"):
+            result = horizon.reduce_batch(
+                cameras,
+                batch,
+                film_orientation,
+                point_u_mm=point_u_mm,
+                estimate_dip=estimate_dip,
+                max_tilt_deg=max_tilt_deg,
+                min_point_span_deg=min_point_span_deg,
+                residual_factor=residual_factor,
+            )
     except horizon.HorizonInputError as exc:
         raise invalid_input(exc) from exc
+    check_finite(result)
+    return result
+
+
+def check_finite(result: horizon.HorizonBatchResult) -> None:
+    """InvalidInput naming the first exposure whose figures overflowed."""
+    bad = np.zeros(len(result.ids), dtype=bool)
+    for field in dataclasses.fields(result):
+        value = getattr(result, field.name)
+        if isinstance(value, np.ndarray) and value.dtype.kind == "f" and len(value) == len(bad):
+            bad |= np.isinf(value).reshape(len(bad), -1).any(axis=1)
+    for camera in result.per_camera.values():
+        for field in dataclasses.fields(camera):
+            value = getattr(camera, field.name)
+            if isinstance(value, np.ndarray) and value.dtype.kind == "f" and len(value) == len(bad):
+                bad |= np.isinf(value).reshape(len(bad), -1).any(axis=1)
+    if bad.any():
+        index = int(np.flatnonzero(bad)[0])
+        raise InvalidInput.on(
+            f"exposures[{index}]",
+            "finite_result",
+            f"exposure {result.ids[index]!r} gives a result that is not a finite number; "
+            "check the units of its film coordinates and altitude",
+        )
 
 
 def response_records(result: horizon.HorizonBatchResult) -> list[dict[str, Any]]:

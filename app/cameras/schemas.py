@@ -6,6 +6,7 @@ from typing import Self
 
 from pydantic import Field, model_validator
 
+from app.calculations.limits import MIN_FOCAL_LENGTH_MM, FiducialDistanceMm
 from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
 
 
@@ -26,15 +27,15 @@ class CameraBodyFields(InputSchema):
     lens_make: str | None = Field(default=None, max_length=100)
     lens_model: str | None = Field(default=None, max_length=100)
     lens_serial: str | None = Field(default=None, max_length=100)
-    calibrated_focal_length_mm: float | None = Field(default=None, gt=0, lt=2000)
+    calibrated_focal_length_mm: float | None = Field(default=None, ge=MIN_FOCAL_LENGTH_MM, lt=2000)
     format_width_mm: float = _Length
     format_height_mm: float = _Length
     fiducial_layout: FiducialLayout = FiducialLayout.SIDE
-    fiducial_distance_mm: float = Field(
-        gt=0, lt=2000, description="Nominal distance between opposite fiducial marks."
+    fiducial_distance_mm: FiducialDistanceMm = Field(
+        description="Nominal distance between opposite fiducial marks."
     )
-    s_ac_mm: float | None = Field(default=None, gt=0, lt=2000, description="N–S diagonal.")
-    s_bd_mm: float | None = Field(default=None, gt=0, lt=2000, description="W–E diagonal.")
+    s_ac_mm: FiducialDistanceMm | None = Field(default=None, description="N–S diagonal.")
+    s_bd_mm: FiducialDistanceMm | None = Field(default=None, description="W–E diagonal.")
     received_on: dt.date | None = None
     notes: str = Field(default="", max_length=5000)
 
@@ -55,13 +56,13 @@ class CameraBodyUpdate(InputSchema):
     lens_make: str | None = Field(default=None, max_length=100)
     lens_model: str | None = Field(default=None, max_length=100)
     lens_serial: str | None = Field(default=None, max_length=100)
-    calibrated_focal_length_mm: float | None = Field(default=None, gt=0, lt=2000)
+    calibrated_focal_length_mm: float | None = Field(default=None, ge=MIN_FOCAL_LENGTH_MM, lt=2000)
     format_width_mm: float | None = Field(default=None, gt=0, lt=2000)
     format_height_mm: float | None = Field(default=None, gt=0, lt=2000)
     fiducial_layout: FiducialLayout | None = None
-    fiducial_distance_mm: float | None = Field(default=None, gt=0, lt=2000)
-    s_ac_mm: float | None = Field(default=None, gt=0, lt=2000)
-    s_bd_mm: float | None = Field(default=None, gt=0, lt=2000)
+    fiducial_distance_mm: FiducialDistanceMm | None = None
+    s_ac_mm: FiducialDistanceMm | None = None
+    s_bd_mm: FiducialDistanceMm | None = None
     received_on: dt.date | None = None
     notes: str | None = Field(default=None, max_length=5000)
 

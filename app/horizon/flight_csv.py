@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from app.calculations.horizon_schemas import MAX_ALTITUDE_FT, MAX_EXPOSURES
+from app.calculations.limits import MAX_FILM_MM
 from app.reductions import horizon
 
 FloatArray = NDArray[np.float64]
@@ -30,7 +31,6 @@ POINT_COLUMN = re.compile(r"^(?P<label>[A-Za-z0-9_-]+)\.(?P<axis>[xy])(?P<k>[1-9
 NUMBER = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
 MAX_PROBLEMS = 50
 MAX_FRAME_LENGTH = 40
-MAX_FILM_MM = 1000.0
 PROGRESS_EVERY = 1000
 RANGES = {
     "altitude_ft": (0.0, MAX_ALTITUDE_FT),

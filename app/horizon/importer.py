@@ -17,7 +17,9 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from app.auth.principal import Principal
+from app.calculations.horizon_service import check_finite
 from app.db import Database
+from app.errors import InvalidInput
 from app.horizon import jobs
 from app.horizon.flight_csv import FlightFile, FlightFileError, Problem, count_rows, parse_flight
 from app.horizon.models import HorizonCamera, HorizonImportJob
@@ -130,6 +132,7 @@ def run_job(database: Database, job_id: int, content: bytes, actor: Principal) -
                 point_u_mm=job.point_u_mm,
                 estimate_dip=job.estimate_dip,
             )
+            check_finite(result)
         if ticker.lost or not jobs.renew(
             database, job_id, jobs.write_lease(len(parsed)), phase="writing"
         ):
@@ -157,6 +160,10 @@ def run_job(database: Database, job_id: int, content: bytes, actor: Principal) -
     except horizon.HorizonInputError as exc:
         assert parsed is not None
         problems = [parsed.locate(field, message) for field, message in exc.errors]
+        _fail(database, job_id, problems, len(problems))
+    except InvalidInput as exc:
+        assert parsed is not None
+        problems = [parsed.locate(e.field, e.message) for e in exc.errors]
         _fail(database, job_id, problems, len(problems))
     except Exception:
         log.exception("import job %s failed", job_id)

@@ -15,8 +15,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from app.calculations.limits import MAX_FILM_MM
 from app.horizon.flight_csv import (
-    MAX_FILM_MM,
     FlightFileError,
     Problem,
     decode_text,

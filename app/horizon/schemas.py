@@ -21,6 +21,7 @@ from app.calculations.horizon_schemas import (
     FilmPoint,
     MountDeg,
 )
+from app.calculations.limits import MIN_FOCAL_LENGTH_MM, MIN_POINT_U_MM
 from app.reductions.horizon import FilmOrientation
 from app.schemas import InputSchema, PageMeta, ReadSchema
 
@@ -45,7 +46,7 @@ class MountOut(BaseModel):
 class HorizonCameraCreate(InputSchema):
     label: CameraLabel = Field(description="Names the camera in flight files: forward.x1_mm …")
     serial: Serial | None = None
-    focal_length_mm: float = Field(gt=0.0, lt=1000.0)
+    focal_length_mm: float = Field(ge=MIN_FOCAL_LENGTH_MM, lt=1000.0)
     mount_deg: MountDeg = Field(
         description="The mount as known now (nominal, or from elsewhere) until a mount "
         "calibration replaces it."
@@ -255,6 +256,6 @@ class ImportCreate(InputSchema):
         description="How the film coordinates were read: negative (the paper's frame, "
         "x left) or right_reading (a print or scan, x right).",
     )
-    point_u_mm: float = Field(default=0.002, gt=0.0, lt=1.0)
+    point_u_mm: float = Field(default=0.002, ge=MIN_POINT_U_MM, lt=1.0)
     estimate_dip: bool = False
     notes: Notes = ""

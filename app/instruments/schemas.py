@@ -6,6 +6,7 @@ from typing import Self
 
 from pydantic import Field, model_validator
 
+from app.calculations.limits import DivisionMm
 from app.schemas import InputSchema, PageMeta, ReadSchema
 
 
@@ -36,8 +37,8 @@ class InstrumentFields(InputSchema):
     certificate_number: str = Field(min_length=1, max_length=100)
     calibrated_on: dt.date
     due_on: dt.date
-    division_mm: float | None = Field(
-        default=None, gt=0, lt=10, description="Micrometer division constant, mm per division."
+    division_mm: DivisionMm | None = Field(
+        default=None, description="Micrometer division constant, mm per division."
     )
     division_u_mm: float | None = Field(
         default=None, ge=0, lt=1, description="Standard uncertainty of the division constant."

@@ -135,7 +135,11 @@ def _sort_errors(preview: Preview, exc: InvalidInput, index: int, parsed: Parsed
 def preview_stored(db: Session, session: CalibrationSession) -> Preview:
     """The session's stored sets reduced, as submit would reduce them."""
     preview = Preview()
-    request = reduction_request(db, session)
+    try:
+        request = reduction_request(db, session)
+    except InvalidInput as exc:
+        preview.problems = [f"{e.field}: {e.message}" for e in exc.errors] or [exc.detail]
+        return preview
     if not request.sets and request.coordinates_mm is None:
         preview.problems.append("No readings yet.")
         return preview

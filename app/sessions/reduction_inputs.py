@@ -7,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import Any, Protocol
 
+from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
 from app.calculations.fiducial_schemas import (
@@ -16,6 +17,7 @@ from app.calculations.fiducial_schemas import (
     Readings,
     ReadingSetIn,
 )
+from app.errors import FieldError, InvalidInput, field_path
 from app.reductions import fiducial
 from app.reductions.fiducial import Method
 from app.sessions.statements import (
@@ -60,6 +62,21 @@ def numbered_reduction_request(
     return request, [readings[0].set_number for readings in sets]
 
 
+def stored_out_of_range(exc: ValidationError) -> InvalidInput:
+    """Readings or constants stored before their ranges were enforced, that the ranges
+    now refuse: a 422 saying what to correct, rather than a session that fails for good."""
+    errors = [
+        FieldError(field_path(e["loc"]) or "session", e["type"], e["msg"])
+        for e in exc.errors(include_url=False)
+    ]
+    detail = "; ".join(f"{e.field}: {e.message}" for e in errors[:5])
+    return InvalidInput(
+        f"Stored values are outside the accepted ranges; revise the reading set or correct "
+        f"the camera or instrument: {detail}",
+        errors=errors,
+    )
+
+
 def reduction_constants(db: Session, session: SessionLike) -> AnyRow:
     """The camera's, the specification's and the instrument's constants, in one query."""
     return db.execute(REDUCTION_CONSTANTS, {"session_id": session.id}).one()
@@ -82,6 +99,18 @@ def current_readings(db: Session, session: SessionLike) -> list[list[AnyRow]]:
 
 
 def request_from(
+    method: Method,
+    constants: AnyRow,
+    master: AnyRow | None,
+    sets: Sequence[Sequence[AnyRow]],
+) -> FiducialReductionRequest:
+    try:
+        return _request_from(method, constants, master, sets)
+    except ValidationError as exc:
+        raise stored_out_of_range(exc) from exc
+
+
+def _request_from(
     method: Method,
     constants: AnyRow,
     master: AnyRow | None,

@@ -92,7 +92,7 @@ def test_comparator_and_master(sqlite_lab: Lab) -> None:
 @pytest.mark.parametrize(
     ("body", "field", "rule"),
     [
-        ({**PAPER_REQUEST, "division_mm": -0.0454}, "division_mm", "greater_than"),
+        ({**PAPER_REQUEST, "division_mm": -0.0454}, "division_mm", "greater_than_equal"),
         ({**PAPER_REQUEST, "division_mm": None}, "division_mm", "required"),
         (
             {**PAPER_REQUEST, "sets": [{**PAPER_REQUEST["sets"][1], "orientation": "X"}]},

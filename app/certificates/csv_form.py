@@ -8,10 +8,10 @@ both show the reported value and recompute from the exact one.
 
 from __future__ import annotations
 
-import csv
 import io
 
 from app.certificates.content import CertificateContent, SetLine
+from app.spreadsheet_csv import SpreadsheetWriter
 
 COLUMNS = (
     "certificate_number",
@@ -42,7 +42,7 @@ def _one_decimal(value: float) -> str:
 
 def render_csv(content: CertificateContent) -> bytes:
     out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\r\n")
+    writer = SpreadsheetWriter(out, lineterminator="\r\n")
     writer.writerow(COLUMNS)
     results = content.results
     common = {

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import io
 from typing import Any
 
@@ -10,6 +9,7 @@ from sqlalchemy.orm import Session
 
 from app.horizon.flights import CAMERA_COLUMNS, RESULT_COLUMNS, exposures
 from app.horizon.models import HorizonFlight, HorizonReduction
+from app.spreadsheet_csv import SpreadsheetWriter
 
 # Exposures read per query: bounded memory per step, few round trips.
 CHUNK = 5000
@@ -69,7 +69,7 @@ def results_csv(db: Session, flight: HorizonFlight, reduction: HorizonReduction 
     labels = [] if reduction is None else [c.label for c in reduction.cameras]
     version = "" if reduction is None else reduction.algorithm_version
     buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
+    writer = SpreadsheetWriter(buffer, lineterminator="\n")
     writer.writerow(header(flight, labels))
     for first in range(1, flight.exposure_count + 1, CHUNK):
         for item in exposures(db, flight, reduction, first, first + CHUNK - 1):

@@ -14,7 +14,7 @@ from sqlalchemy.orm import Session
 
 from app.auth.dependencies import CSRF_FIELD
 from app.characters import is_identifier, text_problem
-from app.errors import FieldError, InvalidInput
+from app.errors import DomainError, FieldError, InvalidInput
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 
@@ -124,7 +124,7 @@ def validate(model: type[ModelT], data: Mapping[str, Any]) -> ModelT:
         raise InvalidInput("The form has errors.", errors=errors) from exc
 
 
-def errors_by_field(exc: InvalidInput, rename: Mapping[str, str] | None = None) -> dict[str, str]:
+def errors_by_field(exc: DomainError, rename: Mapping[str, str] | None = None) -> dict[str, str]:
     """One message per form field (the first); unknown fields go under FORM_ERROR.
 
     ``rename`` maps a service's field name to the form's, where they differ.

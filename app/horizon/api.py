@@ -124,10 +124,16 @@ def import_flight(
     point_u_mm: Annotated[float, Form(gt=0.0, lt=1.0)] = 0.002,
     estimate_dip: Annotated[bool, Form()] = False,
     notes: Annotated[str, Form(max_length=10_000)] = "",
+    allow_duplicate: Annotated[
+        bool,
+        Query(description="Import a file already imported for this camera, on purpose."),
+    ] = False,
 ) -> ImportJobRead:
     """Import a flight from a CSV file. The import runs in the background: follow the
     job at the Location given (status, progress, and every bad row by line and column).
-    The flight is stored whole, with its results, or not at all."""
+    The flight is stored whole, with its results, or not at all. A file already imported
+    for this camera (the same SHA-256) is refused with 409 naming the earlier flight,
+    unless ``allow_duplicate=true``."""
     data = validate(
         ImportCreate,
         {
@@ -148,6 +154,7 @@ def import_flight(
         filename=file.filename or "",
         size_bytes=len(content),
         sha256=sha256,
+        allow_duplicate=allow_duplicate,
     )
     importer.start_after_commit(db, request.app.state.database, job.id, content, actor)
     response.headers["Location"] = f"/api/v1/horizon-imports/{job.id}"

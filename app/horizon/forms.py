@@ -50,6 +50,7 @@ IMPORT_LABELS = {
     "film_orientation": "How the film was read",
     "point_u_mm": "Uncertainty of one film point",
     "estimate_dip": "Estimate the dip from opposite cameras",
+    "allow_duplicate": "Import it even if this file was imported for this camera before",
     "notes": "Notes",
 }
 ORIENTATIONS = [

@@ -20,9 +20,9 @@ from sqlalchemy.orm import Session
 from app.audit.service import record_event
 from app.auth.principal import Principal
 from app.db import Database, utcnow
-from app.errors import InvalidInput, NotFound
+from app.errors import Conflict, FieldError, InvalidInput, NotFound
 from app.horizon.flight_csv import Problem
-from app.horizon.models import HorizonImportJob
+from app.horizon.models import HorizonFlight, HorizonImportJob
 from app.horizon.schemas import ImportCreate, ImportErrorOut, ImportJobRead
 from app.horizon.service import camera_body, list_horizon_cameras
 
@@ -140,7 +140,10 @@ def create_job(
     filename: str,
     size_bytes: int,
     sha256: str,
+    allow_duplicate: bool = False,
 ) -> HorizonImportJob:
+    """A queued import; a file already imported for this camera (or being imported) is a
+    Conflict naming the earlier flight, unless ``allow_duplicate`` says it is intended."""
     camera_body(db, camera_id)
     if not list_horizon_cameras(db, camera_id):
         raise InvalidInput.on(
@@ -153,6 +156,8 @@ def create_job(
         raise InvalidInput.on("file", "not_empty", "the file is empty")
     if size_bytes > MAX_FILE_BYTES:
         raise InvalidInput.on("file", "max_size", f"at most {MAX_FILE_BYTES // 2**20} MB")
+    if not allow_duplicate:
+        refuse_duplicate(db, camera_id, sha256)
     now = utcnow()
     mark_interrupted(db, now)
     name = filename[:255] or "flight.csv"
@@ -191,6 +196,44 @@ def create_job(
         },
     )
     return job
+
+
+def refuse_duplicate(db: Session, camera_id: int, sha256: str) -> None:
+    earlier = db.scalars(
+        select(HorizonFlight)
+        .where(HorizonFlight.camera_id == camera_id, HorizonFlight.source_sha256 == sha256)
+        .order_by(HorizonFlight.id)
+        .limit(1)
+    ).first()
+    if earlier is not None:
+        raise DuplicateFlight(
+            f"This file was imported for this camera already, as flight {earlier.reference} "
+            f"({earlier.label!r}, flown on {earlier.flown_on.isoformat()}, "
+            f"/api/v1/horizon-flights/{earlier.id}). To import it again on purpose, "
+            "say so (allow_duplicate=true).",
+            flight_id=earlier.id,
+        )
+    pending = db.scalars(
+        select(HorizonImportJob)
+        .where(
+            HorizonImportJob.camera_id == camera_id,
+            HorizonImportJob.sha256 == sha256,
+            HorizonImportJob.status.in_(UNFINISHED),
+        )
+        .limit(1)
+    ).first()
+    if pending is not None:
+        raise DuplicateFlight(
+            f"This file is being imported for this camera already (/api/v1/horizon-imports/"
+            f"{pending.id}). To import it twice on purpose, say so (allow_duplicate=true).",
+            flight_id=None,
+        )
+
+
+class DuplicateFlight(Conflict):
+    def __init__(self, detail: str, *, flight_id: int | None) -> None:
+        super().__init__(detail, errors=[FieldError("file", "not_imported_before", detail)])
+        self.flight_id = flight_id
 
 
 def get_job(db: Session, job_id: int) -> HorizonImportJob:

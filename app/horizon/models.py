@@ -123,7 +123,11 @@ class HorizonFlight(Base):
     """A flight of one camera body, imported from one CSV file."""
 
     __tablename__ = "horizon_flight"
-    __table_args__ = (Index("ix_horizon_flight_camera_flown", "camera_id", "flown_on"),)
+    __table_args__ = (
+        Index("ix_horizon_flight_camera_flown", "camera_id", "flown_on"),
+        # An import looks here for the same file imported before (migration 0005).
+        Index("ix_horizon_flight_camera_source_sha256", "camera_id", "source_sha256"),
+    )
 
     id: Mapped[int] = mapped_column(primary_key=True)
     camera_id: Mapped[int] = mapped_column(ForeignKey("camera_body.id"))

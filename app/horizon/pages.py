@@ -20,7 +20,7 @@ from app.auth.principal import Principal
 from app.db import utcnow
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
-from app.forms import FormFields, discard_changes, errors_by_field
+from app.forms import FormFields, checkbox, discard_changes, errors_by_field
 from app.horizon import flights, forms, importer, jobs, mounts, plots, service
 from app.horizon.models import HorizonCamera
 from app.pagination import Offset, PathId
@@ -192,8 +192,9 @@ def start_import(
             filename=file.filename,
             size_bytes=len(content),
             sha256=hashlib.sha256(content).hexdigest(),
+            allow_duplicate=checkbox(fields, "allow_duplicate"),
         )
-    except InvalidInput as exc:
+    except (InvalidInput, Conflict) as exc:
         discard_changes(db)
         return _import_page(
             request,
@@ -202,7 +203,7 @@ def start_import(
             camera_id,
             values=fields,
             errors=errors_by_field(exc),
-            status_code=422,
+            status_code=exc.status,
         )
     importer.start_after_commit(db, request.app.state.database, job.id, content, actor)
     return RedirectResponse(f"/horizon/imports/{job.id}", status_code=303)

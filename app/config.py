@@ -43,6 +43,9 @@ class Settings(BaseSettings):
     # client's address, and with it defeat the per-address sign-in throttle.
     trusted_proxies: str = ""
     session_lifetime_s: int = Field(default=8 * 3600, gt=0)
+    # How long an Idempotency-Key's stored response replays; older records are deleted as
+    # new keys are claimed. A day covers any client's retries.
+    idempotency_retention_s: int = Field(default=24 * 3600, gt=0)
     # The stateless reduction endpoints need a token unless the lab opens them.
     open_reductions: bool = False
     login_failures_per_account: int = Field(default=5, gt=0)

@@ -114,7 +114,10 @@ class RequestTransaction:
         # exactly when the writes are.
         if self._keyed is not None:
             keyed, self._keyed = self._keyed, None
-            self._request.state.idempotency_record_id = idempotency.claim(self.session, keyed)
+            retention_s = self._request.app.state.settings.idempotency_retention_s
+            self._request.state.idempotency_record_id = idempotency.claim(
+                self.session, keyed, retention_s=retention_s
+            )
 
     def run(self, work: Callable[[], T]) -> T:
         """Claim, work, commit; roll back on any error. The commit comes before the

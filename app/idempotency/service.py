@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import datetime as dt
 import hashlib
 from dataclasses import dataclass
 
-from sqlalchemy import select, update
+from sqlalchemy import delete, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -15,6 +16,9 @@ from app.idempotency.models import IdempotencyRecord
 
 HEADER = "Idempotency-Key"
 MAX_KEY_LENGTH = 200
+# Expired records deleted per claim at most: a claim stays one short step, and a backlog
+# (after a long quiet spell, or a retention shortened) clears over the next claims.
+PURGE_BATCH = 100
 
 
 @dataclass(frozen=True)
@@ -53,12 +57,54 @@ def keyed_request(key: str, credential: str, method: str, path: str, body: bytes
     )
 
 
-def claim(db: Session, request: KeyedRequest) -> int:
+def purge_expired(db: Session, cutoff: dt.datetime, limit: int = PURGE_BATCH) -> int:
+    """Delete up to ``limit`` records claimed before ``cutoff``, oldest first.
+
+    Rows another transaction holds are skipped (on PostgreSQL), so concurrent claims never
+    wait on, or deadlock over, one another's purge.
+    """
+    ids = db.scalars(
+        select(IdempotencyRecord.id)
+        .where(IdempotencyRecord.created_at < cutoff)
+        .order_by(IdempotencyRecord.created_at)
+        .limit(limit)
+        .with_for_update(skip_locked=True)
+    ).all()
+    if ids:
+        db.execute(delete(IdempotencyRecord).where(IdempotencyRecord.id.in_(ids)))
+    return len(ids)
+
+
+def claim(db: Session, request: KeyedRequest, *, retention_s: int) -> int:
     """Record the key in the request's transaction, or raise Replay / Conflict.
+
+    A record is kept ``retention_s`` seconds (CAMCAL_IDEMPOTENCY_RETENTION_S): each claim
+    first deletes a bounded batch of expired ones, so the table stays bounded without a
+    scheduler, and a key whose record expired is a new request again.
 
     A concurrent request with the same key waits on the unique index until the first one
     commits or rolls back, then finds its record.
     """
+    cutoff = utcnow() - dt.timedelta(seconds=retention_s)
+    purge_expired(db, cutoff)
+    try:
+        return _insert(db, request)
+    except _Taken as taken:
+        if taken.existing.created_at >= cutoff:
+            raise taken.outcome from None
+        # Expired but not yet purged: it no longer binds the key.
+        db.execute(delete(IdempotencyRecord).where(IdempotencyRecord.id == taken.existing.id))
+        return _insert(db, request)
+
+
+class _Taken(Exception):
+    def __init__(self, existing: IdempotencyRecord, outcome: Exception) -> None:
+        super().__init__("key taken")
+        self.existing = existing
+        self.outcome = outcome
+
+
+def _insert(db: Session, request: KeyedRequest) -> int:
     record = IdempotencyRecord(
         credential_sha256=request.credential_sha256,
         key=request.key,
@@ -81,24 +127,29 @@ def claim(db: Session, request: KeyedRequest) -> int:
             raise Conflict(
                 "The Idempotency-Key was being used at the same moment: retry."
             ) from None
-        if (existing.method, existing.path, existing.body_sha256) != (
-            request.method,
-            request.path,
-            request.body_sha256,
-        ):
-            raise InvalidInput.on(
-                HEADER,
-                "same_request",
-                "this key was used for a different request; use a new key for a new request",
-            ) from None
-        if existing.status_code is None or existing.response_body is None:
-            raise Conflict(
-                "A request with this Idempotency-Key is still being answered: retry shortly."
-            ) from None
-        raise Replay(
-            StoredResponse(existing.status_code, existing.content_type, existing.response_body)
-        ) from None
+        raise _Taken(existing, _outcome(existing, request)) from None
     return record.id
+
+
+def _outcome(existing: IdempotencyRecord, request: KeyedRequest) -> Exception:
+    """What a request whose key is taken by ``existing`` is answered."""
+    if (existing.method, existing.path, existing.body_sha256) != (
+        request.method,
+        request.path,
+        request.body_sha256,
+    ):
+        return InvalidInput.on(
+            HEADER,
+            "same_request",
+            "this key was used for a different request; use a new key for a new request",
+        )
+    if existing.status_code is None or existing.response_body is None:
+        return Conflict(
+            "A request with this Idempotency-Key is still being answered: retry shortly."
+        )
+    return Replay(
+        StoredResponse(existing.status_code, existing.content_type, existing.response_body)
+    )
 
 
 def complete(database: Database, record_id: int, response: StoredResponse) -> None:

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from app.calculations.horizon_schemas import MAX_ALTITUDE_FT, MAX_EXPOSURES
 from app.calculations.limits import MAX_FILM_MM
+from app.characters import text_problem
 from app.reductions import horizon
 
 FloatArray = NDArray[np.float64]
@@ -372,6 +373,8 @@ def _row_values(
         problem(Problem(line, layout.frame + 1, FRAME, "the frame id is empty"))
     elif len(frame) > MAX_FRAME_LENGTH:
         problem(Problem(line, layout.frame + 1, FRAME, f"at most {MAX_FRAME_LENGTH} characters"))
+    elif (refused := text_problem(frame, identifier=True)) is not None:
+        problem(Problem(line, layout.frame + 1, FRAME, f"the frame id {refused}"))
     values: dict[str, float] = {}
     altitude_name = header[layout.altitude]
     named = [("altitude", layout.altitude, altitude_name)] + [

@@ -19,6 +19,7 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
+from app.characters import text_problem
 from app.db import Database, utcnow
 from app.errors import Conflict, FieldError, InvalidInput, NotFound
 from app.horizon.flight_csv import Problem
@@ -154,6 +155,8 @@ def create_job(
         )
     if size_bytes == 0:
         raise InvalidInput.on("file", "not_empty", "the file is empty")
+    if (refused := text_problem(filename)) is not None:
+        raise InvalidInput.on("file", "characters", f"the file's name {refused}")
     if size_bytes > MAX_FILE_BYTES:
         raise InvalidInput.on("file", "max_size", f"at most {MAX_FILE_BYTES // 2**20} MB")
     if not allow_duplicate:

@@ -94,3 +94,15 @@ def test_progress_is_reported() -> None:
     seen: list[int] = []
     parse_flight(f"{HEADER}\n{rows}".encode(), LABELS, progress=seen.append)
     assert seen == [1000, 2000]
+
+
+def test_frame_ids_may_not_hold_control_or_bidi_characters() -> None:
+    text = f"{HEADER}\nA\x01,1,-25,1,25,0.1\nB\u202e,1,-25,1,25,0.1\nC,1,-25,1,25,0.1\n"
+    found = problems(text)
+    assert [(line, column) for line, column, _ in found] == [(2, 1), (3, 1)]
+    assert "U+0001" in found[0][2] and "U+202E" in found[1][2]
+
+
+def test_film_coordinates_beyond_300_mm_are_refused() -> None:
+    found = problems(f"{HEADER}\nA,40,-25,1,25,0.1\nB,10,-301,1,25,0.1\n")
+    assert [(line, column) for line, column, _ in found] == [(3, 3)]

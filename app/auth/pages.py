@@ -26,6 +26,7 @@ from app.errors import InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, validate
 from app.pagination import PathId
 from app.routing import api_router
+from app.schemas import Text
 from app.web import LOGIN_CSRF_COOKIE, new_login_csrf, render
 
 router = api_router(include_in_schema=False)
@@ -66,7 +67,7 @@ def _login_page(
 
 @router.get("/login", dependencies=[Public])
 def login_form(
-    request: Request, next: str | None = None, password_set: bool = False
+    request: Request, next: Text | None = None, password_set: bool = False
 ) -> HTMLResponse:
     notice = "Your password is set: sign in with it." if password_set else None
     return _login_page(request, next_path=_safe_next(next), notice=notice)
@@ -76,10 +77,10 @@ def login_form(
 def login(
     request: Request,
     db: Db,
-    email: Annotated[str, Form(max_length=254)],
+    email: Annotated[Text, Form(max_length=254)],
     password: Annotated[str, Form(max_length=1000)],
     csrf_token: Annotated[str, Form(max_length=200)],
-    next: Annotated[str, Form(max_length=2000)] = "/",
+    next: Annotated[Text, Form(max_length=2000)] = "/",
 ) -> Response:
     settings = request.app.state.settings
     expected = request.cookies.get(LOGIN_CSRF_COOKIE)

@@ -23,6 +23,7 @@ from app.errors import Conflict, InvalidInput, NotFound
 from app.forms import FORM_ERROR, FormFields, checkbox, discard_changes, errors_by_field, validate
 from app.pagination import PathId
 from app.routing import api_router
+from app.schemas import Text
 from app.web import render
 
 router = api_router(prefix="/people", include_in_schema=False)
@@ -182,7 +183,7 @@ def _link_page(
 
 
 @link_router.get("/{token}", dependencies=[Public])
-def password_link_form(request: Request, db: Db, token: str) -> HTMLResponse:
+def password_link_form(request: Request, db: Db, token: Text) -> HTMLResponse:
     try:
         _, user = password_links.open_link(db, token)
     except NotFound as exc:
@@ -193,7 +194,7 @@ def password_link_form(request: Request, db: Db, token: str) -> HTMLResponse:
 
 
 @link_router.post("/{token}", dependencies=[Public])
-def set_password_by_link(request: Request, db: Db, token: str, fields: FormFields) -> Response:
+def set_password_by_link(request: Request, db: Db, token: Text, fields: FormFields) -> Response:
     new, again = fields.get("new_password", ""), fields.get("new_password_again", "")
     try:
         if new != again:

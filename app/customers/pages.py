@@ -30,6 +30,7 @@ from app.forms import (
 )
 from app.pagination import PathId
 from app.routing import api_router
+from app.schemas import Text
 from app.web import render
 
 router = api_router(prefix="/customers", include_in_schema=False)
@@ -48,7 +49,7 @@ LIST_LIMIT = 200
 
 
 @router.get("")
-def customer_list(request: Request, db: Db, actor: Viewer, q: str = "") -> HTMLResponse:
+def customer_list(request: Request, db: Db, actor: Viewer, q: Text = "") -> HTMLResponse:
     rows = service.list_customers(db, q=q.strip() or None, limit=LIST_LIMIT + 1, offset=0)
     return render(
         request,

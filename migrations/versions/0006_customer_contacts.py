@@ -25,7 +25,9 @@ def upgrade() -> None:
         table.add_column(
             sa.Column("contact_phone", sa.String(length=50), nullable=False, server_default="")
         )
-        table.add_column(sa.Column("country", sa.String(length=2), nullable=False, server_default=""))
+        table.add_column(
+            sa.Column("country", sa.String(length=2), nullable=False, server_default="")
+        )
         table.add_column(
             sa.Column("active", sa.Boolean(), nullable=False, server_default=sa.true())
         )

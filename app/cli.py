@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import func, make_url, select
+from sqlalchemy import make_url
 
 from app.backup import BackupError
 from app.config import get_settings, proxy_list
@@ -43,16 +43,32 @@ def cmd_migrate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _user_count(url: str) -> int:
-    from app.auth.models import User
+def _setup_token(url: str) -> str | None:
+    """A fresh one-time setup link's token while no user exists, else None."""
     from app.db import Database
+    from app.setup.service import issue_setup_token
 
     database = Database(url)
     try:
-        with database.transaction(write=False) as db:
-            return int(db.scalar(select(func.count()).select_from(User)) or 0)
+        with database.transaction() as db:
+            return issue_setup_token(db)
     finally:
         database.dispose()
+
+
+def _first_start_message(host: str, port: int, token: str) -> str:
+    shown = f"[{host}]" if ":" in host else host
+    if host in ("0.0.0.0", "::"):
+        shown = "127.0.0.1"
+    return (
+        "camcal has no users yet. Open this one-time link (valid for an hour, once) in a "
+        "browser to create the first admin and set up the laboratory:\n"
+        f"    http://{shown}:{port}/setup/{token}\n"
+        "Or make the admin in another terminal with\n"
+        "    camcal create-user you@example.org --role admin --name 'Your Name'\n"
+        "(it reads the password from standard input), then sign in at "
+        f"http://{shown}:{port}/login"
+    )
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -62,14 +78,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     url = _database_url(args)
     upgrade(url)
-    if _user_count(url) == 0:
-        print(
-            "camcal has no users yet. Make the first admin in another terminal with:\n"
-            "    .venv/bin/camcal create-user you@example.org --role admin --name 'Your Name'\n"
-            "(it reads the password from standard input), then sign in at "
-            f"http://{args.host}:{args.port}/login",
-            flush=True,
-        )
+    token = _setup_token(url)
+    if token is not None:
+        print(_first_start_message(args.host, args.port, token), flush=True)
     trusted_proxies = args.forwarded_allow_ips
     if trusted_proxies is None:
         trusted_proxies = get_settings().trusted_proxies

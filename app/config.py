@@ -29,12 +29,18 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="CAMCAL_", env_file=".env", extra="ignore")
 
     database_url: str = "sqlite:///./camcal.db"
-    lab_name: str = "camcal calibration laboratory"
+    # The laboratory's identity as printed on certificates. These are the defaults of the
+    # Laboratory page (app/laboratory), for deployments set up without a browser; empty
+    # means "not set", and no certificate is issued until name, address and public base
+    # URL are set here or there.
+    lab_name: str = ""
     lab_address: str = ""
     # ISO 3166-1 alpha-2, for the DCC's core data; "ZZ" (user-assigned) until the lab says.
     lab_country: str = Field(default="ZZ", pattern=r"^[A-Z]{2}$")
-    # Where certificates point their verification QR code.
-    public_base_url: str = "http://127.0.0.1:8000"
+    # Where certificates point their verification QR code and link.
+    public_base_url: str = ""
+    lab_accreditation_body: str = ""
+    lab_accreditation_number: str = ""
     # Set behind TLS so the session cookie is only sent over HTTPS.
     secure_cookies: bool = False
     # The reverse proxies (comma-separated addresses or networks) whose X-Forwarded-For and

@@ -39,10 +39,18 @@ class DomainError(Exception):
     slug = "bad-request"
     title = "Bad request"
 
-    def __init__(self, detail: str, *, errors: Sequence[FieldError] = ()) -> None:
+    def __init__(
+        self,
+        detail: str,
+        *,
+        errors: Sequence[FieldError] = (),
+        extensions: dict[str, Any] | None = None,
+    ) -> None:
         super().__init__(detail)
         self.detail = detail
         self.errors = tuple(errors)
+        # RFC 9457 extension members a client can act on (e.g. the missing settings).
+        self.extensions = dict(extensions or {})
 
 
 class InvalidInput(DomainError):
@@ -121,9 +129,16 @@ ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
 
 
 def problem(
-    status: int, title: str, detail: str, *, slug: str, errors: Sequence[FieldError] = ()
+    status: int,
+    title: str,
+    detail: str,
+    *,
+    slug: str,
+    errors: Sequence[FieldError] = (),
+    extensions: dict[str, Any] | None = None,
 ) -> JSONResponse:
     body: dict[str, Any] = {
+        **(extensions or {}),
         "type": PROBLEM_BASE + slug,
         "title": title,
         "status": status,
@@ -164,7 +179,14 @@ def install_error_handlers(app: FastAPI) -> None:
             from app.web import render_error_page
 
             return render_error_page(request, exc.status, exc.title, exc.detail, exc.errors)
-        return problem(exc.status, exc.title, exc.detail, slug=exc.slug, errors=exc.errors)
+        return problem(
+            exc.status,
+            exc.title,
+            exc.detail,
+            slug=exc.slug,
+            errors=exc.errors,
+            extensions=exc.extensions,
+        )
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> Response:

@@ -40,10 +40,13 @@ from app.horizon.reductions_api import router as horizon_reductions_router
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
+from app.laboratory.api import router as laboratory_router
+from app.laboratory.pages import router as laboratory_pages
 from app.routing import api_router
 from app.sessions.api import router as sessions_router
 from app.sessions.pages import router as session_pages
 from app.sessions.set_pages import router as set_pages
+from app.setup.pages import router as setup_pages
 from app.specifications.api import router as specifications_router
 from app.specifications.pages import router as specification_pages
 from app.web import STATIC_DIR
@@ -148,6 +151,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         reviews_router,
         certificates_router,
         verify_router,
+        laboratory_router,
         auth_pages,
         dashboard_pages,
         camera_pages,
@@ -158,6 +162,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         certificate_pages,
         horizon_pages,
         api_docs_pages,
+        laboratory_pages,
+        setup_pages,
     ):
         access_rules += declare_access(router)
         app.include_router(router, responses=ERROR_RESPONSES)

@@ -28,7 +28,9 @@ from app.horizon.models import (
 )
 from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument
+from app.laboratory.models import Laboratory
 from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
+from app.setup.models import SetupToken
 from app.signing.models import SigningKey, SigningKeyRetirement
 from app.specifications.models import Specification
 
@@ -58,11 +60,13 @@ __all__ = [
     "IdempotencyRecord",
     "InstanceSecret",
     "Instrument",
+    "Laboratory",
     "LoginAttempt",
     "Reading",
     "ReadingSet",
     "Result",
     "SessionReview",
+    "SetupToken",
     "SigningKey",
     "SigningKeyRetirement",
     "Specification",

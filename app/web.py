@@ -13,8 +13,9 @@ from jinja2_fragments.fastapi import Jinja2Blocks
 from app import __version__, resources
 from app.auth.dependencies import csrf_token_for
 from app.auth.principal import Principal
-from app.deps import SESSION_COOKIE
+from app.deps import SESSION_COOKIE, request_transaction
 from app.errors import FieldError
+from app.laboratory.service import effective_laboratory
 
 TEMPLATES_DIR = resources.TEMPLATES_DIR
 STATIC_DIR = resources.STATIC_DIR
@@ -38,6 +39,19 @@ def csrf_token(request: Request) -> str | None:
     return csrf_token_for(request.app.state.signing_secret, cookie)
 
 
+def chrome_lab_name(request: Request) -> str:
+    """The laboratory's name for page titles and footers, "camcal" while it is unset.
+    Read in the request's own transaction when it has one still open (an error page
+    rendered after a rollback falls back to the environment's default)."""
+    settings = request.app.state.settings
+    transaction = request_transaction(request)
+    if transaction is not None and not transaction.finished:
+        name = effective_laboratory(transaction.session, settings).name
+    else:
+        name = settings.lab_name
+    return str(name or "camcal")
+
+
 def render(
     request: Request,
     template: str,
@@ -52,7 +66,7 @@ def render(
         "request": request,
         "principal": principal,
         "csrf_token": csrf_token(request),
-        "lab_name": request.app.state.settings.lab_name,
+        "lab_name": chrome_lab_name(request),
         **context,
     }
     response = templates.TemplateResponse(

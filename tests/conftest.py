@@ -27,6 +27,18 @@ POSTGRES_ADMIN_URL = os.environ.get(
     "CAMCAL_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/postgres"
 )
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+
+# A complete laboratory identity as the environment's defaults, so that every app and
+# server process the tests start can issue certificates; a test of a laboratory not yet
+# set up overrides them (``Settings(lab_name="")``, or the variables set empty).
+TEST_LABORATORY = {
+    "CAMCAL_LAB_NAME": "Test calibration laboratory",
+    "CAMCAL_LAB_ADDRESS": "1 Test Street, 12345 Testville",
+    "CAMCAL_LAB_COUNTRY": "DE",
+    "CAMCAL_PUBLIC_BASE_URL": "https://calibration.lab.test",
+}
+for _name, _value in TEST_LABORATORY.items():
+    os.environ.setdefault(_name, _value)
 _counter = itertools.count()
 
 # Hypothesis fails an example that takes longer than 200 ms by default: a speed assertion

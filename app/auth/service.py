@@ -32,7 +32,10 @@ def _user_snapshot(user: User) -> dict[str, object]:
     return snapshot(user, exclude=_USER_HIDDEN)
 
 
-def create_user(db: Session, actor: Principal | None, data: UserCreate) -> User:
+def create_user(
+    db: Session, actor: Principal | None, data: UserCreate, *, actor_label: str = "command line"
+) -> User:
+    """A new user; ``actor_label`` says who made it when no signed-in person did."""
     password = data.password.get_secret_value()
     problem = password_problem(password)
     if problem:
@@ -53,7 +56,7 @@ def create_user(db: Session, actor: Principal | None, data: UserCreate) -> User:
         "user",
         user.id,
         after=_user_snapshot(user),
-        actor_label="command line" if actor is None else None,
+        actor_label=actor_label if actor is None else None,
     )
     return user
 

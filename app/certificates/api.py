@@ -31,6 +31,7 @@ from app.certificates.schemas import (
 )
 from app.deps import Db, read_only, short_read
 from app.errors import InvalidInput
+from app.laboratory.service import DEFAULT_COUNTRY, effective_laboratory
 from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
 from app.routing import api_router
@@ -46,10 +47,15 @@ router = api_router(prefix=API, tags=["certificates"])
 verify_router = api_router(prefix="/api/v1/verify", tags=["verification"], include_in_schema=False)
 
 
-def lab_identity(request: Request) -> LabIdentity:
-    settings = request.app.state.settings
+def lab_identity(request: Request, db: Session) -> LabIdentity:
+    """The laboratory as its settings stand now, the environment's defaults under them."""
+    lab = effective_laboratory(db, request.app.state.settings)
     return LabIdentity(
-        settings.lab_name, settings.lab_address, settings.public_base_url, settings.lab_country
+        lab.name,
+        lab.address,
+        lab.public_base_url,
+        lab.country or DEFAULT_COUNTRY,
+        loopback_confirmed=lab.loopback_confirmed,
     )
 
 
@@ -125,7 +131,7 @@ def approve_session(
 ) -> CertificateRead:
     """Approve a submitted session and issue its certificate. Refused to whoever performed
     the session or entered its readings."""
-    lab = lab_identity(request)
+    lab = lab_identity(request, db)
     comment = data.comment if data else ""
     certificate = reviews.approve_session(db, actor, session_id, comment, lab)
     return read_one(db, certificate, lab)
@@ -166,14 +172,14 @@ def list_certificates(
         limit=limit + 1,
         offset=offset,
     )
-    lab = lab_identity(request)
+    lab = lab_identity(request, db)
     numbers = linked_numbers(db, [c for c, _ in rows[:limit]])
     return CertificatePage.of(rows, limit, offset, lambda row: to_read(*row, numbers, lab))
 
 
 @router.get("/{number}")
 def get_certificate(number: str, request: Request, db: Db, _: Viewer) -> CertificateRead:
-    return read_one(db, service.get_certificate(db, number), lab_identity(request))
+    return read_one(db, service.get_certificate(db, number), lab_identity(request, db))
 
 
 def form_responses(media_type: str) -> dict[int | str, dict[str, Any]]:
@@ -227,7 +233,7 @@ def amend_certificate(
     number: str, data: AmendRequest, request: Request, db: Db, actor: Reviewer
 ) -> CertificateRead:
     """Issue the next revision; this one is marked superseded and stays retrievable."""
-    lab = lab_identity(request)
+    lab = lab_identity(request, db)
     certificate = service.amend_certificate(db, actor, number, data.reason, lab)
     return read_one(db, certificate, lab)
 
@@ -237,7 +243,7 @@ def revoke_certificate(
     number: str, data: RevokeRequest, request: Request, db: Db, actor: Reviewer
 ) -> CertificateRead:
     certificate = service.revoke_certificate(db, actor, number, data.reason)
-    return read_one(db, certificate, lab_identity(request))
+    return read_one(db, certificate, lab_identity(request, db))
 
 
 def verification(db: Session, number: str, checked: str | None) -> VerificationRead:

@@ -46,12 +46,15 @@ ROLE_BY_KIND = {
 
 @dataclass(frozen=True)
 class LabIdentity:
-    """The issuing laboratory, from the settings (the route passes it in)."""
+    """The issuing laboratory as its settings stand (app.laboratory; the route passes it
+    in)."""
 
     name: str
     address: str
     public_base_url: str
     country: str = "ZZ"
+    # The admin confirmed that a loopback public base URL is meant (app.laboratory).
+    loopback_confirmed: bool = False
 
     def verify_url(self, number: str) -> str:
         return f"{self.public_base_url.rstrip('/')}/verify/{number}"

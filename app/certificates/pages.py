@@ -97,7 +97,7 @@ def approve(
 ) -> Response:
     def act() -> Response:
         certificate = reviews.approve_session(
-            db, actor, session_id, comment.strip(), lab_identity(request)
+            db, actor, session_id, comment.strip(), lab_identity(request, db)
         )
         return RedirectResponse(f"/certificates/{certificate.number}?issued=1", status_code=303)
 
@@ -182,7 +182,7 @@ def _certificate_page(
             "certificate": certificate,
             "status": service.status_of(certificate),
             "revisions": service.revisions_of(db, certificate.base_number),
-            "links": links(number, lab_identity(request)),
+            "links": links(number, lab_identity(request, db)),
             "may_review": actor.role.at_least(Role.REVIEWER),
             "notice": notice,
             "error": error,
@@ -228,7 +228,7 @@ def amend(
     reason: Annotated[str, Form(max_length=2000)] = "",
 ) -> Response:
     def act() -> str:
-        lab = lab_identity(request)
+        lab = lab_identity(request, db)
         return service.amend_certificate(db, actor, number, reason.strip(), lab).number
 
     return _certificate_action(request, db, actor, number, reason, act)

@@ -25,6 +25,7 @@ from app.certificates.models import Certificate, CertificateStatusChange
 from app.certificates.schemas import CertificateForm, CertificateStatus
 from app.db import utcnow
 from app.errors import Conflict, NotFound
+from app.laboratory.service import require_ready_for_issuing
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result
 from app.sessions.service import get_session
@@ -41,6 +42,11 @@ def status_of(certificate: Certificate) -> CertificateStatus:
     return CertificateStatus(change.status) if change else CertificateStatus.VALID
 
 
+def require_ready_to_issue(lab: LabIdentity) -> None:
+    """Whatever must hold before any certificate (first issue or amendment) is made."""
+    require_ready_for_issuing(lab)
+
+
 def issue_certificate(
     db: Session,
     actor: Principal,
@@ -49,6 +55,7 @@ def issue_certificate(
     lab: LabIdentity,
 ) -> Certificate:
     """The first issue of an approved session's certificate, under a new number."""
+    require_ready_to_issue(lab)
     issued_at = utcnow()
     base = numbering.base_number(issued_at.year, numbering.next_sequence(db, issued_at.year))
     content = build_content(
@@ -105,6 +112,7 @@ def amend_certificate(
     """A new revision from the session's current result and today's records of camera
     and customer, keeping the traceability the original stated (the instruments as they
     were calibrated when the measurement was made)."""
+    require_ready_to_issue(lab)
     old = get_certificate(db, number, for_update=True)
     _require_valid(old, "amended")
     old_content = CertificateContent.model_validate(

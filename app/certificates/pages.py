@@ -50,6 +50,7 @@ def _queue_page(
     *,
     error: str | None = None,
     done: str | None = None,
+    lab_missing: list[str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     return render(
@@ -60,6 +61,7 @@ def _queue_page(
             "returned": reviews.review_queue(db, status=SessionStatus.RETURNED),
             "error": error,
             "done": done,
+            "lab_missing": lab_missing,
             **_page_globals(),
         },
         principal=actor,
@@ -84,7 +86,14 @@ def _on_domain_error(
         return action()
     except (PermissionDenied, Conflict, NotFound) as exc:
         db.rollback()
-        return _queue_page(request, db, actor, error=exc.detail, status_code=exc.status)
+        return _queue_page(
+            request,
+            db,
+            actor,
+            error=exc.detail,
+            lab_missing=exc.extensions.get("missing"),
+            status_code=exc.status,
+        )
 
 
 @router.post("/reviews/{session_id}/approve")
@@ -172,6 +181,7 @@ def _certificate_page(
     *,
     notice: str | None = None,
     error: str | None = None,
+    lab_missing: list[str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     certificate, content = service.content_of(db, number)
@@ -186,6 +196,7 @@ def _certificate_page(
             "may_review": actor.role.at_least(Role.REVIEWER),
             "notice": notice,
             "error": error,
+            "lab_missing": lab_missing,
             **document_context(content),
             **_page_globals(),
         },
@@ -214,7 +225,13 @@ def _certificate_action(
     except (Conflict, PermissionDenied) as exc:
         db.rollback()
         return _certificate_page(
-            request, db, actor, number, error=exc.detail, status_code=exc.status
+            request,
+            db,
+            actor,
+            number,
+            error=exc.detail,
+            lab_missing=exc.extensions.get("missing"),
+            status_code=exc.status,
         )
     return RedirectResponse(f"/certificates/{target}", status_code=303)
 

@@ -7,9 +7,11 @@ from fastapi.responses import HTMLResponse
 
 from app import display  # noqa: F401  (registers the template filters)
 from app.auth.dependencies import Viewer
+from app.auth.roles import Role
 from app.dashboard import service
 from app.deps import Db
 from app.instruments.service import today
+from app.laboratory.service import effective_laboratory
 from app.routing import api_router
 from app.sessions.queries import user_names
 from app.web import render
@@ -25,9 +27,20 @@ def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
         db, today(), request.app.state.settings.instrument_due_soon_days
     )
     names = user_names(db, (line.session.performed_by_id for line in waiting))
+    lab_missing = (
+        effective_laboratory(db, request.app.state.settings).missing_for_issuing
+        if actor.role is Role.ADMIN
+        else []
+    )
     return render(
         request,
         "dashboard/index.html",
-        {"mine": mine, "waiting": waiting, "instruments": instruments, "names": names},
+        {
+            "mine": mine,
+            "waiting": waiting,
+            "instruments": instruments,
+            "names": names,
+            "lab_missing": lab_missing,
+        },
         principal=actor,
     )

@@ -5,8 +5,8 @@
 #   docker compose run --rm app camcal create-user you@your-lab.example --role admin
 x-camcal-environment: &camcal-environment
   CAMCAL_DATABASE_URL: postgresql+psycopg://camcal:${CAMCAL_DB_PASSWORD:?set CAMCAL_DB_PASSWORD}@db:5432/camcal
-  CAMCAL_PUBLIC_BASE_URL: ${CAMCAL_PUBLIC_BASE_URL:-http://localhost:8000}
-  CAMCAL_LAB_NAME: ${CAMCAL_LAB_NAME:-camcal calibration laboratory}
+  CAMCAL_PUBLIC_BASE_URL: ${CAMCAL_PUBLIC_BASE_URL:-}
+  CAMCAL_LAB_NAME: ${CAMCAL_LAB_NAME:-}
   CAMCAL_LAB_ADDRESS: ${CAMCAL_LAB_ADDRESS:-}
   CAMCAL_LAB_COUNTRY: ${CAMCAL_LAB_COUNTRY:-ZZ}
   CAMCAL_SECURE_COOKIES: ${CAMCAL_SECURE_COOKIES:-false}

@@ -56,6 +56,9 @@ def lab_identity(request: Request, db: Session) -> LabIdentity:
         lab.public_base_url,
         lab.country or DEFAULT_COUNTRY,
         loopback_confirmed=lab.loopback_confirmed,
+        accreditation=" ".join(
+            part for part in (lab.accreditation_body, lab.accreditation_number) if part
+        ),
     )
 
 

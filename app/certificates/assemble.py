@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 import datetime as dt
 from dataclasses import dataclass
 
@@ -33,6 +34,7 @@ from app.certificates.content import (
 from app.customers.models import Customer
 from app.errors import Conflict
 from app.instruments.models import Instrument
+from app.laboratory.service import logo_of
 from app.sessions.models import CalibrationSession, Result
 from app.specifications.models import Specification
 
@@ -55,9 +57,18 @@ class LabIdentity:
     country: str = "ZZ"
     # The admin confirmed that a loopback public base URL is meant (app.laboratory).
     loopback_confirmed: bool = False
+    accreditation: str = ""
 
     def verify_url(self, number: str) -> str:
         return f"{self.public_base_url.rstrip('/')}/verify/{number}"
+
+
+def _logo_data_uri(db: Session) -> str | None:
+    logo = logo_of(db)
+    if logo is None:
+        return None
+    data, media_type = logo
+    return f"data:{media_type};base64,{base64.b64encode(data).decode()}"
 
 
 def _mm(value: float) -> str:
@@ -178,7 +189,13 @@ def build_content(
         number=number,
         base_number=base_number,
         revision=revision,
-        lab=Party(name=lab.name, address=lab.address, country=lab.country),
+        lab=Party(
+            name=lab.name,
+            address=lab.address,
+            country=lab.country,
+            accreditation=lab.accreditation or None,
+        ),
+        lab_logo=_logo_data_uri(db),
         customer=_customer(db, camera),
         item=_item(camera),
         method=session.method,

@@ -84,6 +84,8 @@ class Party(BaseModel):
     address: str
     email: str | None = None
     country: str | None = None
+    # The laboratory's accreditation ("DAkkS D-K-12345-01-00"), when it has one.
+    accreditation: str | None = None
 
 
 class Person(BaseModel):
@@ -221,6 +223,8 @@ class CertificateContent(BaseModel):
     verify_url: str
     provenance: Provenance
     statements: list[str]
+    # The laboratory's logo as it was at issue, a data: URI (PNG or checked SVG).
+    lab_logo: str | None = None
 
     @property
     def is_amendment(self) -> bool:

@@ -65,6 +65,7 @@ def test_a_set_laboratory_is_named_on_the_certificate(unset_lab: Lab, tmp_path: 
     text = pdf_text(pdf.content, tmp_path)
     assert COMPLETE["name"] in text
     assert "Messweg 4" in text
+    assert "Accredited: DAkkS D-K-12345-01-00" in text
     verified = lab.client.get(f"/api/v1/verify/{number}").json()
     assert verified["laboratory"] == COMPLETE["name"]
     xml = lab.get(f"/api/v1/certificates/{number}/xml").text

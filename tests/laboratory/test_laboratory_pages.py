@@ -4,21 +4,40 @@ JavaScript drives them (SQLite)."""
 from __future__ import annotations
 
 import re
+import struct
+import subprocess
+import zlib
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
 from app.auth.roles import Role
 from tests.api.conftest import Lab, make_lab
-from tests.certificates.conftest import submitted_session
+from tests.certificates.conftest import approve, pdf_text, submitted_session
 from tests.conftest import DatabaseUnderTest
 from tests.laboratory.conftest import COMPLETE, UNSET
 from tests.pages.conftest import Browser, sign_in
 
-PNG_1PX = bytes.fromhex(
-    "89504e470d0a1a0a0000000d4948445200000001000000010806000000"
-    "1f15c4890000000d49444154789c6360f8cf000000030101007a1d6e1c0000000049454e44ae426082"
-)
+
+def png(width: int, height: int) -> bytes:
+    """A real PNG (grey, 8 bits), so that the PDF renderer has something to draw."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    rows = b"".join(b"\0" + bytes([(x * 7) % 256 for x in range(width)]) for _ in range(height))
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(rows))
+        + chunk(b"IEND", b"")
+    )
+
+
+PNG_1PX = png(1, 1)
 SVG = (
     b'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">'
     b'<rect width="10" height="10"/></svg>'
@@ -124,3 +143,23 @@ def test_the_reviewer_is_told_why_and_the_admin_where(page_lab: Lab) -> None:
     page = _approve(sign_in(page_lab, Role.ADMIN), session["id"])
     assert '<a href="/laboratory">Set them on the Laboratory page</a>' in page
     assert page_lab.get(f"/api/v1/sessions/{session['id']}").json()["status"] == "submitted"
+
+
+def test_logo_and_accreditation_are_printed_on_the_certificate(
+    page_lab: Lab, tmp_path: Path
+) -> None:
+    admin = sign_in(page_lab, Role.ADMIN)
+    logo = png(40, 20)
+    saved = admin.post("/laboratory", _form(), files={"logo": ("logo.png", logo)})
+    assert saved.status_code == 303, saved.text
+
+    number = approve(page_lab, submitted_session(page_lab)["id"])["number"]
+
+    pdf = page_lab.get(f"/api/v1/certificates/{number}/pdf").content
+    assert "Accredited: DAkkS D-K-12345-01-00" in pdf_text(pdf, tmp_path)
+    (tmp_path / "c.pdf").write_bytes(pdf)
+    images = subprocess.run(
+        ["pdfimages", "-list", str(tmp_path / "c.pdf")], check=True, capture_output=True, text=True
+    ).stdout.splitlines()[2:]
+    sizes = {tuple(line.split()[3:5]) for line in images}
+    assert ("40", "20") in sizes, images

@@ -49,6 +49,7 @@ def _describe(key: SigningKey, path: Path) -> str:
 def _register(args: argparse.Namespace, make: str) -> int:
     """Run ``create`` or ``import`` in one transaction; the key file written is removed
     again if the transaction does not commit, so no file outlives a failed command."""
+    from app.laboratory.service import effective_laboratory
     from app.signing.service import create_key, import_key  # at run time: see the docstring
 
     settings = get_settings()
@@ -57,12 +58,15 @@ def _register(args: argparse.Namespace, make: str) -> int:
     try:
         with database.transaction() as db:
             if make == "create":
+                # The laboratory as it is set (its page, else the environment), since the
+                # key's certificate names the organisation that signs.
+                lab = effective_laboratory(db, settings)
                 key, path = create_key(
                     db,
                     None,
                     name=args.name,
-                    organisation=settings.lab_name,
-                    country=settings.lab_country,
+                    organisation=lab.name or "camcal",
+                    country=lab.country or settings.lab_country,
                     key_dir=settings.key_dir,
                     valid_days=round(args.valid_years * DAYS_PER_YEAR),
                 )

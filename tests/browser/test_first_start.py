@@ -102,7 +102,24 @@ def _api(server: FreshServer, token: str, method: str, path: str, json: Any = No
 
 
 def _submitted_session(server: FreshServer, records: Server, technician: str) -> int:
-    camera = records.camera()
+    customer = records.api(
+        "POST",
+        "/api/v1/customers",
+        {"name": "Survey Flights GmbH", "address": "Am Flugfeld 1, Leipzig"},
+    )
+    camera = records.api(
+        "POST",
+        "/api/v1/cameras",
+        {
+            "make": "Wild",
+            "model": "RC8",
+            "serial": "RC8-FIRST",
+            "format_width_mm": 230.0,
+            "format_height_mm": 230.0,
+            "fiducial_distance_mm": 226.0,
+            "customer_id": customer["id"],
+        },
+    )
     microscope = records.microscope()
     specifications = _api(server, technician, "GET", "/api/v1/specifications").json()
     body = {
@@ -181,7 +198,12 @@ def test_from_an_empty_database_to_a_certificate_of_this_laboratory(
 
     reviewer.goto(server.url + "/reviews")
     reviewer.get_by_role("button", name="Approve and issue").click()
-    reviewer.wait_for_url(re.compile(r"/certificates/[^/?]+\?issued=1$"))
+    # Issuing renders the PDF and the DCC: the first render of a fresh server process
+    # takes seconds on a busy machine. The deadline only stops a hang.
+    try:
+        reviewer.wait_for_url(re.compile(r"/certificates/[^/?]+\?issued=1$"), timeout=60_000)
+    finally:
+        shot(reviewer, "after-approval")
     shot(reviewer, "certificate-issued")
     number = reviewer.url.split("/certificates/")[1].split("?")[0]
     verify_url = f"{PUBLIC_URL}/verify/{number}"
@@ -191,5 +213,12 @@ def test_from_an_empty_database_to_a_certificate_of_this_laboratory(
     text = pdf_text(pdf, tmp_path)
     assert LAB_NAME in text
     assert "Flughafenstraße 12" in text
-    assert verify_url in text.replace("\n", "")
-    assert session_id
+    # The QR code's caption is a narrow column: pdftotext breaks the address into lines.
+    assert verify_url in re.sub(r"\s+", "", text)
+    verified = httpx.get(f"{server.url}/api/v1/verify/{number}", timeout=10).json()
+    assert verified["laboratory"] == LAB_NAME
+    assert session_id in {c["session_id"] for c in _list(server, records_token)}
+
+
+def _list(server: FreshServer, token: str) -> list[dict[str, Any]]:
+    return list(_api(server, token, "GET", "/api/v1/certificates").json()["items"])

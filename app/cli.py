@@ -56,7 +56,7 @@ def _setup_token(url: str) -> str | None:
         database.dispose()
 
 
-def _first_start_message(host: str, port: int, token: str) -> str:
+def first_start_message(host: str, port: int, token: str) -> str:
     shown = f"[{host}]" if ":" in host else host
     if host in ("0.0.0.0", "::"):
         shown = "127.0.0.1"
@@ -80,7 +80,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     upgrade(url)
     token = _setup_token(url)
     if token is not None:
-        print(_first_start_message(args.host, args.port, token), flush=True)
+        print(first_start_message(args.host, args.port, token), flush=True)
     trusted_proxies = args.forwarded_allow_ips
     if trusted_proxies is None:
         trusted_proxies = get_settings().trusted_proxies

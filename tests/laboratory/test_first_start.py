@@ -14,6 +14,7 @@ from sqlalchemy import select
 
 from app.audit.models import AuditEvent
 from app.auth.models import User
+from app.cli import first_start_message
 from app.config import Settings
 from app.db import Database
 from app.main import create_app
@@ -151,3 +152,19 @@ def test_bad_input_keeps_the_link_and_names_the_field(
     assert error and message in error[1]
     assert empty.users() == []
     assert empty.submit(token).status_code == 303  # the link still works
+
+
+@pytest.mark.parametrize(
+    ("host", "shown"),
+    [
+        ("127.0.0.1", "127.0.0.1"),
+        ("0.0.0.0", "127.0.0.1"),
+        ("::1", "[::1]"),
+        ("cal.lan", "cal.lan"),
+    ],
+)
+def test_the_printed_link_is_one_a_browser_opens(host: str, shown: str) -> None:
+    message = first_start_message(host, 8123, "TOKEN")
+    assert f"    http://{shown}:8123/setup/TOKEN\n" in message
+    assert "    camcal create-user " in message
+    assert ".venv" not in message

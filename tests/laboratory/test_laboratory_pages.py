@@ -163,3 +163,19 @@ def test_logo_and_accreditation_are_printed_on_the_certificate(
     ).stdout.splitlines()[2:]
     sizes = {tuple(line.split()[3:5]) for line in images}
     assert ("40", "20") in sizes, images
+
+
+def test_an_amendment_refused_in_the_browser_says_why(page_lab: Lab) -> None:
+    admin = sign_in(page_lab, Role.ADMIN)
+    assert admin.post("/laboratory", _form()).status_code == 303
+    number = approve(page_lab, submitted_session(page_lab)["id"])["number"]
+    assert admin.post("/laboratory", _form(public_base_url="")).status_code == 303
+
+    refused = sign_in(page_lab, Role.REVIEWER).post(
+        f"/certificates/{number}/amend", {"reason": "Customer's address corrected"}
+    )
+
+    assert refused.status_code == 409
+    assert 'id="lab-incomplete"' in refused.text
+    assert "the public base URL" in refused.text
+    assert page_lab.get(f"/api/v1/certificates/{number}").json()["status"] == "valid"

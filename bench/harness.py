@@ -105,6 +105,15 @@ def run_wrk(
     return Load(rps, p50, p99, errors)
 
 
+# No certificate is issued without a laboratory (app.laboratory): the benchmark's server
+# has one from the environment's defaults.
+BENCH_LABORATORY = {
+    "CAMCAL_LAB_NAME": "Benchmark calibration laboratory",
+    "CAMCAL_LAB_ADDRESS": "1 Bench Street, Benchville",
+    "CAMCAL_PUBLIC_BASE_URL": "https://calibration.bench.example",
+}
+
+
 @dataclass
 class Server:
     url: str
@@ -117,7 +126,7 @@ def server(database_url: str, *, workers: int = 2) -> Iterator[Server]:
     """camcal with the bench baseline routes, under uvicorn as deployed (two workers)."""
     log = Path(tempfile.mkstemp(prefix="camcal-bench-", suffix=".log")[1])
     running = ServerProcess(
-        {"CAMCAL_DATABASE_URL": database_url},
+        {"CAMCAL_DATABASE_URL": database_url, **BENCH_LABORATORY},
         log,
         app="bench.bench_app:create_bench_app",
         workers=workers,

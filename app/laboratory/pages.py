@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import base64
 from collections.abc import Mapping
 from typing import Annotated, Any
 
@@ -50,11 +51,22 @@ def _page(
             "lab": service.effective_laboratory(db, request.app.state.settings),
             "saved": saved,
             "max_logo_kb": service.MAX_LOGO_BYTES // 1024,
+            "logo_src": _logo_src(db),
             "trail": trail_of(db, "laboratory", THE_LABORATORY),
         },
         principal=actor,
         status_code=status_code,
     )
+
+
+def _logo_src(db: Db) -> str | None:
+    # Shown as an <img> from a data: URI: a browser runs no script of an image, and the
+    # logo needs no route of its own.
+    logo = service.logo_of(db)
+    if logo is None:
+        return None
+    data, media_type = logo
+    return f"data:{media_type};base64,{base64.b64encode(data).decode()}"
 
 
 @router.get("")

@@ -103,6 +103,7 @@ def test_a_logo_is_checked_by_its_content(page_lab: Lab, data: bytes, media_type
     saved = admin.post("/laboratory", _form(), files={"logo": (f"x.{media_type}", data)})
     assert saved.status_code == 303, saved.text
     assert page_lab.get("/api/v1/laboratory").json()["has_logo"] is True
+    assert f'src="data:image/{media_type}' in admin.get("/laboratory").text
     removed = admin.post("/laboratory", _form(remove_logo="on"))
     assert removed.status_code == 303
     assert page_lab.get("/api/v1/laboratory").json()["has_logo"] is False

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import struct
+import zlib
 from collections.abc import Iterator
 
 import pytest
@@ -30,3 +32,20 @@ def unset_lab(database: DatabaseUnderTest) -> Iterator[Lab]:
 @pytest.fixture
 def unset_sqlite_lab(sqlite_database: DatabaseUnderTest) -> Iterator[Lab]:
     yield from make_lab(sqlite_database, **UNSET)
+
+
+def png(width: int, height: int) -> bytes:
+    """A real PNG (grey, 8 bits), so that the PDF renderer has something to draw."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    rows = b"".join(b"\0" + bytes([(x * 7) % 256 for x in range(width)]) for _ in range(height))
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+    return (
+        b"\x89PNG\r\n\x1a\n"
+        + chunk(b"IHDR", header)
+        + chunk(b"IDAT", zlib.compress(rows))
+        + chunk(b"IEND", b"")
+    )

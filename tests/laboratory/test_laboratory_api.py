@@ -12,7 +12,7 @@ from app.auth.roles import Role
 from app.laboratory.service import is_loopback_url
 from tests.api.conftest import Lab
 from tests.certificates.conftest import approve, pdf_text, submitted_session
-from tests.laboratory.conftest import COMPLETE
+from tests.laboratory.conftest import COMPLETE, png
 
 API = "/api/v1/laboratory"
 
@@ -185,3 +185,48 @@ def test_access(lab: Lab) -> None:
     for role in (Role.VIEWER, Role.TECHNICIAN, Role.REVIEWER):
         assert put(lab, COMPLETE, role=role).status_code == 403
     assert put(lab, COMPLETE, role=Role.ADMIN).status_code == 200
+
+
+def test_the_logo_through_the_api(lab: Lab, tmp_path: Path) -> None:
+    logo = png(30, 10)
+    admin = {**lab.auth(Role.ADMIN), "Content-Type": "image/png"}
+    assert lab.client.get(f"{API}/logo").status_code == 401
+    assert (
+        lab.client.put(f"{API}/logo", content=logo, headers=lab.auth(Role.TECHNICIAN)).status_code
+        == 403
+    )
+    assert lab.get(f"{API}/logo").status_code == 404
+
+    saved = lab.client.put(f"{API}/logo", content=logo, headers=admin)
+
+    assert saved.status_code == 200, saved.text
+    assert saved.json()["has_logo"] is True
+    shown = lab.get(f"{API}/logo")
+    assert shown.content == logo
+    assert shown.headers["content-type"] == "image/png"
+    assert "sandbox" in shown.headers["content-security-policy"]
+    [event] = audit(lab, "laboratory")
+    assert event["after"]["logo_media_type"] == "image/png"
+    assert len(event["after"]["logo_sha256"]) == 64
+    assert (
+        lab.client.delete(f"{API}/logo", headers=lab.auth(Role.ADMIN)).json()["has_logo"] is False
+    )
+    assert lab.get(f"{API}/logo").status_code == 404
+
+
+@pytest.mark.parametrize(
+    ("body", "rule"),
+    [
+        (b"", "empty"),
+        (b"GIF89a....", "image_type"),
+        (b'<svg xmlns="http://www.w3.org/2000/svg"><script>x()</script></svg>', "unsafe_svg"),
+        (b"\x89PNG\r\n\x1a\n" + b"\0" * (256 * 1024), "max_size"),
+    ],
+)
+def test_a_bad_logo_is_refused_by_the_api(sqlite_lab: Lab, body: bytes, rule: str) -> None:
+    refused = sqlite_lab.client.put(
+        f"{API}/logo", content=body, headers=sqlite_lab.auth(Role.ADMIN)
+    )
+    assert refused.status_code == 422, refused.text
+    assert [e["rule"] for e in refused.json()["errors"]] == [rule]
+    assert sqlite_lab.get(API).json()["has_logo"] is False

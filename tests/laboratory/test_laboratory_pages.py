@@ -4,9 +4,7 @@ JavaScript drives them (SQLite)."""
 from __future__ import annotations
 
 import re
-import struct
 import subprocess
-import zlib
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -16,26 +14,8 @@ from app.auth.roles import Role
 from tests.api.conftest import Lab, make_lab
 from tests.certificates.conftest import approve, pdf_text, submitted_session
 from tests.conftest import DatabaseUnderTest
-from tests.laboratory.conftest import COMPLETE, UNSET
+from tests.laboratory.conftest import COMPLETE, UNSET, png
 from tests.pages.conftest import Browser, sign_in
-
-
-def png(width: int, height: int) -> bytes:
-    """A real PNG (grey, 8 bits), so that the PDF renderer has something to draw."""
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        body = kind + data
-        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
-
-    rows = b"".join(b"\0" + bytes([(x * 7) % 256 for x in range(width)]) for _ in range(height))
-    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
-    return (
-        b"\x89PNG\r\n\x1a\n"
-        + chunk(b"IHDR", header)
-        + chunk(b"IDAT", zlib.compress(rows))
-        + chunk(b"IEND", b"")
-    )
-
 
 PNG_1PX = png(1, 1)
 SVG = (

@@ -38,12 +38,16 @@ def _page(
     errors: Mapping[str, str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
-    return render(
+    response = render(
         request,
         "setup/first_admin.html",
         {"token": token, "values": values, "errors": errors or {}, "labels": LABELS},
         status_code=status_code,
     )
+    # The token is in the address: keep it out of caches and of other sites' logs.
+    response.headers["Cache-Control"] = "no-store"
+    response.headers["Referrer-Policy"] = "no-referrer"
+    return response
 
 
 @router.get("/{token}", dependencies=[Public])

@@ -81,6 +81,8 @@ def test_the_setup_link_creates_the_first_admin_once(empty_any: Empty) -> None:
     page = empty.client.get(f"/setup/{token}", headers=HTML)
     assert page.status_code == 200
     assert "Create the admin account" in page.text
+    assert page.headers["referrer-policy"] == "no-referrer"
+    assert page.headers["cache-control"] == "no-store"
 
     created = empty.submit(token)
 

@@ -36,7 +36,10 @@ def user_snapshot(user: User) -> dict[str, object]:
     return snapshot(user, exclude=_USER_HIDDEN)
 
 
-def create_user(db: Session, actor: Principal | None, data: UserCreate) -> User:
+def create_user(
+    db: Session, actor: Principal | None, data: UserCreate, *, actor_label: str = "command line"
+) -> User:
+    """A new user; ``actor_label`` says who made it when no signed-in person did."""
     password = data.password.get_secret_value()
     problem = password_problem(password, user_inputs=(data.email, data.name))
     if problem:
@@ -57,7 +60,7 @@ def create_user(db: Session, actor: Principal | None, data: UserCreate) -> User:
         "user",
         user.id,
         after=user_snapshot(user),
-        actor_label="command line" if actor is None else None,
+        actor_label=actor_label if actor is None else None,
     )
     return user
 

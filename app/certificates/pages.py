@@ -51,6 +51,7 @@ def _queue_page(
     *,
     error: str | None = None,
     done: str | None = None,
+    lab_missing: list[str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     return render(
@@ -61,6 +62,7 @@ def _queue_page(
             "returned": reviews.review_queue(db, status=SessionStatus.RETURNED),
             "error": error,
             "done": done,
+            "lab_missing": lab_missing,
             **_page_globals(),
         },
         principal=actor,
@@ -85,7 +87,14 @@ def _on_domain_error(
         return action()
     except (PermissionDenied, Conflict, NotFound) as exc:
         db.rollback()
-        return _queue_page(request, db, actor, error=exc.detail, status_code=exc.status)
+        return _queue_page(
+            request,
+            db,
+            actor,
+            error=exc.detail,
+            lab_missing=exc.extensions.get("missing"),
+            status_code=exc.status,
+        )
 
 
 @router.post("/reviews/{session_id}/approve")
@@ -98,7 +107,7 @@ def approve(
 ) -> Response:
     def act() -> Response:
         certificate = reviews.approve_session(
-            db, actor, session_id, comment.strip(), lab_identity(request)
+            db, actor, session_id, comment.strip(), lab_identity(request, db)
         )
         return RedirectResponse(f"/certificates/{certificate.number}?issued=1", status_code=303)
 
@@ -173,6 +182,7 @@ def _certificate_page(
     *,
     notice: str | None = None,
     error: str | None = None,
+    lab_missing: list[str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     certificate, content = service.content_of(db, number)
@@ -183,10 +193,11 @@ def _certificate_page(
             "certificate": certificate,
             "status": service.status_of(certificate),
             "revisions": service.revisions_of(db, certificate.base_number),
-            "links": links(number, lab_identity(request)),
+            "links": links(number, lab_identity(request, db)),
             "may_review": actor.role.at_least(Role.REVIEWER),
             "notice": notice,
             "error": error,
+            "lab_missing": lab_missing,
             **document_context(content),
             **_page_globals(),
         },
@@ -215,7 +226,13 @@ def _certificate_action(
     except (Conflict, PermissionDenied) as exc:
         db.rollback()
         return _certificate_page(
-            request, db, actor, number, error=exc.detail, status_code=exc.status
+            request,
+            db,
+            actor,
+            number,
+            error=exc.detail,
+            lab_missing=exc.extensions.get("missing"),
+            status_code=exc.status,
         )
     return RedirectResponse(f"/certificates/{target}", status_code=303)
 
@@ -229,7 +246,7 @@ def amend(
     reason: Annotated[Text, Form(max_length=2000)] = "",
 ) -> Response:
     def act() -> str:
-        lab = lab_identity(request)
+        lab = lab_identity(request, db)
         return service.amend_certificate(db, actor, number, reason.strip(), lab).number
 
     return _certificate_action(request, db, actor, number, reason, act)

@@ -44,6 +44,7 @@ from app.routing import api_router
 from app.sessions.api import router as sessions_router
 from app.sessions.pages import router as session_pages
 from app.sessions.set_pages import router as set_pages
+from app.signing.keyfiles import KeyRing
 from app.specifications.api import router as specifications_router
 from app.specifications.pages import router as specification_pages
 from app.web import STATIC_DIR
@@ -105,7 +106,9 @@ def declare_access(router: APIRouter) -> list[AccessRule]:
     return rules
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
+def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = None) -> FastAPI:
+    """The app; ``key_ring`` is the lab's signing keys if already read (by default the
+    lifespan reads ``settings.key_dir``; tests share one ring, as parsing a key is slow)."""
     settings = settings or get_settings()
 
     @asynccontextmanager
@@ -114,6 +117,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         database = Database(settings.database_url)
         app.state.database = database
         app.state.signing_secret = load_signing_secret(database)
+        # Read once per process (parsing an RSA key costs about a second, off the loop);
+        # the ring reads the directory again when the key that should sign is missing.
+        app.state.key_ring = key_ring or await to_thread.run_sync(KeyRing, settings.key_dir)
         try:
             yield
         finally:

@@ -8,6 +8,7 @@ CI (CI=true), where they must run.
 
 from __future__ import annotations
 
+import datetime as dt
 import itertools
 import os
 import shutil
@@ -21,7 +22,11 @@ from hypothesis import settings
 from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
 
+from app.db import Database
 from app.migrate import upgrade
+from app.signing.credentials import Credentials, make_self_signed
+from app.signing.keyfiles import KeyRing, write_key_file
+from app.signing.service import key_record
 
 POSTGRES_ADMIN_URL = os.environ.get(
     "CAMCAL_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/postgres"
@@ -163,3 +168,41 @@ def database(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Databas
 def sqlite_database(sqlite_template: Path, tmp_path: Path) -> DatabaseUnderTest:
     """A freshly migrated SQLite file, for tests that need only one backend."""
     return _sqlite_copy(sqlite_template, tmp_path)
+
+
+ISSUING_KEY_NAME = "Test calibration laboratory signing key"
+
+
+@dataclass(frozen=True)
+class IssuingKey:
+    """The lab key the test apps sign certificates with, made once per test process: an
+    RSA-3072 key takes a while to make and about a second to load, so every app of the
+    process shares this one ring. Each test registers its certificate in its own
+    database (:meth:`register`), as `camcal keys create` would."""
+
+    credentials: Credentials
+    directory: Path
+    ring: KeyRing
+
+    def register(self, database_url: str) -> None:
+        handle = Database(database_url)
+        try:
+            with handle.transaction() as db:
+                db.add(key_record(self.credentials, name=ISSUING_KEY_NAME, origin="created"))
+        finally:
+            handle.dispose()
+
+
+@pytest.fixture(scope="session")
+def issuing_key(tmp_path_factory: pytest.TempPathFactory) -> IssuingKey:
+    directory = tmp_path_factory.mktemp("issuing-keys")
+    directory.chmod(0o700)
+    credentials = make_self_signed(
+        ISSUING_KEY_NAME,
+        "Test calibration laboratory",
+        "DE",
+        valid_from=dt.datetime.now(dt.UTC) - dt.timedelta(hours=1),
+        valid_days=365,
+    )
+    write_key_file(directory, credentials.private_key)  # mode 0600, as camcal writes it
+    return IssuingKey(credentials, directory, KeyRing(directory))

@@ -35,6 +35,7 @@ from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
 from app.routing import api_router
 from app.sessions.models import Result
+from app.signing.keyfiles import KeyRing
 
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
 API = "/api/v1/certificates"
@@ -51,6 +52,12 @@ def lab_identity(request: Request) -> LabIdentity:
     return LabIdentity(
         settings.lab_name, settings.lab_address, settings.public_base_url, settings.lab_country
     )
+
+
+def key_ring(request: Request) -> KeyRing:
+    """The lab's signing keys as this process read them (``create_app``'s lifespan)."""
+    ring: KeyRing = request.app.state.key_ring
+    return ring
 
 
 def links(number: str, lab: LabIdentity) -> FormLinks:
@@ -127,7 +134,7 @@ def approve_session(
     the session or entered its readings."""
     lab = lab_identity(request)
     comment = data.comment if data else ""
-    certificate = reviews.approve_session(db, actor, session_id, comment, lab)
+    certificate = reviews.approve_session(db, actor, session_id, comment, lab, key_ring(request))
     return read_one(db, certificate, lab)
 
 
@@ -228,7 +235,7 @@ def amend_certificate(
 ) -> CertificateRead:
     """Issue the next revision; this one is marked superseded and stays retrievable."""
     lab = lab_identity(request)
-    certificate = service.amend_certificate(db, actor, number, data.reason, lab)
+    certificate = service.amend_certificate(db, actor, number, data.reason, lab, key_ring(request))
     return read_one(db, certificate, lab)
 
 

@@ -1,4 +1,9 @@
-"""Rendering a certificate's three forms and storing them, byte for byte, with their hashes."""
+"""Rendering a certificate's three forms and storing them, byte for byte, with their hashes.
+
+An issued certificate is signed by the lab (``app.signing``) in this order: the DCC XML is
+rendered and signed, exactly those bytes are attached to the PDF/A-3, and the PDF is
+signed last; the signed bytes are what is stored and hashed.
+"""
 
 from __future__ import annotations
 
@@ -18,6 +23,9 @@ from app.certificates.pdf import EmbeddedFile, render_pdf
 from app.errors import DomainError
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result
+from app.signing.dcc import sign_dcc
+from app.signing.pdf import Approval, sign_pdf
+from app.signing.signer import LabSigner
 
 
 class CertificateNotIssuableError(DomainError):
@@ -48,11 +56,33 @@ def associated_files(number: str, csv: bytes, xml: bytes) -> list[EmbeddedFile]:
     ]
 
 
-def render_forms(content: CertificateContent) -> Forms:
+def approval_of(content: CertificateContent, role: str) -> Approval:
+    """The approval the PDF's signature names: the authoriser, in the role they acted in."""
+    return Approval(
+        certificate_number=content.number,
+        authoriser_name=content.authorized_by.name,
+        authoriser_role=role,
+        approved_at=content.issued_at,
+    )
+
+
+@dataclass(frozen=True)
+class Signing:
+    """Who signs a certificate (the lab's key) and the approval its signature names."""
+
+    signer: LabSigner
+    approval: Approval
+
+
+def render_forms(content: CertificateContent, signing: Signing | None = None) -> Forms:
     """The CSV, the DCC XML (refused unless it validates) and the PDF/A, which carries the
-    other two inside it as associated files."""
+    other two inside it as associated files. With ``signing``, the DCC is signed before it
+    is validated and attached, and the PDF is signed last, so each signature covers the
+    final bytes (the issuing path always signs)."""
     csv = render_csv(content)
     xml = render_dcc(content)
+    if signing is not None:
+        xml = sign_dcc(xml, signing.signer, at=content.issued_at)
     try:
         validate(xml)
     except DccInvalidError as exc:
@@ -63,7 +93,10 @@ def render_forms(content: CertificateContent) -> Forms:
     pdf = render_pdf(content, associated_files(content.number, csv, xml))
     if not pdf.data.startswith(b"%PDF-") or pdf.page_count < 1:
         raise CertificateNotIssuableError(f"The PDF of {content.number} came out empty.")
-    return Forms(pdf=pdf.data, csv=csv, xml=xml, page_count=pdf.page_count)
+    data = pdf.data
+    if signing is not None:
+        data = sign_pdf(data, signing.signer, signing.approval, at=content.issued_at)
+    return Forms(pdf=data, csv=csv, xml=xml, page_count=pdf.page_count)
 
 
 def metadata(certificate: Certificate) -> dict[str, Any]:
@@ -92,8 +125,12 @@ def store_certificate(
     session: CalibrationSession,
     result: Result,
     supersedes: Certificate | None,
+    signer: LabSigner,
 ) -> Certificate:
-    forms = render_forms(content)
+    """Render, sign and store a new certificate. The signer is asked for before anything
+    is rendered or numbered (:func:`app.signing.signer.lab_signer`), so a lab without a
+    usable key is refused with nothing written."""
+    forms = render_forms(content, Signing(signer, approval_of(content, actor.role.value)))
     certificate = Certificate(
         number=content.number,
         base_number=content.base_number,

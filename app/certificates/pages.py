@@ -14,7 +14,7 @@ from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.certificates import numbering, reviews, service
-from app.certificates.api import lab_identity, links, upload_digest, verification
+from app.certificates.api import key_ring, lab_identity, links, upload_digest, verification
 from app.certificates.pdf import document_context
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
@@ -97,7 +97,7 @@ def approve(
 ) -> Response:
     def act() -> Response:
         certificate = reviews.approve_session(
-            db, actor, session_id, comment.strip(), lab_identity(request)
+            db, actor, session_id, comment.strip(), lab_identity(request), key_ring(request)
         )
         return RedirectResponse(f"/certificates/{certificate.number}?issued=1", status_code=303)
 
@@ -229,7 +229,8 @@ def amend(
 ) -> Response:
     def act() -> str:
         lab = lab_identity(request)
-        return service.amend_certificate(db, actor, number, reason.strip(), lab).number
+        ring = key_ring(request)
+        return service.amend_certificate(db, actor, number, reason.strip(), lab, ring).number
 
     return _certificate_action(request, db, actor, number, reason, act)
 

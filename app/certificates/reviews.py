@@ -22,6 +22,7 @@ from app.errors import Conflict
 from app.sessions.models import CalibrationSession, Result
 from app.sessions.schemas import SessionStatus
 from app.sessions.service import get_session
+from app.signing.keyfiles import KeyRing
 
 
 def _require_submitted(session: CalibrationSession, what: str) -> None:
@@ -70,13 +71,18 @@ def _review(
 
 
 def approve_session(
-    db: Session, actor: Principal, session_id: int, comment: str, lab: LabIdentity
+    db: Session,
+    actor: Principal,
+    session_id: int,
+    comment: str,
+    lab: LabIdentity,
+    ring: KeyRing,
 ) -> Certificate:
     session = get_session(db, session_id, for_update=True)
     _require_submitted(session, "can be approved")
     result = require_independent(db, actor, session)
     _review(db, actor, session, result, ReviewDecision.APPROVED, comment)
-    return service.issue_certificate(db, actor, session, result, lab)
+    return service.issue_certificate(db, actor, session, result, lab, ring)
 
 
 def return_session(db: Session, actor: Principal, session_id: int, comment: str) -> SessionReview:

@@ -28,6 +28,8 @@ from app.errors import Conflict, NotFound
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result
 from app.sessions.service import get_session
+from app.signing.keyfiles import KeyRing
+from app.signing.signer import lab_signer
 
 MEDIA_TYPES = {
     CertificateForm.PDF: "application/pdf",
@@ -47,9 +49,13 @@ def issue_certificate(
     session: CalibrationSession,
     result: Result,
     lab: LabIdentity,
+    ring: KeyRing,
 ) -> Certificate:
-    """The first issue of an approved session's certificate, under a new number."""
+    """The first issue of an approved session's certificate, under a new number, signed
+    with the lab's key. Without a key that may sign, :class:`~app.signing.errors.
+    NoSigningKey` (409) is raised before a number is drawn."""
     issued_at = utcnow()
+    signer = lab_signer(db, ring, issued_at)
     base = numbering.base_number(issued_at.year, numbering.next_sequence(db, issued_at.year))
     content = build_content(
         db,
@@ -64,7 +70,9 @@ def issue_certificate(
         instruments=instruments_used(db, session),
         supersedes=None,
     )
-    return store_certificate(db, actor, content, session=session, result=result, supersedes=None)
+    return store_certificate(
+        db, actor, content, session=session, result=result, supersedes=None, signer=signer
+    )
 
 
 def get_certificate(db: Session, number: str, *, for_update: bool = False) -> Certificate:
@@ -100,19 +108,21 @@ def _require_valid(certificate: Certificate, what: str) -> None:
 
 
 def amend_certificate(
-    db: Session, actor: Principal, number: str, reason: str, lab: LabIdentity
+    db: Session, actor: Principal, number: str, reason: str, lab: LabIdentity, ring: KeyRing
 ) -> Certificate:
     """A new revision from the session's current result and today's records of camera
     and customer, keeping the traceability the original stated (the instruments as they
-    were calibrated when the measurement was made)."""
+    were calibrated when the measurement was made). The new revision is signed; the one
+    it supersedes keeps its stored bytes, signed or not."""
     old = get_certificate(db, number, for_update=True)
     _require_valid(old, "amended")
+    issued_at = utcnow()
+    signer = lab_signer(db, ring, issued_at)
     old_content = CertificateContent.model_validate(
         db.scalar(select(Certificate.content).where(Certificate.id == old.id))
     )
     session = get_session(db, old.session_id, for_update=True)
     result = require_independent(db, actor, session)
-    issued_at = utcnow()
     revision = old.revision + 1
     new_number = numbering.revision_number(old.base_number, revision)
     content = build_content(
@@ -133,7 +143,9 @@ def amend_certificate(
             reason=reason,
         ),
     )
-    new = store_certificate(db, actor, content, session=session, result=result, supersedes=old)
+    new = store_certificate(
+        db, actor, content, session=session, result=result, supersedes=old, signer=signer
+    )
     _change_status(db, actor, old, CertificateStatus.SUPERSEDED, reason, superseded_by=new)
     return new
 

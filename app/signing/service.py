@@ -66,17 +66,10 @@ def _checked_name(name: str) -> str:
     return name
 
 
-def _register(
-    db: Session,
-    actor: Principal | None,
-    credentials: Credentials,
-    *,
-    name: str,
-    origin: str,
-    key_dir: Path,
-) -> tuple[SigningKey, Path]:
+def key_record(credentials: Credentials, *, name: str, origin: str) -> SigningKey:
+    """The database record of a key: its certificate and fingerprints, never the key."""
     certificate = credentials.certificate
-    key = SigningKey(
+    return SigningKey(
         name=name,
         origin=origin,
         certificate_pem=certificate_pem(certificate),
@@ -89,6 +82,18 @@ def _register(
         not_before=certificate.not_valid_before_utc,
         not_after=certificate.not_valid_after_utc,
     )
+
+
+def _register(
+    db: Session,
+    actor: Principal | None,
+    credentials: Credentials,
+    *,
+    name: str,
+    origin: str,
+    key_dir: Path,
+) -> tuple[SigningKey, Path]:
+    key = key_record(credentials, name=name, origin=origin)
     db.add(key)
     flush_or_conflict(db, f"The certificate {key.certificate_sha256} is registered already.")
     path = write_key_file(key_dir, credentials.private_key)

@@ -20,7 +20,7 @@ from app.auth.service import create_token
 from app.config import Settings
 from app.db import Database
 from app.main import create_app
-from tests.conftest import DatabaseUnderTest
+from tests.conftest import DatabaseUnderTest, IssuingKey
 
 PASSWORD = "a long enough password"
 
@@ -112,8 +112,17 @@ def _password_hash() -> str:
     return hash_password(PASSWORD)
 
 
-def make_lab(database: DatabaseUnderTest, **settings: Any) -> Iterator[Lab]:
-    app = create_app(Settings(database_url=database.url, **settings))
+def make_lab(
+    database: DatabaseUnderTest, issuing_key: IssuingKey | None = None, **settings: Any
+) -> Iterator[Lab]:
+    """The app on ``database``; with ``issuing_key`` registered, so it can issue."""
+    if issuing_key is not None:
+        issuing_key.register(database.url)
+        settings.setdefault("key_dir", issuing_key.directory)
+    app = create_app(
+        Settings(database_url=database.url, **settings),
+        key_ring=issuing_key.ring if issuing_key is not None else None,
+    )
     with TestClient(app, raise_server_exceptions=False) as client:
         db_handle: Database = app.state.database
         tokens: dict[Role, str] = {}
@@ -138,13 +147,13 @@ def make_lab(database: DatabaseUnderTest, **settings: Any) -> Iterator[Lab]:
 
 
 @pytest.fixture
-def lab(database: DatabaseUnderTest) -> Iterator[Lab]:
-    yield from make_lab(database)
+def lab(database: DatabaseUnderTest, issuing_key: IssuingKey) -> Iterator[Lab]:
+    yield from make_lab(database, issuing_key)
 
 
 @pytest.fixture
-def sqlite_lab(sqlite_database: DatabaseUnderTest) -> Iterator[Lab]:
-    yield from make_lab(sqlite_database)
+def sqlite_lab(sqlite_database: DatabaseUnderTest, issuing_key: IssuingKey) -> Iterator[Lab]:
+    yield from make_lab(sqlite_database, issuing_key)
 
 
 PAPER_CONTROL = {

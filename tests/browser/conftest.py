@@ -23,6 +23,7 @@ from app.auth.roles import Role
 from bench.live_server import ServerProcess
 from bench.seed import add_user
 from tests.api.conftest import PASSWORD, _password_hash
+from tests.conftest import IssuingKey
 
 ROOT = Path(__file__).resolve().parents[2]
 SCREENSHOTS = ROOT / "test-artifacts" / "screenshots"
@@ -101,7 +102,9 @@ class Server:
 
 
 @pytest.fixture(scope="session")
-def server(sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+def server(
+    sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory, issuing_key: IssuingKey
+) -> Iterator[Server]:
     directory = tmp_path_factory.mktemp("browser-server")
     database = directory / "camcal.db"
     shutil.copyfile(sqlite_template, database)
@@ -112,7 +115,12 @@ def server(sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory) -> I
         role: add_user(database_url, role, _password_hash(), f"{role.value}@lab.test")
         for role in (Role.TECHNICIAN, Role.ADMIN, Role.VIEWER)
     }
-    env = {"CAMCAL_DATABASE_URL": database_url, "CAMCAL_LAB_NAME": "Test calibration laboratory"}
+    issuing_key.register(database_url)
+    env = {
+        "CAMCAL_DATABASE_URL": database_url,
+        "CAMCAL_LAB_NAME": "Test calibration laboratory",
+        "CAMCAL_KEY_DIR": str(issuing_key.directory),
+    }
     # One worker process: the tests are one person's browser at a time.
     with ServerProcess(env, directory / "server.log", workers=1) as running:
         yield Server(running.url, tokens[Role.ADMIN])

@@ -13,6 +13,7 @@ from fastapi.testclient import TestClient
 
 from app.auth.roles import Role
 from tests.api.conftest import PASSWORD, Lab, make_lab
+from tests.conftest import IssuingKey
 
 CSRF = re.compile(r'name="csrf_token" value="([^"]+)"')
 
@@ -57,8 +58,8 @@ def sign_in(lab: Lab, role: Role) -> Browser:
 
 
 @pytest.fixture
-def page_lab(sqlite_database: Any) -> Iterator[Lab]:
-    yield from make_lab(sqlite_database)
+def page_lab(sqlite_database: Any, issuing_key: IssuingKey) -> Iterator[Lab]:
+    yield from make_lab(sqlite_database, issuing_key)
 
 
 @pytest.fixture

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import base64
 import datetime as dt
-import hashlib
 from collections.abc import Sequence
 from typing import Annotated, Any
 
@@ -27,6 +26,8 @@ from app.certificates.schemas import (
     ReturnRequest,
     ReviewRead,
     RevokeRequest,
+    SignatureProblemRead,
+    SignatureRead,
     VerificationRead,
 )
 from app.deps import Db, read_only, short_read
@@ -36,6 +37,7 @@ from app.reductions.conformity import Verdict
 from app.routing import api_router
 from app.sessions.models import Result
 from app.signing.keyfiles import KeyRing
+from app.signing.verification import SignatureCheck
 
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
 API = "/api/v1/certificates"
@@ -247,8 +249,26 @@ def revoke_certificate(
     return read_one(db, certificate, lab_identity(request))
 
 
-def verification(db: Session, number: str, checked: str | None) -> VerificationRead:
-    found = service.verify(db, number, checked)
+def signature_read(check: SignatureCheck) -> SignatureRead:
+    return SignatureRead(
+        form=check.form,
+        valid=check.valid,
+        signer=check.signer_subject,
+        key_id=check.key_id,
+        key_name=check.key_name,
+        certificate_sha256=check.certificate_sha256,
+        current_at_issue=check.current_at_issue,
+        key_state_at_issue=check.key_state_at_issue.value if check.key_state_at_issue else None,
+        problems=[
+            SignatureProblemRead(failure=p.failure.value, message=p.message) for p in check.problems
+        ],
+    )
+
+
+def verification(
+    db: Session, number: str, checked: str | None, data: bytes | None = None
+) -> VerificationRead:
+    found = service.verify(db, number, checked, data)
     certificate = found.certificate
     if certificate is None:
         return VerificationRead(number=number, found=False, checked_sha256=found.checked_sha256)
@@ -268,18 +288,20 @@ def verification(db: Session, number: str, checked: str | None) -> VerificationR
         checked_sha256=found.checked_sha256,
         matches=None if found.checked_sha256 is None else found.matched_form is not None,
         matched_form=found.matched_form,
+        signature=signature_read(found.signature) if found.signature else None,
     )
 
 
-def upload_digest(upload: UploadFile) -> str:
-    digest = hashlib.sha256()
+def upload_bytes(upload: UploadFile) -> bytes:
+    """The uploaded file, read in chunks and refused beyond :data:`MAX_UPLOAD_BYTES`."""
+    chunks: list[bytes] = []
     size = 0
     while chunk := upload.file.read(1024 * 1024):
         size += len(chunk)
         if size > MAX_UPLOAD_BYTES:
             raise InvalidInput.on("file", "max_size", "a certificate is never this large")
-        digest.update(chunk)
-    return digest.hexdigest()
+        chunks.append(chunk)
+    return b"".join(chunks)
 
 
 def _checked_digest(sha256: str | None) -> str | None:
@@ -301,5 +323,8 @@ def verify(number: str, db: Db, sha256: str | None = None) -> VerificationRead:
 @verify_router.post("/{number}", dependencies=[Public])
 @read_only
 def verify_upload(number: str, db: Db, file: Annotated[UploadFile, File()]) -> VerificationRead:
-    """Check an uploaded file against the stored hashes of certificate ``number``."""
-    return verification(db, number, upload_digest(file))
+    """Check an uploaded file against the stored hashes of certificate ``number``, and the
+    signature of an uploaded PDF or DCC: which key signed it, whether that key was current
+    at issue, and what failed for a file that was changed."""
+    data = upload_bytes(file)
+    return verification(db, number, service.digest_of(data), data)

@@ -131,6 +131,22 @@ def store_certificate(
     is rendered or numbered (:func:`app.signing.signer.lab_signer`), so a lab without a
     usable key is refused with nothing written."""
     forms = render_forms(content, Signing(signer, approval_of(content, actor.role.value)))
+    return store_forms(
+        db, actor, content, forms, session=session, result=result, supersedes=supersedes
+    )
+
+
+def store_forms(
+    db: Session,
+    actor: Principal,
+    content: CertificateContent,
+    forms: Forms,
+    *,
+    session: CalibrationSession,
+    result: Result,
+    supersedes: Certificate | None,
+) -> Certificate:
+    """Store rendered forms as they are, with their hashes, and audit the issue."""
     certificate = Certificate(
         number=content.number,
         base_number=content.base_number,

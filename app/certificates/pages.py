@@ -14,7 +14,7 @@ from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.certificates import numbering, reviews, service
-from app.certificates.api import key_ring, lab_identity, links, upload_digest, verification
+from app.certificates.api import key_ring, lab_identity, links, upload_bytes, verification
 from app.certificates.pdf import document_context
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
@@ -256,9 +256,10 @@ def _verify_page(
     checked: str | None,
     principal: Principal | None,
     *,
+    data: bytes | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
-    result = verification(db, number, checked)
+    result = verification(db, number, checked, data)
     return render(
         request,
         "certificates/verify.html",
@@ -298,5 +299,6 @@ def verify_page(request: Request, db: Db, number: str) -> HTMLResponse:
 def verify_upload_page(
     request: Request, db: Db, number: str, file: Annotated[UploadFile, File()]
 ) -> HTMLResponse:
-    checked = upload_digest(file)
-    return _verify_page(request, db, number, checked, _viewer_or_none(request, db))
+    data = upload_bytes(file)
+    checked = service.digest_of(data)
+    return _verify_page(request, db, number, checked, _viewer_or_none(request, db), data=data)

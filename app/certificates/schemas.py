@@ -96,6 +96,35 @@ class CertificatePage(PageMeta):
     items: list[CertificateRead]
 
 
+class SignatureProblemRead(BaseModel):
+    failure: str = Field(
+        description="What failed: unsigned, unreadable, digest, signature_value, "
+        "unknown_signer or modified_after_signing."
+    )
+    message: str
+
+
+class SignatureRead(BaseModel):
+    """The lab's signature on an uploaded PDF or DCC, checked offline from the file and
+    the lab's key certificates (which are kept for ever)."""
+
+    form: str = Field(description="pdf or dcc: the form whose signature was checked.")
+    valid: bool = Field(description="Intact, covering the whole file, by a key of this lab.")
+    signer: str | None = Field(default=None, description="The signing certificate's subject.")
+    key_id: int | None = None
+    key_name: str | None = None
+    certificate_sha256: str | None = Field(
+        default=None, description="SHA-256 of the signing certificate (DER)."
+    )
+    current_at_issue: bool | None = Field(
+        default=None, description="Whether the signing key was current when it was issued."
+    )
+    key_state_at_issue: str | None = Field(
+        default=None, description="current, retired, expired or not_yet_valid at issue."
+    )
+    problems: list[SignatureProblemRead] = []
+
+
 class VerificationRead(BaseModel):
     """What anyone holding a certificate may learn: whether it stands, and whether their
     copy is the one issued. Results and the customer are deliberately left out, since
@@ -119,3 +148,7 @@ class VerificationRead(BaseModel):
         default=None, description="Whether the checked file is this certificate as issued."
     )
     matched_form: CertificateForm | None = None
+    signature: SignatureRead | None = Field(
+        default=None,
+        description="The signature of the checked PDF or DCC (none for a CSV or a digest).",
+    )

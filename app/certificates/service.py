@@ -30,6 +30,7 @@ from app.sessions.models import CalibrationSession, Result
 from app.sessions.service import get_session
 from app.signing.keyfiles import KeyRing
 from app.signing.signer import lab_signer
+from app.signing.verification import SignatureCheck, verify_dcc, verify_pdf
 
 MEDIA_TYPES = {
     CertificateForm.PDF: "application/pdf",
@@ -276,12 +277,32 @@ class Verification:
     laboratory: str | None
     checked_sha256: str | None
     matched_form: CertificateForm | None
+    signature: SignatureCheck | None = None
 
 
-def verify(db: Session, number: str, checked_sha256: str | None) -> Verification:
+def _starts_like_xml(data: bytes) -> bool:
+    return data.removeprefix(b"\xef\xbb\xbf").lstrip()[:1] == b"<"
+
+
+def check_signature(
+    db: Session, data: bytes, *, issued_at: dt.datetime | None
+) -> SignatureCheck | None:
+    """The lab's signature on an uploaded PDF or DCC (told apart by their first bytes);
+    None for anything else, such as the CSV, which carries no signature."""
+    if data.startswith(b"%PDF-"):
+        return verify_pdf(db, data, issued_at=issued_at)
+    if _starts_like_xml(data):
+        return verify_dcc(db, data, issued_at=issued_at)
+    return None
+
+
+def verify(
+    db: Session, number: str, checked_sha256: str | None, data: bytes | None = None
+) -> Verification:
     """Whether ``number`` stands, and whether a file with ``checked_sha256`` is one of its
     forms exactly as issued. A file is checked against the stored hashes, never trusted
-    for what it says about itself."""
+    for what it says about itself; given its bytes (``data``), its signature is checked
+    too, against the lab's key certificates."""
     certificate = db.scalar(select(Certificate).where(Certificate.number == number))
     if certificate is None:
         return Verification(None, None, None, None, None, None, checked_sha256, None)
@@ -312,6 +333,9 @@ def verify(db: Session, number: str, checked_sha256: str | None) -> Verification
         laboratory=content["lab"]["name"] if content else None,
         checked_sha256=checked_sha256.lower() if checked_sha256 else None,
         matched_form=matched,
+        signature=check_signature(db, data, issued_at=certificate.issued_at)
+        if data is not None
+        else None,
     )
 
 

@@ -1,17 +1,22 @@
-"""The home page: my open sessions, sessions waiting for review, instruments falling due."""
+"""The home page: my open sessions, sessions waiting for review, instruments falling due,
+and for admins what stops certificates from being signed (and so issued)."""
 
 from __future__ import annotations
+
+import datetime as dt
 
 from fastapi import Request
 from fastapi.responses import HTMLResponse
 
 from app import display  # noqa: F401  (registers the template filters)
 from app.auth.dependencies import Viewer
+from app.auth.roles import Role
 from app.dashboard import service
 from app.deps import Db
 from app.instruments.service import today
 from app.routing import api_router
 from app.sessions.queries import user_names
+from app.signing.queries import signing_alerts
 from app.web import render
 
 router = api_router(include_in_schema=False)
@@ -25,9 +30,27 @@ def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
         db, today(), request.app.state.settings.instrument_due_soon_days
     )
     names = user_names(db, (line.session.performed_by_id for line in waiting))
+    # Only an admin can act on these (with `camcal keys`); a reviewer hears of a missing
+    # key when an approval is refused.
+    alerts = (
+        signing_alerts(
+            db,
+            request.app.state.key_ring,
+            dt.datetime.now(dt.UTC),
+            warning_days=request.app.state.settings.signing_key_warning_days,
+        )
+        if actor.role.at_least(Role.ADMIN)
+        else []
+    )
     return render(
         request,
         "dashboard/index.html",
-        {"mine": mine, "waiting": waiting, "instruments": instruments, "names": names},
+        {
+            "mine": mine,
+            "waiting": waiting,
+            "instruments": instruments,
+            "names": names,
+            "signing_alerts": alerts,
+        },
         principal=actor,
     )

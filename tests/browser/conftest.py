@@ -12,7 +12,7 @@ import os
 import re
 import shutil
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +45,7 @@ class Server:
     url: str
     token: str
     _serial: int = 0
+    tokens: dict[Role, str] = field(default_factory=dict)
 
     def api(self, method: str, path: str, json: Any = None) -> Any:
         response = httpx.request(
@@ -109,11 +110,11 @@ def server(
     database = directory / "camcal.db"
     shutil.copyfile(sqlite_template, database)
     database_url = f"sqlite:///{database}"
-    # A technician, an admin and a viewer, signing in with PASSWORD; the admin's token
-    # sets up records through the API.
+    # A technician, a reviewer, an admin and a viewer, signing in with PASSWORD; the
+    # admin's token sets up records through the API. The lab's key signs what is issued.
     tokens = {
         role: add_user(database_url, role, _password_hash(), f"{role.value}@lab.test")
-        for role in (Role.TECHNICIAN, Role.ADMIN, Role.VIEWER)
+        for role in (Role.TECHNICIAN, Role.REVIEWER, Role.ADMIN, Role.VIEWER)
     }
     issuing_key.register(database_url)
     env = {
@@ -123,7 +124,7 @@ def server(
     }
     # One worker process: the tests are one person's browser at a time.
     with ServerProcess(env, directory / "server.log", workers=1) as running:
-        yield Server(running.url, tokens[Role.ADMIN])
+        yield Server(running.url, tokens[Role.ADMIN], tokens=tokens)
 
 
 @pytest.fixture(scope="session")

@@ -1,5 +1,5 @@
 """Real certificate forms, made through app.certificates' public functions and signed in
-the order the issuing path will sign them: the DCC, then the PDF that carries it.
+the order the issuing path signs them: the DCC, then the PDF that carries it.
 
 This is the one place these tests call app.certificates, so a move of its modules
 touches one import block here.

@@ -1,6 +1,6 @@
 """A certificate issued through the real app (a session approved over the API, on SQLite
 and PostgreSQL) signed with the lab key registered in that database, in the order the
-issuing path will sign it, then checked with the customer's commands and by camcal."""
+issuing path signs it, then checked with the customer's commands and by camcal."""
 
 from __future__ import annotations
 

@@ -61,7 +61,8 @@ def bench_certificates(directory: Path, quick: bool) -> list[Row]:
     url = _sqlite_url(directory, "certificates.db")
     upgrade(url)
     seeded = http_benchmarks.seed(url)
-    with server(url) as running:
+    key_dir = certificate_benchmark.signing_key(url, directory / "keys")
+    with server(url, env={"CAMCAL_KEY_DIR": str(key_dir)}) as running:
         number, reviewer = certificate_benchmark.issue_one(running, seeded)
         rows = certificate_benchmark.download(running, number, reviewer)
     return certificate_benchmark.render_time(url, number) + rows

@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import statistics
 import time
+from pathlib import Path
 
 import httpx
 from pypdf import PdfReader
@@ -19,11 +20,31 @@ from app.certificates.pdf import render_pdf
 from app.certificates.schemas import CertificateForm
 from app.certificates.service import content_of, form_bytes
 from app.db import Database
+from app.signing.service import create_key
 from bench.harness import LUA, Row, Server, run_wrk
 from bench.http_benchmarks import SECONDS, _bare
 from bench.seed import Seeded, add_user
 
 ROUNDS = 15
+
+
+def signing_key(database_url: str, key_dir: Path) -> Path:
+    """The lab's signing key, as `camcal keys create` makes it: issuing needs one."""
+    database = Database(database_url)
+    try:
+        with database.transaction() as db:
+            create_key(
+                db,
+                None,
+                name="Bench signing key",
+                organisation="Bench laboratory",
+                country="ZZ",
+                key_dir=key_dir,
+                valid_days=30,
+            )
+    finally:
+        database.dispose()
+    return key_dir
 
 
 def issue_one(server: Server, seeded: Seeded) -> tuple[str, str]:

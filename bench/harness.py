@@ -113,11 +113,13 @@ class Server:
 
 
 @contextmanager
-def server(database_url: str, *, workers: int = 2) -> Iterator[Server]:
+def server(
+    database_url: str, *, workers: int = 2, env: dict[str, str] | None = None
+) -> Iterator[Server]:
     """camcal with the bench baseline routes, under uvicorn as deployed (two workers)."""
     log = Path(tempfile.mkstemp(prefix="camcal-bench-", suffix=".log")[1])
     running = ServerProcess(
-        {"CAMCAL_DATABASE_URL": database_url},
+        {"CAMCAL_DATABASE_URL": database_url, **(env or {})},
         log,
         app="bench.bench_app:create_bench_app",
         workers=workers,

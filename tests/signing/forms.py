@@ -22,13 +22,7 @@ from app.certificates.dcc import validate as validate_dcc
 from app.certificates.issuing import associated_files
 from app.certificates.pdf import PDF_VARIANT, render_pdf, render_print_html
 from app.signing.dcc import sign_dcc
-from app.signing.pdf import (
-    FIELD_HEIGHT_MM,
-    FIELD_WIDTH_MM,
-    SIGNATURE_DESTINATION,
-    Approval,
-    sign_pdf,
-)
+from app.signing.pdf import SIGNATURE_DESTINATION, Approval, sign_pdf
 from app.signing.signer import LabSigner
 from tests.certificates.conftest import dcc_schema
 from tests.certificates.sample import sample_content
@@ -79,18 +73,14 @@ def signed_forms(
     )
 
 
-def pdf_with_signature_place(content: CertificateContent) -> bytes:
-    """The certificate's paper form with the element the layout will give the signer
-    (``id="cert-signature"``, the field's size) in its authorisation block, rendered to
-    PDF/A-3b by WeasyPrint as the certificate is."""
+def pdf_without_signature_place(content: CertificateContent) -> bytes:
+    """The certificate's paper form without the element that marks the signature's place
+    (``id="cert-signature"`` in its authorisation block), rendered to PDF/A-3b by
+    WeasyPrint as the certificate is: what a layout without that place gives the signer."""
     html = render_print_html(content)
-    place = (
-        f'<div id="{SIGNATURE_DESTINATION}" '
-        f'style="width: {FIELD_WIDTH_MM}mm; height: {FIELD_HEIGHT_MM}mm; margin: 2mm 0"></div>'
-    )
-    marked, count = re.subn(r'(<p class="cc-end">)', place + r"\1", html, count=1)
-    assert count == 1, "the certificate's end marker is where the field goes"
-    data = HTML(string=marked).write_pdf(pdf_variant=PDF_VARIANT)
+    unmarked, count = re.subn(rf'<div id="{SIGNATURE_DESTINATION}"[^>]*></div>', "", html)
+    assert count == 1, "the certificate's layout marks the signature's place once"
+    data = HTML(string=unmarked).write_pdf(pdf_variant=PDF_VARIANT)
     assert isinstance(data, bytes)
     return data
 

@@ -25,7 +25,7 @@ from tests.signing.forms import (
     SignedForms,
     hex_digit_changed,
     one_byte_changed,
-    pdf_with_signature_place,
+    pdf_without_signature_place,
     run,
     sample_content,
     signature_value_offset,
@@ -190,28 +190,35 @@ def test_the_visible_field_shows_name_role_and_time(forms: SignedForms) -> None:
     stream = ContentStream(widget["/AP"]["/N"].get_object(), reader)
     scales = [(o[0], o[3]) for o, op in stream.operations if op == b"cm"]
     assert scales and all(scale == (1, 1) for scale in scales), scales
-    # Without a place in the layout: the bottom margin of the last page, left.
-    left, _, _, top = (float(v) for v in widget["/Rect"])
-    assert left == pytest.approx(15 * PT_PER_MM, abs=1)
-    assert top < 17 * PT_PER_MM
 
 
-def test_the_field_goes_where_the_layout_marks_it(signer: LabSigner, tmp_path: Path) -> None:
-    content = sample_content()
-    pdf = pdf_with_signature_place(content)
-    reader = PdfReader(io.BytesIO(pdf))
+def test_the_field_goes_where_the_layout_marks_it(forms: SignedForms) -> None:
+    # The certificate's authorisation block marks the place (id="cert-signature").
+    reader = PdfReader(io.BytesIO(forms.unsigned_pdf))
     destination = reader.named_destinations[SIGNATURE_DESTINATION]
     page_index = reader.get_destination_page_number(destination)
-
-    signed = sign_pdf(
-        pdf, signer, Approval(content.number, "Rita Reviewer", "reviewer", content.issued_at)
-    )
-    widget = _widget(PdfReader(io.BytesIO(signed)), page_index)
+    widget = _widget(PdfReader(io.BytesIO(forms.pdf)), page_index)
     left, _, _, top = (float(v) for v in widget["/Rect"])
     assert (left, top) == (
         pytest.approx(float(destination.left), abs=1),
         pytest.approx(float(destination.top), abs=1),
     )
+
+
+def test_without_a_place_in_the_layout_the_field_goes_to_the_bottom_margin(
+    signer: LabSigner, tmp_path: Path
+) -> None:
+    content = sample_content()
+    pdf = pdf_without_signature_place(content)
+    reader = PdfReader(io.BytesIO(pdf))
+    assert SIGNATURE_DESTINATION not in reader.named_destinations
+    signed = sign_pdf(
+        pdf, signer, Approval(content.number, "Rita Reviewer", "reviewer", content.issued_at)
+    )
+    widget = _widget(PdfReader(io.BytesIO(signed)), len(reader.pages) - 1)
+    left, _, _, top = (float(v) for v in widget["/Rect"])
+    assert left == pytest.approx(15 * PT_PER_MM, abs=1)
+    assert top < 17 * PT_PER_MM
     done = run(PDFSIG, write(tmp_path, "certificate.pdf", signed))
     assert "Signature is Valid" in done.stdout and "Total document signed" in done.stdout
 

@@ -9,8 +9,15 @@ from typing import Any
 
 import xmlschema
 
+from app.auth.principal import Principal
 from app.auth.roles import Role
+from app.certificates import numbering
+from app.certificates.assemble import LabIdentity, build_content, instruments_used
 from app.certificates.dcc import DCC_XSD, DS_NS, DS_XSD, DSI_XSD, SI_NS
+from app.certificates.independence import require_independent
+from app.certificates.issuing import render_forms, store_forms
+from app.db import utcnow
+from app.sessions.service import get_session
 from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING, Lab, lab, sqlite_lab
 
 __all__ = ["lab", "sqlite_lab"]
@@ -63,6 +70,43 @@ def approve(lab: Lab, session_id: int, role: Role = Role.REVIEWER) -> dict[str, 
     response = lab.post(f"/api/v1/sessions/{session_id}/approve", {}, role=role)
     assert response.status_code == 201, response.text
     return dict(response.json())
+
+
+def _reviewer(lab: Lab) -> Principal:
+    return Principal(
+        lab.user_ids[Role.REVIEWER], "reviewer@lab.test", "Reviewer Person", Role.REVIEWER, "cli"
+    )
+
+
+def issue_as_before_signing(lab: Lab, session_id: int) -> str:
+    """A certificate as camcal stored them before it signed: its forms rendered without a
+    signature and stored as they are (what a database from then holds)."""
+    reviewer = _reviewer(lab)
+    settings = lab.client.app.state.settings  # type: ignore[attr-defined]
+    identity = LabIdentity(
+        settings.lab_name, settings.lab_address, settings.public_base_url, settings.lab_country
+    )
+    with lab.database.transaction() as db:
+        session = get_session(db, session_id, for_update=True)
+        result = require_independent(db, reviewer, session)
+        issued_at = utcnow()
+        number = numbering.base_number(issued_at.year, numbering.next_sequence(db, issued_at.year))
+        content = build_content(
+            db,
+            session=session,
+            result=result,
+            authorizer=reviewer,
+            lab=identity,
+            number=number,
+            base_number=number,
+            revision=0,
+            issued_at=issued_at,
+            instruments=instruments_used(db, session),
+            supersedes=None,
+        )
+        forms = render_forms(content)
+        store_forms(db, reviewer, content, forms, session=session, result=result, supersedes=None)
+    return number
 
 
 def dcc_schema() -> xmlschema.XMLSchema:

@@ -16,20 +16,18 @@ import pytest
 from pypdf import PdfReader
 from sqlalchemy import func, select
 
-from app.auth.principal import Principal
 from app.auth.roles import Role
-from app.certificates import numbering
-from app.certificates.assemble import LabIdentity, build_content, instruments_used
-from app.certificates.independence import require_independent
-from app.certificates.issuing import render_forms, store_forms
 from app.certificates.models import Certificate, CertificateCounter, SessionReview
-from app.db import utcnow
-from app.sessions.service import get_session
 from app.signing.queries import list_keys
 from app.signing.service import retire_key
 from app.signing.verification import Failure, verify_dcc, verify_pdf
 from tests.api.conftest import Lab, make_lab
-from tests.certificates.conftest import approve, dcc_schema, submitted_session
+from tests.certificates.conftest import (
+    approve,
+    dcc_schema,
+    issue_as_before_signing,
+    submitted_session,
+)
 from tests.conftest import ISSUING_KEY_NAME, DatabaseUnderTest, IssuingKey
 from tests.signing.forms import one_byte_changed, run, write
 
@@ -53,43 +51,6 @@ def _pdf_is_signed(pdf: bytes, tmp_path: Path, name: str) -> str:
 def _dcc_is_signed(xml: bytes, tmp_path: Path, name: str) -> None:
     done = run(XMLSEC_VERIFY, write(tmp_path, name, xml))
     assert done.returncode == 0, done.stderr
-
-
-def _reviewer(lab: Lab) -> Principal:
-    return Principal(
-        lab.user_ids[Role.REVIEWER], "reviewer@lab.test", "Reviewer Person", Role.REVIEWER, "cli"
-    )
-
-
-def issue_as_before_signing(lab: Lab, session_id: int) -> str:
-    """A certificate as camcal stored them before it signed: its forms rendered without a
-    signature and stored as they are (what a database from then holds)."""
-    reviewer = _reviewer(lab)
-    settings = lab.client.app.state.settings  # type: ignore[attr-defined]
-    identity = LabIdentity(
-        settings.lab_name, settings.lab_address, settings.public_base_url, settings.lab_country
-    )
-    with lab.database.transaction() as db:
-        session = get_session(db, session_id, for_update=True)
-        result = require_independent(db, reviewer, session)
-        issued_at = utcnow()
-        number = numbering.base_number(issued_at.year, numbering.next_sequence(db, issued_at.year))
-        content = build_content(
-            db,
-            session=session,
-            result=result,
-            authorizer=reviewer,
-            lab=identity,
-            number=number,
-            base_number=number,
-            revision=0,
-            issued_at=issued_at,
-            instruments=instruments_used(db, session),
-            supersedes=None,
-        )
-        forms = render_forms(content)
-        store_forms(db, reviewer, content, forms, session=session, result=result, supersedes=None)
-    return number
 
 
 def test_an_issued_certificate_is_signed_by_the_lab_in_both_forms(lab: Lab, tmp_path: Path) -> None:

@@ -16,6 +16,7 @@ from app.signing.service import create_key
 from tests.api.conftest import Lab, make_lab
 from tests.certificates.conftest import approve, submitted_session
 from tests.certificates.test_pages import HTML, _csrf, _signed_in
+from tests.certificates.test_signed_issuing import issue_as_before_signing
 from tests.conftest import ISSUING_KEY_NAME, DatabaseUnderTest
 from tests.signing.forms import one_byte_changed
 
@@ -103,3 +104,17 @@ def test_the_verify_page_checks_an_uploaded_files_signature(sqlite_lab: Lab) -> 
     assert "Your file does not match." in text
     assert "The DCC’s signature does not hold up." in text
     assert "The document does not match the signature's digest" in html.unescape(text)
+
+
+def test_the_verify_page_tells_an_unsigned_earlier_certificate_from_a_tampered_one(
+    sqlite_lab: Lab,
+) -> None:
+    lab = sqlite_lab
+    number = issue_as_before_signing(lab, submitted_session(lab)["id"])
+    pdf = lab.get(f"/api/v1/certificates/{number}/pdf").content
+    page = lab.client.post(f"/verify/{number}", files={"file": ("c.pdf", pdf)}, headers=HTML)
+    text = " ".join(page.text.split())
+    assert "Your file is the issued PDF" in text
+    assert "The PDF carries no signature." in text
+    assert "this one is the file as issued" in text
+    assert "does not hold up" not in text

@@ -1,5 +1,6 @@
 """The real app on a real database (the API tests' `lab`), with helpers that take a session
-through submission and review."""
+through submission and review, and one that stores a certificate as camcal stored them
+before it signed."""
 
 from __future__ import annotations
 

@@ -50,6 +50,8 @@ from app.sessions.api import router as sessions_router
 from app.sessions.pages import router as session_pages
 from app.sessions.set_pages import router as set_pages
 from app.setup.pages import router as setup_pages
+from app.signing.keyfiles import KeyRing
+from app.signing.pages import router as signing_key_pages
 from app.specifications.api import router as specifications_router
 from app.specifications.pages import router as specification_pages
 from app.web import STATIC_DIR
@@ -111,7 +113,9 @@ def declare_access(router: APIRouter) -> list[AccessRule]:
     return rules
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
+def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = None) -> FastAPI:
+    """The app; ``key_ring`` is the lab's signing keys if already read (by default the
+    lifespan reads ``settings.key_dir``; tests share one ring, as parsing a key is slow)."""
     settings = settings or get_settings()
 
     @asynccontextmanager
@@ -120,6 +124,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         database = Database(settings.database_url)
         app.state.database = database
         app.state.signing_secret = load_signing_secret(database)
+        # Read once per process (parsing an RSA key costs about a second, off the loop);
+        # the ring reads the directory again when the key that should sign is missing.
+        app.state.key_ring = key_ring or await to_thread.run_sync(KeyRing, settings.key_dir)
         try:
             yield
         finally:
@@ -170,6 +177,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         api_docs_pages,
         laboratory_pages,
         setup_pages,
+        signing_key_pages,
     ):
         access_rules += declare_access(router)
         app.include_router(router, responses=ERROR_RESPONSES)

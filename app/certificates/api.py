@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import base64
 import datetime as dt
-import hashlib
 from collections.abc import Sequence
 from typing import Annotated, Any
 
@@ -27,6 +26,8 @@ from app.certificates.schemas import (
     ReturnRequest,
     ReviewRead,
     RevokeRequest,
+    SignatureProblemRead,
+    SignatureRead,
     VerificationRead,
 )
 from app.deps import Db, read_only, short_read
@@ -37,6 +38,8 @@ from app.reductions.conformity import Verdict
 from app.routing import api_router
 from app.schemas import IdentifierText
 from app.sessions.models import Result
+from app.signing.keyfiles import KeyRing
+from app.signing.verification import SignatureCheck
 
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
 API = "/api/v1/certificates"
@@ -61,6 +64,12 @@ def lab_identity(request: Request, db: Session) -> LabIdentity:
             part for part in (lab.accreditation_body, lab.accreditation_number) if part
         ),
     )
+
+
+def key_ring(request: Request) -> KeyRing:
+    """The lab's signing keys as this process read them (``create_app``'s lifespan)."""
+    ring: KeyRing = request.app.state.key_ring
+    return ring
 
 
 def links(number: str, lab: LabIdentity) -> FormLinks:
@@ -137,7 +146,7 @@ def approve_session(
     the session or entered its readings."""
     lab = lab_identity(request, db)
     comment = data.comment if data else ""
-    certificate = reviews.approve_session(db, actor, session_id, comment, lab)
+    certificate = reviews.approve_session(db, actor, session_id, comment, lab, key_ring(request))
     return read_one(db, certificate, lab)
 
 
@@ -238,7 +247,7 @@ def amend_certificate(
 ) -> CertificateRead:
     """Issue the next revision; this one is marked superseded and stays retrievable."""
     lab = lab_identity(request, db)
-    certificate = service.amend_certificate(db, actor, number, data.reason, lab)
+    certificate = service.amend_certificate(db, actor, number, data.reason, lab, key_ring(request))
     return read_one(db, certificate, lab)
 
 
@@ -250,8 +259,26 @@ def revoke_certificate(
     return read_one(db, certificate, lab_identity(request, db))
 
 
-def verification(db: Session, number: str, checked: str | None) -> VerificationRead:
-    found = service.verify(db, number, checked)
+def signature_read(check: SignatureCheck) -> SignatureRead:
+    return SignatureRead(
+        form=check.form,
+        valid=check.valid,
+        signer=check.signer_subject,
+        key_id=check.key_id,
+        key_name=check.key_name,
+        certificate_sha256=check.certificate_sha256,
+        current_at_issue=check.current_at_issue,
+        key_state_at_issue=check.key_state_at_issue.value if check.key_state_at_issue else None,
+        problems=[
+            SignatureProblemRead(failure=p.failure.value, message=p.message) for p in check.problems
+        ],
+    )
+
+
+def verification(
+    db: Session, number: str, checked: str | None, data: bytes | None = None
+) -> VerificationRead:
+    found = service.verify(db, number, checked, data)
     certificate = found.certificate
     if certificate is None:
         return VerificationRead(number=number, found=False, checked_sha256=found.checked_sha256)
@@ -271,18 +298,20 @@ def verification(db: Session, number: str, checked: str | None) -> VerificationR
         checked_sha256=found.checked_sha256,
         matches=None if found.checked_sha256 is None else found.matched_form is not None,
         matched_form=found.matched_form,
+        signature=signature_read(found.signature) if found.signature else None,
     )
 
 
-def upload_digest(upload: UploadFile) -> str:
-    digest = hashlib.sha256()
+def upload_bytes(upload: UploadFile) -> bytes:
+    """The uploaded file, read in chunks and refused beyond :data:`MAX_UPLOAD_BYTES`."""
+    chunks: list[bytes] = []
     size = 0
     while chunk := upload.file.read(1024 * 1024):
         size += len(chunk)
         if size > MAX_UPLOAD_BYTES:
             raise InvalidInput.on("file", "max_size", "a certificate is never this large")
-        digest.update(chunk)
-    return digest.hexdigest()
+        chunks.append(chunk)
+    return b"".join(chunks)
 
 
 def _checked_digest(sha256: str | None) -> str | None:
@@ -306,5 +335,8 @@ def verify(number: IdentifierText, db: Db, sha256: str | None = None) -> Verific
 def verify_upload(
     number: IdentifierText, db: Db, file: Annotated[UploadFile, File()]
 ) -> VerificationRead:
-    """Check an uploaded file against the stored hashes of certificate ``number``."""
-    return verification(db, number, upload_digest(file))
+    """Check an uploaded file against the stored hashes of certificate ``number``, and the
+    signature of an uploaded PDF or DCC: which key signed it, whether that key was current
+    at issue, and what failed for a file that was changed."""
+    data = upload_bytes(file)
+    return verification(db, number, service.digest_of(data), data)

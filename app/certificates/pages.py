@@ -14,7 +14,7 @@ from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.certificates import numbering, reviews, service
-from app.certificates.api import lab_identity, links, upload_digest, verification
+from app.certificates.api import key_ring, lab_identity, links, upload_bytes, verification
 from app.certificates.pdf import document_context
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
@@ -107,7 +107,7 @@ def approve(
 ) -> Response:
     def act() -> Response:
         certificate = reviews.approve_session(
-            db, actor, session_id, comment.strip(), lab_identity(request, db)
+            db, actor, session_id, comment.strip(), lab_identity(request, db), key_ring(request)
         )
         return RedirectResponse(f"/certificates/{certificate.number}?issued=1", status_code=303)
 
@@ -247,7 +247,8 @@ def amend(
 ) -> Response:
     def act() -> str:
         lab = lab_identity(request, db)
-        return service.amend_certificate(db, actor, number, reason.strip(), lab).number
+        ring = key_ring(request)
+        return service.amend_certificate(db, actor, number, reason.strip(), lab, ring).number
 
     return _certificate_action(request, db, actor, number, reason, act)
 
@@ -273,9 +274,10 @@ def _verify_page(
     checked: str | None,
     principal: Principal | None,
     *,
+    data: bytes | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
-    result = verification(db, number, checked)
+    result = verification(db, number, checked, data)
     return render(
         request,
         "certificates/verify.html",
@@ -315,5 +317,6 @@ def verify_page(request: Request, db: Db, number: IdentifierText) -> HTMLRespons
 def verify_upload_page(
     request: Request, db: Db, number: IdentifierText, file: Annotated[UploadFile, File()]
 ) -> HTMLResponse:
-    checked = upload_digest(file)
-    return _verify_page(request, db, number, checked, _viewer_or_none(request, db))
+    data = upload_bytes(file)
+    checked = service.digest_of(data)
+    return _verify_page(request, db, number, checked, _viewer_or_none(request, db), data=data)

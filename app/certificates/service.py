@@ -30,6 +30,9 @@ from app.laboratory.service import require_ready_for_issuing
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result
 from app.sessions.service import get_session
+from app.signing.keyfiles import KeyRing
+from app.signing.signer import lab_signer
+from app.signing.verification import SignatureCheck, verify_dcc, verify_pdf
 
 MEDIA_TYPES = {
     CertificateForm.PDF: "application/pdf",
@@ -54,10 +57,14 @@ def issue_certificate(
     session: CalibrationSession,
     result: Result,
     lab: LabIdentity,
+    ring: KeyRing,
 ) -> Certificate:
-    """The first issue of an approved session's certificate, under a new number."""
+    """The first issue of an approved session's certificate, under a new number, signed
+    with the lab's key. Without a key that may sign, :class:`~app.signing.errors.
+    NoSigningKey` (409) is raised before a number is drawn."""
     require_ready_to_issue(lab)
     issued_at = utcnow()
+    signer = lab_signer(db, ring, issued_at)
     base = numbering.base_number(issued_at.year, numbering.next_sequence(db, issued_at.year))
     content = build_content(
         db,
@@ -72,7 +79,9 @@ def issue_certificate(
         instruments=instruments_used(db, session),
         supersedes=None,
     )
-    return store_certificate(db, actor, content, session=session, result=result, supersedes=None)
+    return store_certificate(
+        db, actor, content, session=session, result=result, supersedes=None, signer=signer
+    )
 
 
 def get_certificate(db: Session, number: str, *, for_update: bool = False) -> Certificate:
@@ -108,20 +117,22 @@ def _require_valid(certificate: Certificate, what: str) -> None:
 
 
 def amend_certificate(
-    db: Session, actor: Principal, number: str, reason: str, lab: LabIdentity
+    db: Session, actor: Principal, number: str, reason: str, lab: LabIdentity, ring: KeyRing
 ) -> Certificate:
     """A new revision from the session's current result and today's records of camera
     and customer, keeping the traceability the original stated (the instruments as they
-    were calibrated when the measurement was made)."""
+    were calibrated when the measurement was made). The new revision is signed; the one
+    it supersedes keeps its stored bytes, signed or not."""
     require_ready_to_issue(lab)
     old = get_certificate(db, number, for_update=True)
     _require_valid(old, "amended")
+    issued_at = utcnow()
+    signer = lab_signer(db, ring, issued_at)
     old_content = CertificateContent.model_validate(
         db.scalar(select(Certificate.content).where(Certificate.id == old.id))
     )
     session = get_session(db, old.session_id, for_update=True)
     result = require_independent(db, actor, session)
-    issued_at = utcnow()
     revision = old.revision + 1
     new_number = numbering.revision_number(old.base_number, revision)
     content = build_content(
@@ -142,7 +153,9 @@ def amend_certificate(
             reason=reason,
         ),
     )
-    new = store_certificate(db, actor, content, session=session, result=result, supersedes=old)
+    new = store_certificate(
+        db, actor, content, session=session, result=result, supersedes=old, signer=signer
+    )
     _change_status(db, actor, old, CertificateStatus.SUPERSEDED, reason, superseded_by=new)
     return new
 
@@ -283,12 +296,32 @@ class Verification:
     laboratory: str | None
     checked_sha256: str | None
     matched_form: CertificateForm | None
+    signature: SignatureCheck | None = None
 
 
-def verify(db: Session, number: str, checked_sha256: str | None) -> Verification:
+def _starts_like_xml(data: bytes) -> bool:
+    return data.removeprefix(b"\xef\xbb\xbf").lstrip()[:1] == b"<"
+
+
+def check_signature(
+    db: Session, data: bytes, *, issued_at: dt.datetime | None
+) -> SignatureCheck | None:
+    """The lab's signature on an uploaded PDF or DCC (told apart by their first bytes);
+    None for anything else, such as the CSV, which carries no signature."""
+    if data.startswith(b"%PDF-"):
+        return verify_pdf(db, data, issued_at=issued_at)
+    if _starts_like_xml(data):
+        return verify_dcc(db, data, issued_at=issued_at)
+    return None
+
+
+def verify(
+    db: Session, number: str, checked_sha256: str | None, data: bytes | None = None
+) -> Verification:
     """Whether ``number`` stands, and whether a file with ``checked_sha256`` is one of its
     forms exactly as issued. A file is checked against the stored hashes, never trusted
-    for what it says about itself."""
+    for what it says about itself; given its bytes (``data``), its signature is checked
+    too, against the lab's key certificates."""
     certificate = db.scalar(select(Certificate).where(Certificate.number == number))
     if certificate is None:
         return Verification(None, None, None, None, None, None, checked_sha256, None)
@@ -319,6 +352,9 @@ def verify(db: Session, number: str, checked_sha256: str | None) -> Verification
         laboratory=content["lab"]["name"] if content else None,
         checked_sha256=checked_sha256.lower() if checked_sha256 else None,
         matched_form=matched,
+        signature=check_signature(db, data, issued_at=certificate.issued_at)
+        if data is not None
+        else None,
     )
 
 

@@ -1,6 +1,9 @@
-"""The home page: my open sessions, sessions waiting for review, instruments falling due."""
+"""The home page: my open sessions, sessions waiting for review, instruments falling due,
+and for admins what stops certificates from being signed (and so issued)."""
 
 from __future__ import annotations
+
+import datetime as dt
 
 from fastapi import Request
 from fastapi.responses import HTMLResponse
@@ -14,6 +17,7 @@ from app.instruments.service import today
 from app.laboratory.service import effective_laboratory
 from app.routing import api_router
 from app.sessions.queries import user_names
+from app.signing.queries import signing_alerts
 from app.web import render
 
 router = api_router(include_in_schema=False)
@@ -32,6 +36,18 @@ def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
         if actor.role is Role.ADMIN
         else []
     )
+    # Only an admin can act on these (with `camcal keys`); a reviewer hears of a missing
+    # key when an approval is refused.
+    alerts = (
+        signing_alerts(
+            db,
+            request.app.state.key_ring,
+            dt.datetime.now(dt.UTC),
+            warning_days=request.app.state.settings.signing_key_warning_days,
+        )
+        if actor.role.at_least(Role.ADMIN)
+        else []
+    )
     return render(
         request,
         "dashboard/index.html",
@@ -42,6 +58,7 @@ def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
             "any_instruments": bool(instruments) or service.has_instruments(db),
             "names": names,
             "lab_missing": lab_missing,
+            "signing_alerts": alerts,
         },
         principal=actor,
     )

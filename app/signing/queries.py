@@ -95,9 +95,9 @@ def signing_alerts(
         alerts.append(
             SigningAlert(
                 AlertKind.NO_KEY,
-                "No signing key is current, so no certificate can be issued. Create one with "
-                "`camcal keys create --name NAME` or import the lab's with `camcal keys import "
-                "FILE.p12`.",
+                "No signing key is current, so no certificate can be issued. Make one or import "
+                "the lab's own on the Signing keys page, or with `camcal keys create --name "
+                "NAME` / `camcal keys import FILE.p12`.",
             )
         )
     elif ring.key_for(key.public_key_sha256) is None:

@@ -44,8 +44,8 @@ def _none_current(db: Session, at: dt.datetime) -> NoSigningKey:
     if not keys:
         return NoSigningKey(
             "The laboratory has no signing key, so no certificate can be issued. An admin "
-            "creates one with `camcal keys create --name NAME`, or imports the lab's with "
-            "`camcal keys import FILE.p12`."
+            "makes one on the Signing keys page (/signing-keys), or with `camcal keys create "
+            "--name NAME`, or imports the lab's own (`camcal keys import FILE.p12`)."
         )
     states = "; ".join(f"key {k.id} ({k.name}) {state_text(k, at)}" for k in keys)
     return NoSigningKey(

@@ -12,7 +12,7 @@ import os
 import re
 import shutil
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +23,7 @@ from app.auth.roles import Role
 from bench.live_server import ServerProcess
 from bench.seed import add_user
 from tests.api.conftest import PASSWORD, _password_hash
+from tests.conftest import IssuingKey
 
 ROOT = Path(__file__).resolve().parents[2]
 SCREENSHOTS = ROOT / "test-artifacts" / "screenshots"
@@ -44,6 +45,7 @@ class Server:
     url: str
     token: str
     _serial: int = 0
+    tokens: dict[Role, str] = field(default_factory=dict)
 
     def api(self, method: str, path: str, json: Any = None) -> Any:
         response = httpx.request(
@@ -101,21 +103,28 @@ class Server:
 
 
 @pytest.fixture(scope="session")
-def server(sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+def server(
+    sqlite_template: Path, tmp_path_factory: pytest.TempPathFactory, issuing_key: IssuingKey
+) -> Iterator[Server]:
     directory = tmp_path_factory.mktemp("browser-server")
     database = directory / "camcal.db"
     shutil.copyfile(sqlite_template, database)
     database_url = f"sqlite:///{database}"
-    # A technician, an admin and a viewer, signing in with PASSWORD; the admin's token
-    # sets up records through the API.
+    # A technician, a reviewer, an admin and a viewer, signing in with PASSWORD; the
+    # admin's token sets up records through the API. The lab's key signs what is issued.
     tokens = {
         role: add_user(database_url, role, _password_hash(), f"{role.value}@lab.test")
-        for role in (Role.TECHNICIAN, Role.ADMIN, Role.VIEWER)
+        for role in (Role.TECHNICIAN, Role.REVIEWER, Role.ADMIN, Role.VIEWER)
     }
-    env = {"CAMCAL_DATABASE_URL": database_url, "CAMCAL_LAB_NAME": "Test calibration laboratory"}
+    issuing_key.register(database_url)
+    env = {
+        "CAMCAL_DATABASE_URL": database_url,
+        "CAMCAL_LAB_NAME": "Test calibration laboratory",
+        "CAMCAL_KEY_DIR": str(issuing_key.directory),
+    }
     # One worker process: the tests are one person's browser at a time.
     with ServerProcess(env, directory / "server.log", workers=1) as running:
-        yield Server(running.url, tokens[Role.ADMIN])
+        yield Server(running.url, tokens[Role.ADMIN], tokens=tokens)
 
 
 @pytest.fixture(scope="session")

@@ -56,6 +56,8 @@ def fresh_server(sqlite_template: Path, tmp_path: Path) -> Iterator[FreshServer]
         "CAMCAL_LAB_NAME": "",
         "CAMCAL_LAB_ADDRESS": "",
         "CAMCAL_PUBLIC_BASE_URL": "",
+        # No key yet: the admin makes the lab's signing key in the browser.
+        "CAMCAL_KEY_DIR": str(tmp_path / "keys"),
     }
     log = tmp_path / "serve.log"
     camcal = Path(sys.executable).with_name("camcal")
@@ -195,6 +197,16 @@ def test_from_an_empty_database_to_a_certificate_of_this_laboratory(
     admin.locator("#lab-ready").wait_for()
     assert LAB_NAME in admin.title()
     shot(admin, "laboratory-saved")
+
+    # No certificate without the lab's signing key: the admin makes one in the browser.
+    admin.goto(server.url + "/")
+    admin.locator("#signing-alerts").get_by_role("link", name="Signing keys").click()
+    admin.wait_for_url(server.url + "/signing-keys")
+    admin.get_by_label("Name of the key").fill("First-start signing key 2026")
+    admin.get_by_role("button", name="Make the key").click()
+    admin.get_by_text("is ready: certificates approved from now on are signed with it").wait_for()
+    assert LAB_NAME in admin.locator("table").inner_text(), "the key's certificate names the lab"
+    shot(admin, "signing-key-made")
 
     reviewer.goto(server.url + "/reviews")
     reviewer.get_by_role("button", name="Approve and issue").click()

@@ -9,7 +9,7 @@ from collections.abc import Iterator
 import pytest
 
 from tests.api.conftest import Lab, lab, make_lab, sqlite_lab
-from tests.conftest import DatabaseUnderTest
+from tests.conftest import DatabaseUnderTest, IssuingKey
 
 __all__ = ["lab", "sqlite_lab"]
 
@@ -25,13 +25,13 @@ COMPLETE = {
 
 
 @pytest.fixture
-def unset_lab(database: DatabaseUnderTest) -> Iterator[Lab]:
-    yield from make_lab(database, **UNSET)
+def unset_lab(database: DatabaseUnderTest, issuing_key: IssuingKey) -> Iterator[Lab]:
+    yield from make_lab(database, issuing_key, **UNSET)
 
 
 @pytest.fixture
-def unset_sqlite_lab(sqlite_database: DatabaseUnderTest) -> Iterator[Lab]:
-    yield from make_lab(sqlite_database, **UNSET)
+def unset_sqlite_lab(sqlite_database: DatabaseUnderTest, issuing_key: IssuingKey) -> Iterator[Lab]:
+    yield from make_lab(sqlite_database, issuing_key, **UNSET)
 
 
 def png(width: int, height: int) -> bytes:

@@ -13,7 +13,7 @@ import pytest
 from app.auth.roles import Role
 from tests.api.conftest import Lab, make_lab
 from tests.certificates.conftest import approve, pdf_text, submitted_session
-from tests.conftest import DatabaseUnderTest
+from tests.conftest import DatabaseUnderTest, IssuingKey
 from tests.laboratory.conftest import COMPLETE, UNSET, png
 from tests.pages.conftest import Browser, sign_in
 
@@ -25,8 +25,8 @@ SVG = (
 
 
 @pytest.fixture
-def page_lab(sqlite_database: DatabaseUnderTest) -> Iterator[Lab]:
-    yield from make_lab(sqlite_database, **UNSET)
+def page_lab(sqlite_database: DatabaseUnderTest, issuing_key: IssuingKey) -> Iterator[Lab]:
+    yield from make_lab(sqlite_database, issuing_key, **UNSET)
 
 
 def _form(**overrides: str) -> dict[str, str]:

@@ -42,6 +42,9 @@ class Settings(BaseSettings):
     # default: uvicorn's own default, 127.0.0.1, would let anyone on the host forge the
     # client's address, and with it defeat the per-address sign-in throttle.
     trusted_proxies: str = ""
+    # The largest request body of a JSON or form route; upload routes have their own
+    # limits (CONVENTIONS.md, Limits). A larger body is refused with 413 before it is read.
+    max_body_bytes: int = Field(default=1024 * 1024, ge=1024)
     session_lifetime_s: int = Field(default=8 * 3600, gt=0)
     # The stateless reduction endpoints need a token unless the lab opens them.
     open_reductions: bool = False

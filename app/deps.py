@@ -20,6 +20,7 @@ from starlette.concurrency import run_in_threadpool
 from app.db import Database
 from app.idempotency import service as idempotency
 from app.idempotency.service import HEADER, KeyedRequest
+from app.route_facts import keeps_idempotency_keys
 
 # The cookie's name, repeated here because app.auth depends on this module.
 SESSION_COOKIE = "camcal_session"
@@ -76,7 +77,7 @@ def runs_in_transaction(request: Request) -> bool:
 async def keyed_request(request: Request) -> KeyedRequest | None:
     """A POST's Idempotency-Key with what identifies the request, when one was sent."""
     key = request.headers.get(HEADER)
-    if key is None or request.method != "POST":
+    if key is None or not keeps_idempotency_keys(request.scope.get("route")):
         return None
     credential = request.headers.get("authorization") or request.cookies.get(SESSION_COOKIE)
     if credential is None:

@@ -20,6 +20,14 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 PROBLEM_JSON = "application/problem+json"
 PROBLEM_BASE = "https://camcal.invalid/problems/"
+MALFORMED_JSON = "The request body is not valid JSON"
+# Titles that say what is wrong, for the errors Starlette and FastAPI raise themselves.
+HTTP_TITLES = {
+    400: "The request body could not be read",
+    404: "Not found",
+    405: "Method not allowed",
+    413: "The request body is too large",
+}
 
 
 @dataclass(frozen=True)
@@ -101,25 +109,6 @@ class Problem(BaseModel):
     errors: list[FieldErrorOut] | None = None
 
 
-def _problem_response(description: str) -> dict[str, Any]:
-    return {
-        "description": description,
-        "model": Problem,
-        "content": {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}},
-    }
-
-
-# Documented on every API route, so clients (and schema checkers) know the error shapes.
-ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
-    401: _problem_response("Not signed in, or the API token is not valid"),
-    403: _problem_response("The role does not allow this, or the CSRF token is missing"),
-    404: _problem_response("No such record"),
-    409: _problem_response("The record's state does not allow this"),
-    422: _problem_response("The request is not valid: every bad field is named"),
-    503: _problem_response("The database is not reachable: retry"),
-}
-
-
 def problem(
     status: int, title: str, detail: str, *, slug: str, errors: Sequence[FieldError] = ()
 ) -> JSONResponse:
@@ -168,6 +157,14 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> Response:
+        broken = next((e for e in exc.errors() if e.get("type") == "json_invalid"), None)
+        if broken is not None:
+            # Not a bad field but an unreadable body: say where the JSON breaks.
+            reason = str((broken.get("ctx") or {}).get("error", "JSON decode error"))
+            at = broken.get("loc", ("body", "?"))[-1]
+            return _error(
+                request, 400, MALFORMED_JSON, f"{reason} at character {at}", "malformed-json"
+            )
         errors = [
             FieldError(field_path(e.get("loc", ())), str(e.get("type", "invalid")), e["msg"])
             for e in exc.errors()
@@ -206,9 +203,14 @@ def install_error_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
-        title = {404: "Not found", 405: "Method not allowed"}.get(exc.status_code, "Error")
-        if _wants_html(request):
-            from app.web import render_error_page
+        status = exc.status_code
+        title = HTTP_TITLES.get(status, "The request cannot be answered")
+        return _error(request, status, title, str(exc.detail), f"http-{status}")
 
-            return render_error_page(request, exc.status_code, title, str(exc.detail), ())
-        return problem(exc.status_code, title, str(exc.detail), slug=f"http-{exc.status_code}")
+
+def _error(request: Request, status: int, title: str, detail: str, slug: str) -> Response:
+    if _wants_html(request):
+        from app.web import render_error_page
+
+        return render_error_page(request, status, title, detail, ())
+    return problem(status, title, detail, slug=slug)

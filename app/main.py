@@ -22,6 +22,7 @@ from app.auth.api import router as auth_router
 from app.auth.dependencies import Public, access_of
 from app.auth.pages import router as auth_pages
 from app.auth.secrets import load_signing_secret
+from app.body_limits import BodyLimitMiddleware
 from app.calculations.api import router as reductions_router
 from app.cameras.api import router as cameras_router
 from app.cameras.pages import router as camera_pages
@@ -33,13 +34,15 @@ from app.customers.api import router as customers_router
 from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
-from app.errors import ERROR_RESPONSES, install_error_handlers
+from app.errors import install_error_handlers
 from app.horizon.api import router as horizon_router
 from app.horizon.pages import router as horizon_pages
 from app.horizon.reductions_api import router as horizon_reductions_router
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
+from app.openapi import install_openapi
+from app.route_facts import ACCESS_KEY
 from app.routing import api_router
 from app.sessions.api import router as sessions_router
 from app.sessions.pages import router as session_pages
@@ -47,8 +50,6 @@ from app.sessions.set_pages import router as set_pages
 from app.specifications.api import router as specifications_router
 from app.specifications.pages import router as specification_pages
 from app.web import STATIC_DIR
-
-ACCESS_KEY = "x-camcal-access"
 
 
 class Health(BaseModel):
@@ -133,6 +134,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.access_rules = access_rules
     install_idempotency(app)
     install_error_handlers(app)
+    app.add_middleware(BodyLimitMiddleware, default_limit=settings.max_body_bytes)
     for router in (
         health_router,
         auth_router,
@@ -160,6 +162,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         api_docs_pages,
     ):
         access_rules += declare_access(router)
-        app.include_router(router, responses=ERROR_RESPONSES)
+        app.include_router(router)
+    install_openapi(app)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     return app

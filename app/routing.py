@@ -13,15 +13,16 @@ from __future__ import annotations
 
 import functools
 import inspect
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Request, Response
 from fastapi.routing import APIRoute
 from starlette.concurrency import run_in_threadpool
 from starlette.routing import Match
 from starlette.types import Scope
 
+from app.body_limits import refuse_before_reading
 from app.deps import request_transaction
 
 # The extra keyword the wrapper asks FastAPI for; no route has a parameter of this name.
@@ -70,6 +71,16 @@ class TransactionRoute(APIRoute):
             or inspect.isasyncgenfunction(endpoint)
         )
         super().__init__(path, in_request_transaction(endpoint) if plain else endpoint, **kwargs)
+
+    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
+        handler = super().get_route_handler()
+
+        async def refusing_early(request: Request) -> Response:
+            # Before FastAPI reads (and parses) the body: see app.body_limits.
+            await refuse_before_reading(request, self)
+            return await handler(request)
+
+        return refusing_early
 
 
 class PrefixRouter(APIRouter):

@@ -32,6 +32,9 @@ CSRF_FIELD = "csrf_token"
 CSRF_HEADER = "X-CSRF-Token"
 # last_used_at is a hint for the token's owner, not a log: write it at most this often.
 LAST_USED_RESOLUTION = dt.timedelta(seconds=60)
+# Where a request keeps the principal once looked up (app.body_limits looks before the
+# body is read, the role dependency after).
+KNOWN_PRINCIPAL = "camcal_principal"
 
 
 def _secret(request: Request) -> str:
@@ -118,6 +121,9 @@ async def authenticate_on_loop(request: Request) -> Principal | None:
     """authenticate() on the event loop, on the loop's own connection: a credential
     lookup is one indexed read, cheaper than the hop to a worker thread. The token's
     last-used hint, a write that may queue for the write lock, still goes to a thread."""
+    known = request.scope.get("state", {}).get(KNOWN_PRINCIPAL)
+    if isinstance(known, Principal):
+        return known
     engine = get_database(request).loop_engine
     try:
         with engine.connect() as connection:
@@ -130,6 +136,8 @@ async def authenticate_on_loop(request: Request) -> Principal | None:
             principal, touch = _lookup(request, connection)
     if touch is not None:
         await run_in_threadpool(_touch_token, get_database(request), *touch)
+    if principal is not None:
+        setattr(request.state, KNOWN_PRINCIPAL, principal)
     return principal
 
 

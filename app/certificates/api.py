@@ -14,6 +14,7 @@ from fastapi.responses import Response
 from sqlalchemy.orm import Session
 
 from app.auth.dependencies import Public, Reviewer, Viewer
+from app.body_limits import accepts_upload
 from app.certificates import reviews, service
 from app.certificates.assemble import LabIdentity
 from app.certificates.models import Certificate
@@ -41,9 +42,9 @@ API = "/api/v1/certificates"
 
 reviews_router = api_router(prefix="/api/v1/sessions", tags=["reviews"])
 router = api_router(prefix=API, tags=["certificates"])
-# Public by design, so it stays out of the OpenAPI document (whose permission walk admits
-# only deliberate public routes); docs/certificates.md describes it.
-verify_router = api_router(prefix="/api/v1/verify", tags=["verification"], include_in_schema=False)
+# Public by design (the permission walk lists it among the deliberate public routes);
+# docs/certificates.md describes it.
+verify_router = api_router(prefix="/api/v1/verify", tags=["verification"])
 
 
 def lab_identity(request: Request) -> LabIdentity:
@@ -293,6 +294,7 @@ def verify(number: str, db: Db, sha256: str | None = None) -> VerificationRead:
 
 @verify_router.post("/{number}", dependencies=[Public])
 @read_only
+@accepts_upload(MAX_UPLOAD_BYTES)
 def verify_upload(number: str, db: Db, file: Annotated[UploadFile, File()]) -> VerificationRead:
     """Check an uploaded file against the stored hashes of certificate ``number``."""
     return verification(db, number, upload_digest(file))

@@ -13,8 +13,15 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
 from app.auth.principal import Principal
 from app.auth.roles import Role
+from app.body_limits import accepts_upload
 from app.certificates import numbering, reviews, service
-from app.certificates.api import lab_identity, links, upload_digest, verification
+from app.certificates.api import (
+    MAX_UPLOAD_BYTES,
+    lab_identity,
+    links,
+    upload_digest,
+    verification,
+)
 from app.certificates.pdf import document_context
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
@@ -294,6 +301,7 @@ def verify_page(request: Request, db: Db, number: str) -> HTMLResponse:
 
 @router.post("/verify/{number}", dependencies=[Public])
 @read_only
+@accepts_upload(MAX_UPLOAD_BYTES)
 def verify_upload_page(
     request: Request, db: Db, number: str, file: Annotated[UploadFile, File()]
 ) -> HTMLResponse:

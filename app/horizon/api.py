@@ -10,6 +10,7 @@ from typing import Annotated, Any
 from fastapi import File, Form, Query, Request, Response, UploadFile, status
 
 from app.auth.dependencies import Admin, Technician, Viewer
+from app.body_limits import accepts_upload
 from app.deps import Db
 from app.errors import InvalidInput
 from app.forms import validate
@@ -65,6 +66,7 @@ def get_horizon_camera(
     "/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/mount-calibrations",
     status_code=status.HTTP_201_CREATED,
 )
+@accepts_upload(jobs.MAX_FILE_BYTES)
 def create_mount_calibration(
     camera_id: PathId,
     horizon_camera_id: PathId,
@@ -111,6 +113,7 @@ def read_upload(file: UploadFile) -> tuple[bytes, str]:
 
 
 @router.post("/cameras/{camera_id}/horizon-flights", status_code=status.HTTP_202_ACCEPTED)
+@accepts_upload(jobs.MAX_FILE_BYTES)
 def import_flight(
     camera_id: PathId,
     request: Request,

@@ -17,6 +17,7 @@ from markupsafe import Markup
 from app import display  # noqa: F401  (registers the template filters)
 from app.auth.dependencies import Admin, Technician, Viewer
 from app.auth.principal import Principal
+from app.body_limits import accepts_upload
 from app.db import utcnow
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
@@ -102,6 +103,7 @@ def create_horizon_camera(
 
 
 @router.post("/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}/calibrations")
+@accepts_upload(jobs.MAX_FILE_BYTES)
 def calibrate_mount(
     request: Request,
     db: Db,
@@ -171,6 +173,7 @@ def import_form(request: Request, db: Db, actor: Technician, camera_id: PathId) 
 
 
 @router.post("/cameras/{camera_id}/horizon/import")
+@accepts_upload(jobs.MAX_FILE_BYTES)
 def start_import(
     request: Request,
     db: Db,

@@ -12,7 +12,12 @@ from app.auth.roles import Role
 from app.main import ACCESS_KEY
 from tests.api.conftest import Lab
 
-PUBLIC_BY_DESIGN = {("GET", "/health")}
+# Deliberately public API operations: the health check and certificate verification.
+PUBLIC_BY_DESIGN = {
+    ("GET", "/health"),
+    ("GET", "/api/v1/verify/{number}"),
+    ("POST", "/api/v1/verify/{number}"),
+}
 ROLE_NAMES = [r.value for r in Role]
 
 

@@ -44,6 +44,7 @@ from app.instruments.pages import router as instrument_pages
 from app.openapi import install_openapi
 from app.route_facts import ACCESS_KEY
 from app.routing import api_router
+from app.security_headers import SecurityHeadersMiddleware
 from app.sessions.api import router as sessions_router
 from app.sessions.pages import router as session_pages
 from app.sessions.set_pages import router as set_pages
@@ -135,6 +136,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_idempotency(app)
     install_error_handlers(app)
     app.add_middleware(BodyLimitMiddleware, default_limit=settings.max_body_bytes)
+    app.add_middleware(SecurityHeadersMiddleware, hsts=settings.secure_cookies)
     for router in (
         health_router,
         auth_router,

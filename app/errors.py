@@ -18,6 +18,8 @@ from pydantic import BaseModel
 from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.request_ids import request_id_of
+
 PROBLEM_JSON = "application/problem+json"
 PROBLEM_BASE = "https://camcal.invalid/problems/"
 MALFORMED_JSON = "The request body is not valid JSON"
@@ -107,10 +109,17 @@ class Problem(BaseModel):
     status: int
     detail: str
     errors: list[FieldErrorOut] | None = None
+    request_id: str | None = None
 
 
 def problem(
-    status: int, title: str, detail: str, *, slug: str, errors: Sequence[FieldError] = ()
+    status: int,
+    title: str,
+    detail: str,
+    *,
+    slug: str,
+    errors: Sequence[FieldError] = (),
+    request_id: str | None = None,
 ) -> JSONResponse:
     body: dict[str, Any] = {
         "type": PROBLEM_BASE + slug,
@@ -120,6 +129,8 @@ def problem(
     }
     if errors:
         body["errors"] = [e.as_dict() for e in errors]
+    if request_id is not None:
+        body["request_id"] = request_id
     headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
     return JSONResponse(body, status_code=status, media_type=PROBLEM_JSON, headers=headers)
 
@@ -153,7 +164,14 @@ def install_error_handlers(app: FastAPI) -> None:
             from app.web import render_error_page
 
             return render_error_page(request, exc.status, exc.title, exc.detail, exc.errors)
-        return problem(exc.status, exc.title, exc.detail, slug=exc.slug, errors=exc.errors)
+        return problem(
+            exc.status,
+            exc.title,
+            exc.detail,
+            slug=exc.slug,
+            errors=exc.errors,
+            request_id=request_id_of(request),
+        )
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> Response:
@@ -174,7 +192,14 @@ def install_error_handlers(app: FastAPI) -> None:
             from app.web import render_error_page
 
             return render_error_page(request, 422, InvalidInput.title, detail, errors)
-        return problem(422, InvalidInput.title, detail, slug=InvalidInput.slug, errors=errors)
+        return problem(
+            422,
+            InvalidInput.title,
+            detail,
+            slug=InvalidInput.slug,
+            errors=errors,
+            request_id=request_id_of(request),
+        )
 
     @app.exception_handler(IntegrityError)
     async def _integrity(request: Request, exc: IntegrityError) -> Response:
@@ -186,6 +211,7 @@ def install_error_handlers(app: FastAPI) -> None:
             "Someone else changed this record at the same moment; nothing was saved. "
             "Reload and try again.",
             slug=Conflict.slug,
+            request_id=request_id_of(request),
         )
 
     @app.exception_handler(OperationalError)
@@ -197,6 +223,7 @@ def install_error_handlers(app: FastAPI) -> None:
             "The database is not reachable",
             "camcal could not reach its database; nothing was saved. Retry in a moment.",
             slug="database-unavailable",
+            request_id=request_id_of(request),
         )
         response.headers["Retry-After"] = "1"
         return response
@@ -213,4 +240,27 @@ def _error(request: Request, status: int, title: str, detail: str, slug: str) ->
         from app.web import render_error_page
 
         return render_error_page(request, status, title, detail, ())
-    return problem(status, title, detail, slug=slug)
+    return problem(status, title, detail, slug=slug, request_id=request_id_of(request))
+
+
+UNEXPECTED_TITLE = "Something went wrong on our side"
+UNEXPECTED_DETAIL = (
+    "The error has been logged and nothing was saved. If it happens again, give the "
+    "administrator the request id."
+)
+
+
+def unexpected_error_response(request: Request) -> Response:
+    """The answer to an exception nothing handled (app.request_ids logs it)."""
+    if _wants_html(request):
+        try:
+            return _error(request, 500, UNEXPECTED_TITLE, UNEXPECTED_DETAIL, "internal-error")
+        except Exception:  # the error page itself failed: the problem body still informs
+            pass
+    return problem(
+        500,
+        UNEXPECTED_TITLE,
+        UNEXPECTED_DETAIL,
+        slug="internal-error",
+        request_id=request_id_of(request),
+    )

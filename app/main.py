@@ -42,6 +42,7 @@ from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
 from app.openapi import install_openapi
+from app.request_ids import RequestIdMiddleware
 from app.route_facts import ACCESS_KEY
 from app.routing import api_router
 from app.security_headers import SecurityHeadersMiddleware
@@ -136,6 +137,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     install_idempotency(app)
     install_error_handlers(app)
     app.add_middleware(BodyLimitMiddleware, default_limit=settings.max_body_bytes)
+    # Outermost last: every answer, a 500 included, gets its request id and the headers.
+    app.add_middleware(RequestIdMiddleware)
     app.add_middleware(SecurityHeadersMiddleware, hsts=settings.secure_cookies)
     for router in (
         health_router,

@@ -15,6 +15,7 @@ from app.auth.dependencies import csrf_token_for
 from app.auth.principal import Principal
 from app.deps import SESSION_COOKIE
 from app.errors import FieldError
+from app.request_ids import request_id_of
 
 TEMPLATES_DIR = resources.TEMPLATES_DIR
 STATIC_DIR = resources.STATIC_DIR
@@ -77,6 +78,12 @@ def render_error_page(
     return render(
         request,
         "error.html",
-        {"status_code": status_code, "title": title, "detail": detail, "errors": errors},
+        {
+            "status_code": status_code,
+            "title": title,
+            "detail": detail,
+            "errors": errors,
+            "request_id": request_id_of(request),
+        },
         status_code=status_code,
     )

@@ -19,6 +19,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app.db import Database
 from app.idempotency import service as idempotency
+from app.idempotency.body_digest import body_sha256
 from app.idempotency.service import HEADER, KeyedRequest
 from app.route_facts import keeps_idempotency_keys
 
@@ -83,7 +84,7 @@ async def keyed_request(request: Request) -> KeyedRequest | None:
     if credential is None:
         return None
     return idempotency.keyed_request(
-        key, credential, request.method, request.url.path, await request.body()
+        key, credential, request.method, request.url.path, await body_sha256(request)
     )
 
 

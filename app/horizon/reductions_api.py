@@ -12,6 +12,7 @@ from typing import Any
 from fastapi import Depends, Request, Response
 from starlette.concurrency import run_in_threadpool
 
+from app.body_limits import accepts_upload
 from app.calculations.api import reduction_access
 from app.calculations.horizon_schemas import HorizonReductionRequest, HorizonReductionResponse
 from app.calculations.horizon_service import reduce_json
@@ -73,6 +74,7 @@ async def _body(request: Request) -> bytes:
     response_model=HorizonReductionResponse,
     openapi_extra=REQUEST_BODY,
 )
+@accepts_upload(MAX_BODY_BYTES)
 async def reduce_horizon(request: Request) -> Response:
     """Pitch, roll and the vertical of the mapping camera for one or many exposures from
     their horizon-camera film points; per camera the exact and the paper's ω*, κ*; ASP ω,

@@ -39,10 +39,10 @@ class IdempotencyMiddleware:
             )
             headers = dict(start.get("headers", []))
             content_type = headers.get(b"content-type", b"").decode() or None
+            location = headers.get(b"location", b"").decode("latin-1") or None
+            stored = StoredResponse(start["status"], content_type, body, location)
             database: Database = scope["app"].state.database
-            await run_in_threadpool(
-                complete, database, record_id, StoredResponse(start["status"], content_type, body)
-            )
+            await run_in_threadpool(complete, database, record_id, stored)
         for message in held:
             await send(message)
 
@@ -50,11 +50,11 @@ class IdempotencyMiddleware:
 async def _replay(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, Replay)
     stored = exc.response
+    headers = {"Idempotent-Replayed": "true"}
+    if stored.location is not None:
+        headers["Location"] = stored.location
     return Response(
-        stored.body,
-        status_code=stored.status_code,
-        media_type=stored.content_type,
-        headers={"Idempotent-Replayed": "true"},
+        stored.body, status_code=stored.status_code, media_type=stored.content_type, headers=headers
     )
 
 

@@ -31,6 +31,7 @@ class StoredResponse:
     status_code: int
     content_type: str | None
     body: bytes
+    location: str | None = None
 
 
 class Replay(Exception):
@@ -41,7 +42,9 @@ class Replay(Exception):
         self.response = response
 
 
-def keyed_request(key: str, credential: str, method: str, path: str, body: bytes) -> KeyedRequest:
+def keyed_request(
+    key: str, credential: str, method: str, path: str, body_sha256: str
+) -> KeyedRequest:
     if not key or len(key) > MAX_KEY_LENGTH:
         raise InvalidInput.on(HEADER, "length", f"must be 1 to {MAX_KEY_LENGTH} characters long")
     return KeyedRequest(
@@ -49,7 +52,7 @@ def keyed_request(key: str, credential: str, method: str, path: str, body: bytes
         key=key,
         method=method,
         path=path,
-        body_sha256=hashlib.sha256(body).hexdigest(),
+        body_sha256=body_sha256,
     )
 
 
@@ -96,7 +99,12 @@ def claim(db: Session, request: KeyedRequest) -> int:
                 "A request with this Idempotency-Key is still being answered: retry shortly."
             ) from None
         raise Replay(
-            StoredResponse(existing.status_code, existing.content_type, existing.response_body)
+            StoredResponse(
+                existing.status_code,
+                existing.content_type,
+                existing.response_body,
+                existing.location,
+            )
         ) from None
     return record.id
 
@@ -110,6 +118,7 @@ def complete(database: Database, record_id: int, response: StoredResponse) -> No
                 status_code=response.status_code,
                 content_type=response.content_type,
                 response_body=response.body,
+                location=response.location,
                 completed_at=utcnow(),
             )
         )

@@ -54,3 +54,70 @@ def test_a_failed_request_leaves_its_key_unused(lab: Lab) -> None:
     assert accepted.status_code == 200, accepted.text
     replay = lab.client.post(path, json={}, headers=headers)
     assert replay.json() == accepted.json()
+
+
+CAMERA_FORM = {
+    "make": "Wild",
+    "model": "RC8",
+    "serial": "RC8-FORM-1",
+    "format_width_mm": "230",
+    "format_height_mm": "230",
+    "fiducial_distance_mm": "226",
+}
+
+
+def _cameras(lab: Lab) -> int:
+    from app.cameras.models import CameraBody
+
+    with lab.database.transaction(write=False) as db:
+        return int(db.scalar(select(func.count()).select_from(CameraBody)) or 0)
+
+
+def test_a_form_post_replays_with_its_location(lab: Lab) -> None:
+    headers = {**lab.auth(Role.TECHNICIAN), "Idempotency-Key": "form-1", "Accept": "text/html"}
+    first = lab.client.post("/cameras", data=CAMERA_FORM, headers=headers, follow_redirects=False)
+    assert first.status_code == 303, first.text
+    assert first.headers["location"].startswith("/cameras/")
+    again = lab.client.post("/cameras", data=CAMERA_FORM, headers=headers, follow_redirects=False)
+    assert again.status_code == 303
+    assert again.headers["location"] == first.headers["location"]
+    assert again.headers["Idempotent-Replayed"] == "true"
+    assert _cameras(lab) == 1
+    other = {**CAMERA_FORM, "serial": "RC8-FORM-2"}
+    refused = lab.client.post("/cameras", data=other, headers=headers, follow_redirects=False)
+    assert refused.status_code == 422
+    assert _cameras(lab) == 1
+
+
+def test_a_multipart_post_is_keyed_by_its_fields_and_files(lab: Lab) -> None:
+    headers = {**lab.auth(Role.TECHNICIAN), "Idempotency-Key": "multipart-1"}
+
+    def post(attachment: bytes) -> object:
+        return lab.client.post(
+            "/cameras",
+            data=CAMERA_FORM,
+            files={"attachment": ("notes.txt", attachment, "text/plain")},
+            headers={**headers, "Accept": "text/html"},
+            follow_redirects=False,
+        )
+
+    first, again = post(b"the same file"), post(b"the same file")
+    assert first.status_code == again.status_code == 303  # type: ignore[attr-defined]
+    assert again.headers["location"] == first.headers["location"]  # type: ignore[attr-defined]
+    assert again.headers["Idempotent-Replayed"] == "true"  # type: ignore[attr-defined]
+    changed = post(b"another file")
+    assert changed.status_code == 422  # type: ignore[attr-defined]
+    assert _cameras(lab) == 1
+
+
+def test_a_key_on_a_public_upload_is_not_read(lab: Lab) -> None:
+    """The certificate check writes nothing, so the key has no use there: it is ignored
+    (and not declared in the OpenAPI document), whoever sends it."""
+    for headers in ({}, {"Authorization": "Bearer whatever"}, lab.auth(Role.TECHNICIAN)):
+        response = lab.client.post(
+            "/api/v1/verify/CAMCAL-2026-0001",
+            files={"file": ("c.pdf", b"%PDF-1.7 not a certificate", "application/pdf")},
+            headers={**headers, "Idempotency-Key": "verify-1"},
+        )
+        assert response.status_code == 200, response.text
+        assert response.json()["found"] is False

@@ -100,5 +100,8 @@ def test_the_api_description_under_the_policy(
     watched.page.set_default_timeout(60_000)
     watched.visit(server.url + path, API_DOCS_POLICY)
     watched.page.locator(ready).first.wait_for()
+    if path == "/docs":
+        # The document declares the Bearer scheme: Swagger UI offers its Authorize button.
+        watched.page.get_by_role("button", name="Authorize").first.wait_for()
     shot(watched.page, path.strip("/"))
     assert watched.violations() == [], "\n".join(watched.violations())

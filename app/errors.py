@@ -18,8 +18,18 @@ from pydantic import BaseModel
 from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.request_ids import request_id_of
+
 PROBLEM_JSON = "application/problem+json"
 PROBLEM_BASE = "https://camcal.invalid/problems/"
+MALFORMED_JSON = "The request body is not valid JSON"
+# Titles that say what is wrong, for the errors Starlette and FastAPI raise themselves.
+HTTP_TITLES = {
+    400: "The request body could not be read",
+    404: "Not found",
+    405: "Method not allowed",
+    413: "The request body is too large",
+}
 
 
 @dataclass(frozen=True)
@@ -107,25 +117,7 @@ class Problem(BaseModel):
     status: int
     detail: str
     errors: list[FieldErrorOut] | None = None
-
-
-def _problem_response(description: str) -> dict[str, Any]:
-    return {
-        "description": description,
-        "model": Problem,
-        "content": {PROBLEM_JSON: {"schema": {"$ref": "#/components/schemas/Problem"}}},
-    }
-
-
-# Documented on every API route, so clients (and schema checkers) know the error shapes.
-ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
-    401: _problem_response("Not signed in, or the API token is not valid"),
-    403: _problem_response("The role does not allow this, or the CSRF token is missing"),
-    404: _problem_response("No such record"),
-    409: _problem_response("The record's state does not allow this"),
-    422: _problem_response("The request is not valid: every bad field is named"),
-    503: _problem_response("The database is not reachable: retry"),
-}
+    request_id: str | None = None
 
 
 def problem(
@@ -136,6 +128,7 @@ def problem(
     slug: str,
     errors: Sequence[FieldError] = (),
     extensions: dict[str, Any] | None = None,
+    request_id: str | None = None,
 ) -> JSONResponse:
     body: dict[str, Any] = {
         **(extensions or {}),
@@ -146,6 +139,8 @@ def problem(
     }
     if errors:
         body["errors"] = [e.as_dict() for e in errors]
+    if request_id is not None:
+        body["request_id"] = request_id
     headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
     return JSONResponse(body, status_code=status, media_type=PROBLEM_JSON, headers=headers)
 
@@ -186,10 +181,19 @@ def install_error_handlers(app: FastAPI) -> None:
             slug=exc.slug,
             errors=exc.errors,
             extensions=exc.extensions,
+            request_id=request_id_of(request),
         )
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> Response:
+        broken = next((e for e in exc.errors() if e.get("type") == "json_invalid"), None)
+        if broken is not None:
+            # Not a bad field but an unreadable body: say where the JSON breaks.
+            reason = str((broken.get("ctx") or {}).get("error", "JSON decode error"))
+            at = broken.get("loc", ("body", "?"))[-1]
+            return _error(
+                request, 400, MALFORMED_JSON, f"{reason} at character {at}", "malformed-json"
+            )
         errors = [
             FieldError(field_path(e.get("loc", ())), str(e.get("type", "invalid")), e["msg"])
             for e in exc.errors()
@@ -199,7 +203,14 @@ def install_error_handlers(app: FastAPI) -> None:
             from app.web import render_error_page
 
             return render_error_page(request, 422, InvalidInput.title, detail, errors)
-        return problem(422, InvalidInput.title, detail, slug=InvalidInput.slug, errors=errors)
+        return problem(
+            422,
+            InvalidInput.title,
+            detail,
+            slug=InvalidInput.slug,
+            errors=errors,
+            request_id=request_id_of(request),
+        )
 
     @app.exception_handler(IntegrityError)
     async def _integrity(request: Request, exc: IntegrityError) -> Response:
@@ -211,6 +222,7 @@ def install_error_handlers(app: FastAPI) -> None:
             "Someone else changed this record at the same moment; nothing was saved. "
             "Reload and try again.",
             slug=Conflict.slug,
+            request_id=request_id_of(request),
         )
 
     @app.exception_handler(OperationalError)
@@ -222,15 +234,44 @@ def install_error_handlers(app: FastAPI) -> None:
             "The database is not reachable",
             "camcal could not reach its database; nothing was saved. Retry in a moment.",
             slug="database-unavailable",
+            request_id=request_id_of(request),
         )
         response.headers["Retry-After"] = "1"
         return response
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
-        title = {404: "Not found", 405: "Method not allowed"}.get(exc.status_code, "Error")
-        if _wants_html(request):
-            from app.web import render_error_page
+        status = exc.status_code
+        title = HTTP_TITLES.get(status, "The request cannot be answered")
+        return _error(request, status, title, str(exc.detail), f"http-{status}")
 
-            return render_error_page(request, exc.status_code, title, str(exc.detail), ())
-        return problem(exc.status_code, title, str(exc.detail), slug=f"http-{exc.status_code}")
+
+def _error(request: Request, status: int, title: str, detail: str, slug: str) -> Response:
+    if _wants_html(request):
+        from app.web import render_error_page
+
+        return render_error_page(request, status, title, detail, ())
+    return problem(status, title, detail, slug=slug, request_id=request_id_of(request))
+
+
+UNEXPECTED_TITLE = "Something went wrong on our side"
+UNEXPECTED_DETAIL = (
+    "The error has been logged and nothing was saved. If it happens again, give the "
+    "administrator the request id."
+)
+
+
+def unexpected_error_response(request: Request) -> Response:
+    """The answer to an exception nothing handled (app.request_ids logs it)."""
+    if _wants_html(request):
+        try:
+            return _error(request, 500, UNEXPECTED_TITLE, UNEXPECTED_DETAIL, "internal-error")
+        except Exception:  # the error page itself failed: the problem body still informs
+            pass
+    return problem(
+        500,
+        UNEXPECTED_TITLE,
+        UNEXPECTED_DETAIL,
+        slug="internal-error",
+        request_id=request_id_of(request),
+    )

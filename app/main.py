@@ -24,6 +24,7 @@ from app.auth.pages import router as auth_pages
 from app.auth.people_pages import link_router as password_link_pages
 from app.auth.people_pages import router as people_pages
 from app.auth.secrets import load_signing_secret
+from app.body_limits import BodyLimitMiddleware
 from app.calculations.api import router as reductions_router
 from app.cameras.api import router as cameras_router
 from app.cameras.pages import router as camera_pages
@@ -36,7 +37,7 @@ from app.customers.pages import router as customer_pages
 from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
-from app.errors import ERROR_RESPONSES, install_error_handlers
+from app.errors import install_error_handlers
 from app.horizon.api import router as horizon_router
 from app.horizon.pages import router as horizon_pages
 from app.horizon.reductions_api import router as horizon_reductions_router
@@ -45,7 +46,11 @@ from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
 from app.laboratory.api import router as laboratory_router
 from app.laboratory.pages import router as laboratory_pages
+from app.openapi import install_openapi
+from app.request_ids import RequestIdMiddleware
+from app.route_facts import ACCESS_KEY
 from app.routing import api_router
+from app.security_headers import SecurityHeadersMiddleware
 from app.sessions.api import router as sessions_router
 from app.sessions.pages import router as session_pages
 from app.sessions.set_pages import router as set_pages
@@ -55,8 +60,6 @@ from app.signing.pages import router as signing_key_pages
 from app.specifications.api import router as specifications_router
 from app.specifications.pages import router as specification_pages
 from app.web import STATIC_DIR
-
-ACCESS_KEY = "x-camcal-access"
 
 
 class Health(BaseModel):
@@ -146,6 +149,10 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
     app.state.access_rules = access_rules
     install_idempotency(app)
     install_error_handlers(app)
+    app.add_middleware(BodyLimitMiddleware, default_limit=settings.max_body_bytes)
+    # Outermost last: every answer, a 500 included, gets its request id and the headers.
+    app.add_middleware(RequestIdMiddleware)
+    app.add_middleware(SecurityHeadersMiddleware, hsts=settings.secure_cookies)
     for router in (
         health_router,
         auth_router,
@@ -180,6 +187,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         signing_key_pages,
     ):
         access_rules += declare_access(router)
-        app.include_router(router, responses=ERROR_RESPONSES)
+        app.include_router(router)
+    install_openapi(app)
     app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     return app

@@ -16,6 +16,7 @@ from app.auth.principal import Principal
 from app.deps import SESSION_COOKIE, request_transaction
 from app.errors import FieldError
 from app.laboratory.service import effective_laboratory
+from app.request_ids import request_id_of
 
 TEMPLATES_DIR = resources.TEMPLATES_DIR
 STATIC_DIR = resources.STATIC_DIR
@@ -91,6 +92,12 @@ def render_error_page(
     return render(
         request,
         "error.html",
-        {"status_code": status_code, "title": title, "detail": detail, "errors": errors},
+        {
+            "status_code": status_code,
+            "title": title,
+            "detail": detail,
+            "errors": errors,
+            "request_id": request_id_of(request),
+        },
         status_code=status_code,
     )

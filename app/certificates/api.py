@@ -13,6 +13,7 @@ from fastapi.responses import Response
 from sqlalchemy.orm import Session
 
 from app.auth.dependencies import Public, Reviewer, Viewer
+from app.body_limits import accepts_upload
 from app.certificates import reviews, service
 from app.certificates.assemble import LabIdentity
 from app.certificates.models import Certificate
@@ -46,9 +47,9 @@ API = "/api/v1/certificates"
 
 reviews_router = api_router(prefix="/api/v1/sessions", tags=["reviews"])
 router = api_router(prefix=API, tags=["certificates"])
-# Public by design, so it stays out of the OpenAPI document (whose permission walk admits
-# only deliberate public routes); docs/certificates.md describes it.
-verify_router = api_router(prefix="/api/v1/verify", tags=["verification"], include_in_schema=False)
+# Public by design (the permission walk lists it among the deliberate public routes);
+# docs/certificates.md describes it.
+verify_router = api_router(prefix="/api/v1/verify", tags=["verification"])
 
 
 def lab_identity(request: Request, db: Session) -> LabIdentity:
@@ -332,6 +333,7 @@ def verify(number: IdentifierText, db: Db, sha256: str | None = None) -> Verific
 
 @verify_router.post("/{number}", dependencies=[Public])
 @read_only
+@accepts_upload(MAX_UPLOAD_BYTES)
 def verify_upload(
     number: IdentifierText, db: Db, file: Annotated[UploadFile, File()]
 ) -> VerificationRead:

@@ -13,8 +13,16 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
 from app.auth.principal import Principal
 from app.auth.roles import Role
+from app.body_limits import accepts_upload
 from app.certificates import numbering, reviews, service
-from app.certificates.api import key_ring, lab_identity, links, upload_bytes, verification
+from app.certificates.api import (
+    MAX_UPLOAD_BYTES,
+    key_ring,
+    lab_identity,
+    links,
+    upload_bytes,
+    verification,
+)
 from app.certificates.pdf import document_context
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
@@ -314,6 +322,7 @@ def verify_page(request: Request, db: Db, number: IdentifierText) -> HTMLRespons
 
 @router.post("/verify/{number}", dependencies=[Public])
 @read_only
+@accepts_upload(MAX_UPLOAD_BYTES)
 def verify_upload_page(
     request: Request, db: Db, number: IdentifierText, file: Annotated[UploadFile, File()]
 ) -> HTMLResponse:

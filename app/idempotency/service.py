@@ -35,6 +35,7 @@ class StoredResponse:
     status_code: int
     content_type: str | None
     body: bytes
+    location: str | None = None
 
 
 class Replay(Exception):
@@ -45,7 +46,9 @@ class Replay(Exception):
         self.response = response
 
 
-def keyed_request(key: str, credential: str, method: str, path: str, body: bytes) -> KeyedRequest:
+def keyed_request(
+    key: str, credential: str, method: str, path: str, body_sha256: str
+) -> KeyedRequest:
     if not key or len(key) > MAX_KEY_LENGTH:
         raise InvalidInput.on(HEADER, "length", f"must be 1 to {MAX_KEY_LENGTH} characters long")
     return KeyedRequest(
@@ -53,7 +56,7 @@ def keyed_request(key: str, credential: str, method: str, path: str, body: bytes
         key=key,
         method=method,
         path=path,
-        body_sha256=hashlib.sha256(body).hexdigest(),
+        body_sha256=body_sha256,
     )
 
 
@@ -148,7 +151,9 @@ def _outcome(existing: IdempotencyRecord, request: KeyedRequest) -> Exception:
             "A request with this Idempotency-Key is still being answered: retry shortly."
         )
     return Replay(
-        StoredResponse(existing.status_code, existing.content_type, existing.response_body)
+        StoredResponse(
+            existing.status_code, existing.content_type, existing.response_body, existing.location
+        )
     )
 
 
@@ -161,6 +166,7 @@ def complete(database: Database, record_id: int, response: StoredResponse) -> No
                 status_code=response.status_code,
                 content_type=response.content_type,
                 response_body=response.body,
+                location=response.location,
                 completed_at=utcnow(),
             )
         )

@@ -12,6 +12,7 @@ from app.deps import Db, short_read
 from app.errors import InvalidInput, NotFound
 from app.laboratory import service
 from app.laboratory.schemas import LaboratoryRead, LaboratoryUpdate
+from app.openapi import EXTRA_ERRORS
 from app.routing import api_router
 
 router = api_router(prefix="/api/v1/laboratory", tags=["laboratory"])
@@ -37,6 +38,8 @@ def put_laboratory(
     "/logo",
     response_class=Response,
     responses={200: {"content": {"image/png": {}, "image/svg+xml": {}}}},
+    # No logo set: a 404, though the path has no id.
+    openapi_extra={EXTRA_ERRORS: [404]},
 )
 @short_read
 def get_logo(db: Db, _: Viewer) -> Response:

@@ -15,6 +15,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from app import display  # noqa: F401  (registers the template filters)
 from app.auth.dependencies import Admin
 from app.auth.principal import Principal
+from app.body_limits import accepts_upload
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FORM_ERROR, FormFields, discard_changes, errors_by_field
@@ -99,6 +100,7 @@ def create_key(request: Request, db: Db, actor: Admin, fields: FormFields) -> Re
 
 
 @router.post("/import")
+@accepts_upload(MAX_P12_BYTES)
 def import_key(
     request: Request,
     db: Db,

@@ -45,6 +45,7 @@ from pyhanko_certvalidator.registry import SimpleCertificateStore
 from app.signing.errors import SigningFailed
 from app.signing.signer import LabSigner
 from app.signing.stamp_font import StampFont, printable
+from app.signing.threads import outside_running_loop
 
 SIGNATURE_DESTINATION = "cert-signature"
 FIELD_NAME = "LabSignature"
@@ -227,6 +228,6 @@ def sign_pdf(
             sig_field_name=FIELD_NAME, on_page=place.page_index, box=place.box
         ),
     )
-    output = pdf_signer.sign_pdf(writer)
+    output = outside_running_loop(pdf_signer.sign_pdf, writer)
     signed: bytes = output.getvalue()
     return signed

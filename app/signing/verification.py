@@ -35,6 +35,7 @@ from sqlalchemy.orm import Session
 from app.signing.credentials import certificate_sha256, subject_text
 from app.signing.dcc import DS_NS, SIGNATURE_TAG, one_reference_at, safe_parser
 from app.signing.queries import KeyState, key_by_certificate, key_state
+from app.signing.threads import outside_running_loop
 
 ENVELOPED = "http://www.w3.org/2000/09/xmldsig#enveloped-signature"
 
@@ -138,7 +139,8 @@ def verify_pdf(db: Session, data: bytes, *, issued_at: dt.datetime | None = None
     try:
         certificate = x509.load_der_x509_certificate(signature.signer_cert.dump())
         signed_at = signature.self_reported_timestamp
-        status = validate_pdf_signature(
+        status = outside_running_loop(
+            validate_pdf_signature,
             signature,
             signer_validation_context=ValidationContext(
                 trust_roots=[signature.signer_cert], moment=signed_at, allow_fetching=False

@@ -60,6 +60,8 @@ def _upload(server: LiveServer, content: bytes, attempt: int) -> str:
         headers=server.headers(),
         files={"file": (f"kill-{attempt}.csv", content, "text/csv")},
         data={"flown_on": "2026-05-01", "label": f"attempt {attempt}"},
+        # The same flight file each attempt, on purpose.
+        params={"allow_duplicate": "true"},
         # Only a guard against a hang: after a kill, uvicorn starts a new worker, which on
         # a busy two-core machine takes many seconds to import the app before it reads.
         timeout=120,

@@ -111,6 +111,10 @@ def test_the_setup_link_creates_the_first_admin_once(empty_any: Empty) -> None:
     assert empty.client.get("/laboratory", headers=HTML).status_code == 200
 
 
+def _without_request_id(page: str) -> str:
+    return re.sub(r"[0-9a-f]{32}", "<request id>", page)
+
+
 def test_a_wrong_expired_or_superseded_link_is_a_plain_404(empty: Empty) -> None:
     expired = empty.token(lifetime=dt.timedelta(seconds=-1))
     assert empty.client.get(f"/setup/{expired}", headers=HTML).status_code == 404
@@ -120,7 +124,10 @@ def test_a_wrong_expired_or_superseded_link_is_a_plain_404(empty: Empty) -> None
     for token in (superseded, expired):
         response = empty.client.get(f"/setup/{token}", headers=HTML)
         assert response.status_code == 404
-        assert response.text == wrong.text.replace("not-a-token", token)
+        # Alike but for the request's own correlation id.
+        assert _without_request_id(response.text) == _without_request_id(
+            wrong.text.replace("not-a-token", token)
+        )
     assert empty.submit(superseded).status_code == 404
     assert empty.users() == []
     assert empty.client.get(f"/setup/{latest}", headers=HTML).status_code == 200

@@ -14,6 +14,7 @@ from app.db import Base
 from app.horizon.models import (
     HorizonCamera,
     HorizonCameraResult,
+    HorizonCameraRevision,
     HorizonExposure,
     HorizonFlight,
     HorizonImportJob,
@@ -44,6 +45,7 @@ __all__ = [
     "Customer",
     "HorizonCamera",
     "HorizonCameraResult",
+    "HorizonCameraRevision",
     "HorizonExposure",
     "HorizonFlight",
     "HorizonImportJob",

@@ -21,6 +21,10 @@ from app.horizon.schemas import (
     HorizonCameraCreate,
     HorizonCameraList,
     HorizonCameraRead,
+    HorizonCameraRetire,
+    HorizonCameraRevisionList,
+    HorizonCameraRevisionRead,
+    HorizonCameraUpdate,
     ImportCreate,
     ImportJobRead,
     MountCalibrationCreate,
@@ -50,7 +54,7 @@ def create_horizon_camera(
 
 @router.get("/cameras/{camera_id}/horizon-cameras")
 def list_horizon_cameras(camera_id: PathId, db: Db, _: Viewer) -> HorizonCameraList:
-    cameras = service.list_horizon_cameras(db, camera_id)
+    cameras = service.list_horizon_cameras(db, camera_id, include_retired=True)
     return HorizonCameraList(items=[service.read_horizon_camera(c) for c in cameras])
 
 
@@ -59,6 +63,46 @@ def get_horizon_camera(
     camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
 ) -> HorizonCameraRead:
     return service.read_horizon_camera(service.get_horizon_camera(db, camera_id, horizon_camera_id))
+
+
+@router.patch("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}")
+def update_horizon_camera(
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    data: HorizonCameraUpdate,
+    db: Db,
+    actor: Technician,
+) -> HorizonCameraRead:
+    """Correct a horizon camera (the fields given), with the reason why: a new revision,
+    the old ones kept. Flights keep the values they were reduced with; reduce a flight
+    again to use the correction. ``retired: true`` retires the camera."""
+    camera = service.update_horizon_camera(db, actor, camera_id, horizon_camera_id, data)
+    return service.read_horizon_camera(camera)
+
+
+@router.post("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/retire")
+def retire_horizon_camera(
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    data: HorizonCameraRetire,
+    db: Db,
+    actor: Technician,
+) -> HorizonCameraRead:
+    """Take a horizon camera out of service: offered for no new import, its label free
+    for a new camera; the flights that used it keep it."""
+    camera = service.retire_horizon_camera(db, actor, camera_id, horizon_camera_id, data.reason)
+    return service.read_horizon_camera(camera)
+
+
+@router.get("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/revisions")
+def list_horizon_camera_revisions(
+    camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
+) -> HorizonCameraRevisionList:
+    """Every state the camera has had, newest first, with who changed it and why."""
+    revisions = service.list_revisions(db, camera_id, horizon_camera_id)
+    return HorizonCameraRevisionList(
+        items=[HorizonCameraRevisionRead.model_validate(r) for r in revisions]
+    )
 
 
 @router.post(

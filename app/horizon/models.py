@@ -12,17 +12,41 @@ from __future__ import annotations
 import datetime as dt
 from typing import Any
 
-from sqlalchemy import JSON, Boolean, Float, ForeignKey, Index, String, Text, UniqueConstraint
+from sqlalchemy import (
+    JSON,
+    Boolean,
+    Float,
+    ForeignKey,
+    Index,
+    String,
+    Text,
+    UniqueConstraint,
+    text,
+)
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
 from app.db import Base, utcnow
 
 
 class HorizonCamera(Base):
-    """A horizon camera fitted to a camera body, with its current mount (α, ω, κ)."""
+    """A horizon camera fitted to a camera body, with its current mount (α, ω, κ).
+
+    The row holds the camera as it is now; every state it has had is a
+    HorizonCameraRevision (``revision`` names the current one). A label is unique among
+    the body's cameras in service: a retired camera's label may be given to a new one.
+    """
 
     __tablename__ = "horizon_camera"
-    __table_args__ = (UniqueConstraint("camera_id", "label"),)
+    __table_args__ = (
+        Index(
+            "uq_horizon_camera_active_label",
+            "camera_id",
+            "label",
+            unique=True,
+            sqlite_where=text("retired_at IS NULL"),
+            postgresql_where=text("retired_at IS NULL"),
+        ),
+    )
 
     id: Mapped[int] = mapped_column(primary_key=True)
     camera_id: Mapped[int] = mapped_column(ForeignKey("camera_body.id"), index=True)
@@ -43,8 +67,45 @@ class HorizonCamera(Base):
         ForeignKey("horizon_mount_calibration.id", use_alter=True)
     )
     notes: Mapped[str] = mapped_column(Text, default="")
+    revision: Mapped[int] = mapped_column(default=1, server_default="1")
+    # Retired: kept for the flights that used it, offered for no new import.
+    retired_at: Mapped[dt.datetime | None]
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[dt.datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+
+
+class HorizonCameraRevision(Base):
+    """One state of a horizon camera, with who made it and why (append-only).
+
+    Revision 1 is the camera as registered; each correction, mount calibration and the
+    retirement adds one. A reduction names the revision it used.
+    """
+
+    __tablename__ = "horizon_camera_revision"
+    __table_args__ = (UniqueConstraint("horizon_camera_id", "revision"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    horizon_camera_id: Mapped[int] = mapped_column(ForeignKey("horizon_camera.id"))
+    revision: Mapped[int]
+    label: Mapped[str] = mapped_column(String(40))
+    serial: Mapped[str | None] = mapped_column(String(100))
+    focal_length_mm: Mapped[float] = mapped_column(Float)
+    mount_azimuth_deg: Mapped[float] = mapped_column(Float)
+    mount_elevation_deg: Mapped[float] = mapped_column(Float)
+    mount_roll_deg: Mapped[float] = mapped_column(Float)
+    mount_azimuth_u_arcsec: Mapped[float | None] = mapped_column(Float)
+    mount_elevation_u_arcsec: Mapped[float | None] = mapped_column(Float)
+    mount_roll_u_arcsec: Mapped[float | None] = mapped_column(Float)
+    mount_determined_on: Mapped[dt.date | None]
+    mount_calibration_id: Mapped[int | None] = mapped_column(
+        ForeignKey("horizon_mount_calibration.id")
+    )
+    notes: Mapped[str] = mapped_column(Text, default="")
+    retired: Mapped[bool] = mapped_column(Boolean, default=False)
+    reason: Mapped[str] = mapped_column(Text)
+    # None only for the revisions made from the cameras that existed before revisions.
+    created_by_id: Mapped[int | None] = mapped_column(ForeignKey("user_account.id"))
+    created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 
 
 class HorizonMountCalibration(Base):
@@ -191,6 +252,8 @@ class HorizonReduction(Base):
     point_u_mm: Mapped[float] = mapped_column(Float)
     estimate_dip: Mapped[bool] = mapped_column(Boolean)
     thresholds: Mapped[dict[str, Any]]
+    # Why the flight was reduced again; None for the reduction made by its import.
+    reason: Mapped[str | None] = mapped_column(Text)
     created_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 
@@ -217,6 +280,9 @@ class HorizonReductionCamera(Base):
     mount_calibration_id: Mapped[int | None] = mapped_column(
         ForeignKey("horizon_mount_calibration.id")
     )
+    # The HorizonCameraRevision these values are (with horizon_camera_id); None for
+    # reductions made before cameras had revisions.
+    camera_revision: Mapped[int | None]
 
 
 class HorizonResult(Base):

@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 from app.audit.service import record_event, snapshot
 from app.auth.principal import Principal
 from app.calculations.horizon_service import invalid_input
-from app.errors import FieldError, InvalidInput, NotFound
+from app.errors import Conflict, FieldError, InvalidInput, NotFound
 from app.horizon.models import (
     HorizonCamera,
     HorizonMountCalibration,
@@ -29,8 +29,7 @@ from app.horizon.schemas import (
     MountExposureOut,
     MountOut,
 )
-from app.horizon.service import get_horizon_camera
-from app.records import update_audited
+from app.horizon.service import get_horizon_camera, revise_horizon_camera
 from app.reductions import horizon
 
 FloatArray = NDArray[np.float64]
@@ -154,6 +153,8 @@ def create_mount_calibration(
     """Solve the mount, store the calibration with every exposure, and make it the
     camera's mount (both audited)."""
     camera = get_horizon_camera(db, camera_id, horizon_camera_id, for_update=True)
+    if camera.retired_at is not None:
+        raise Conflict(f"Horizon camera {camera.label!r} is retired: it takes no calibration.")
     up = measured_up_vectors(camera, data)
     vertical = known_verticals(data)
     fit = _solve(up, vertical)
@@ -210,7 +211,7 @@ def create_mount_calibration(
         record.id,
         after={**snapshot(record), "exposure_count": len(data.exposures)},
     )
-    update_audited(
+    revise_horizon_camera(
         db,
         actor,
         camera,
@@ -224,8 +225,7 @@ def create_mount_calibration(
             "mount_determined_on": data.calibrated_on,
             "mount_calibration_id": record.id,
         },
-        "horizon_camera",
-        conflict="The horizon camera changed meanwhile: retry.",
+        f"mount calibration {record.id} ({data.method}, {data.calibrated_on.isoformat()})",
     )
     return record
 

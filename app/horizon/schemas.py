@@ -55,6 +55,33 @@ class HorizonCameraCreate(InputSchema):
     notes: Notes = ""
 
 
+Reason = Annotated[str, Field(min_length=1, max_length=2000, pattern=r"\S")]
+
+
+class HorizonCameraUpdate(InputSchema):
+    """A correction of a horizon camera: the fields given change, with the reason why.
+
+    A mount given here is an entered one: it replaces a calibrated mount, and the camera
+    no longer names a calibration. ``retired: true`` retires the camera (for good).
+    """
+
+    reason: Reason = Field(description="Why the camera is corrected (kept in its history).")
+    label: CameraLabel | None = None
+    serial: Serial | None = None
+    focal_length_mm: float | None = Field(default=None, gt=0.0, lt=1000.0)
+    mount_deg: MountDeg | None = None
+    mount_u_arcsec: MountUncertainty | None = None
+    mount_determined_on: dt.date | None = None
+    notes: Notes | None = None
+    retired: Literal[True] | None = Field(
+        default=None, description="true retires the camera; a retirement is not undone."
+    )
+
+
+class HorizonCameraRetire(InputSchema):
+    reason: Reason = Field(description="Why the camera is retired (kept in its history).")
+
+
 class HorizonCameraRead(BaseModel):
     id: int
     camera_id: int
@@ -68,8 +95,37 @@ class HorizonCameraRead(BaseModel):
         description="The mount calibration the mount came from; null when it was entered."
     )
     notes: str
+    revision: int = Field(description="The camera's current revision (see …/revisions).")
+    retired: bool = Field(description="A retired camera is offered for no new import.")
+    retired_at: dt.datetime | None
     created_at: dt.datetime
     updated_at: dt.datetime
+
+
+class HorizonCameraRevisionRead(ReadSchema):
+    """One state of a horizon camera, as it stood from ``created_at`` on."""
+
+    revision: int
+    label: str
+    serial: str | None
+    focal_length_mm: float
+    mount_azimuth_deg: float
+    mount_elevation_deg: float
+    mount_roll_deg: float
+    mount_azimuth_u_arcsec: float | None
+    mount_elevation_u_arcsec: float | None
+    mount_roll_u_arcsec: float | None
+    mount_determined_on: dt.date | None
+    mount_calibration_id: int | None
+    notes: str
+    retired: bool
+    reason: str
+    created_by_id: int | None
+    created_at: dt.datetime
+
+
+class HorizonCameraRevisionList(BaseModel):
+    items: list[HorizonCameraRevisionRead]
 
 
 class HorizonCameraList(BaseModel):
@@ -189,18 +245,39 @@ class ReductionCameraOut(ReadSchema):
     elevation_deg: float
     roll_deg: float
     mount_calibration_id: int | None
+    camera_revision: int | None = Field(
+        description="The horizon camera's revision these values are; null before revisions."
+    )
 
 
 class ReductionRead(ReadSchema):
+    """One result set of a flight and what it was reduced with."""
+
     id: int
-    sequence: int
+    sequence: int = Field(description="The set's number in its flight (?set=N), from 1.")
     algorithm_version: str
     inputs_sha256: str
     point_u_mm: float
     estimate_dip: bool
     thresholds: dict[str, Any]
+    reason: str | None = Field(description="Why it was reduced again; null for the import's.")
+    created_by_id: int
     created_at: dt.datetime
     cameras: list[ReductionCameraOut]
+
+
+class ReductionList(BaseModel):
+    items: list[ReductionRead]
+
+
+class ReductionCreate(InputSchema):
+    """Reduce a flight again from its stored exposures, with the horizon cameras (their
+    current revisions and mounts) in force now. The settings left out are the newest
+    set's."""
+
+    reason: Reason = Field(description="Why the flight is reduced again (kept with the set).")
+    point_u_mm: float | None = Field(default=None, gt=0.0, lt=1.0)
+    estimate_dip: bool | None = None
 
 
 class FlightRead(BaseModel):
@@ -241,6 +318,8 @@ class FlightExposureOut(BaseModel):
 class FlightResultsPage(PageMeta):
     flight_id: int
     reduction_id: int | None
+    set: int | None = Field(description="The result set shown (its sequence).")
+    newest_set: int | None
     algorithm_version: str | None
     items: list[FlightExposureOut]
 

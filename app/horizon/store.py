@@ -150,6 +150,7 @@ def store_flight(
             elevation_deg=c.mount_elevation_deg,
             roll_deg=c.mount_roll_deg,
             mount_calibration_id=c.mount_calibration_id,
+            camera_revision=c.revision,
         )
         for k, c in enumerate(cameras)
     ]

@@ -13,7 +13,7 @@ from app.auth.dependencies import Admin, Technician, Viewer
 from app.deps import Db
 from app.errors import InvalidInput
 from app.forms import validate
-from app.horizon import export, flights, importer, jobs, mounts, service
+from app.horizon import export, flights, importer, jobs, mounts, result_sets, service
 from app.horizon.schemas import (
     FlightPage,
     FlightRead,
@@ -30,6 +30,9 @@ from app.horizon.schemas import (
     MountCalibrationCreate,
     MountCalibrationList,
     MountCalibrationRead,
+    ReductionCreate,
+    ReductionList,
+    ReductionRead,
 )
 from app.pagination import Limit, Offset, PathId
 from app.reductions.horizon import FilmOrientation
@@ -38,6 +41,10 @@ from app.routing import api_router
 router = api_router(prefix="/api/v1", tags=["horizon"])
 
 ResultsLimit = Annotated[int, Query(ge=1, le=5000, description="Exposures per page.")]
+ResultSet = Annotated[
+    int | None,
+    Query(alias="set", ge=1, description="The result set (its number); the newest if left out."),
+]
 CSV_RESPONSE: dict[int | str, dict[str, Any]] = {
     200: {"description": "One row per exposure", "content": {"text/csv": {}}}
 }
@@ -221,19 +228,47 @@ def get_flight(flight_id: PathId, db: Db, _: Viewer) -> FlightRead:
     return flights.read_flight(flight, flights.latest_reduction(db, flight_id))
 
 
+@router.post("/horizon-flights/{flight_id}/reductions", status_code=status.HTTP_201_CREATED)
+def reduce_flight_again(
+    flight_id: PathId, data: ReductionCreate, request: Request, db: Db, actor: Technician
+) -> ReductionRead:
+    """Reduce a stored flight again: a new result set from its stored exposures with the
+    horizon cameras (current revisions), mounts (current calibrations) and the dip
+    settings in force now; the earlier sets stay and remain selectable (…/results?set=N).
+    Computed before the write, which is short; stored whole or not at all."""
+    computed = result_sets.compute_again(request.app.state.database, flight_id, data)
+    reduction = result_sets.store_again(db, actor, computed, data.reason)
+    return ReductionRead.model_validate(reduction)
+
+
+@router.get("/horizon-flights/{flight_id}/reductions")
+def list_flight_reductions(flight_id: PathId, db: Db, _: Viewer) -> ReductionList:
+    """The flight's result sets, newest first, each with what it was reduced with."""
+    sets = result_sets.list_result_sets(db, flight_id)
+    return ReductionList(items=[ReductionRead.model_validate(r) for r in sets])
+
+
 @router.get("/horizon-flights/{flight_id}/results")
 def flight_results(
-    flight_id: PathId, db: Db, _: Viewer, limit: ResultsLimit = 500, offset: Offset = 0
+    flight_id: PathId,
+    db: Db,
+    _: Viewer,
+    limit: ResultsLimit = 500,
+    offset: Offset = 0,
+    set_: ResultSet = None,
 ) -> FlightResultsPage:
-    """The exposures in flight order, each with its points and its result (the latest
-    reduction's), in the stateless reduction's shape."""
+    """The exposures in flight order, each with its points and its result (of the newest
+    result set, or of set N with ``?set=N``), in the stateless reduction's shape."""
     flight = flights.get_flight(db, flight_id)
-    reduction = flights.latest_reduction(db, flight_id)
+    reduction = result_sets.get_result_set(db, flight_id, set_)
     items = flights.exposures(db, flight, reduction, offset + 1, offset + limit)
     return FlightResultsPage.model_validate(
         {
             "flight_id": flight.id,
             "reduction_id": None if reduction is None else reduction.id,
+            "set": None if reduction is None else reduction.sequence,
+            "newest_set": result_sets.newest_sequence(db, flight_id),
+            "changed_since": [] if reduction is None else result_sets.changed_since(db, reduction),
             "algorithm_version": None if reduction is None else reduction.algorithm_version,
             "items": items,
             "limit": limit,
@@ -246,11 +281,14 @@ def flight_results(
 @router.get(
     "/horizon-flights/{flight_id}/results.csv", response_class=Response, responses=CSV_RESPONSE
 )
-def flight_results_csv(flight_id: PathId, db: Db, _: Viewer) -> Response:
+def flight_results_csv(flight_id: PathId, db: Db, _: Viewer, set_: ResultSet = None) -> Response:
     flight = flights.get_flight(db, flight_id)
-    reduction = flights.latest_reduction(db, flight_id)
+    reduction = result_sets.get_result_set(db, flight_id, set_)
+    suffix = "" if reduction is None else f"-set{reduction.sequence}"
     return Response(
         export.results_csv(db, flight, reduction),
         media_type="text/csv; charset=utf-8",
-        headers={"Content-Disposition": f'attachment; filename="{flight.reference}-results.csv"'},
+        headers={
+            "Content-Disposition": f'attachment; filename="{flight.reference}{suffix}-results.csv"'
+        },
     )

@@ -320,6 +320,10 @@ class FlightResultsPage(PageMeta):
     reduction_id: int | None
     set: int | None = Field(description="The result set shown (its sequence).")
     newest_set: int | None
+    changed_since: list[str] = Field(
+        description="What is in force now that this set was not reduced with (a newer "
+        "mount calibration, a corrected camera): reduce the flight again to use it."
+    )
     algorithm_version: str | None
     items: list[FlightExposureOut]
 

@@ -36,6 +36,7 @@ from app.horizon.models import (
     HorizonResult,
     HorizonResultWarning,
 )
+from app.records import flush_or_conflict
 from app.reductions import horizon
 
 FloatArray = NDArray[np.float64]
@@ -126,19 +127,52 @@ def store_flight(
     db.flush()
     exposure_ids = _insert_exposures(db, flight.id, parsed)
     _insert_points(db, parsed, cameras, exposure_ids)
+    reduction = store_reduction(db, actor, flight.id, 1, details, cameras, exposure_ids, result)
+    record_event(
+        db,
+        actor,
+        "create",
+        "horizon_flight",
+        flight.id,
+        after={
+            **snapshot(flight),
+            "reduction_id": reduction.id,
+            "algorithm_version": reduction.algorithm_version,
+            "inputs_sha256": reduction.inputs_sha256,
+        },
+    )
+    return flight
+
+
+def store_reduction(
+    db: Session,
+    actor: Principal,
+    flight_id: int,
+    sequence: int,
+    details: FlightDetails,
+    cameras: Sequence[HorizonCamera],
+    exposure_ids: Sequence[int],
+    result: horizon.HorizonBatchResult,
+    *,
+    reason: str | None = None,
+) -> HorizonReduction:
+    """One result set of a flight: the reduction, the cameras as used (values and
+    revision), and every exposure's result, in the caller's transaction. ``result`` is in
+    the order of ``exposure_ids``, ``cameras`` in the order the reduction was given them."""
     thresholds = {k: float(v) for k, v in result.thresholds.items()}
     reduction = HorizonReduction(
-        flight_id=flight.id,
-        sequence=1,
+        flight_id=flight_id,
+        sequence=sequence,
         algorithm_version=result.algorithm_version,
         inputs_sha256=reduction_inputs_sha256(details, cameras, thresholds),
         point_u_mm=result.point_u_mm,
         estimate_dip=details.estimate_dip,
         thresholds=thresholds,
+        reason=reason,
         created_by_id=actor.user_id,
     )
     db.add(reduction)
-    db.flush()
+    flush_or_conflict(db, f"The flight got result set {sequence} meanwhile: retry.")
     used = [
         HorizonReductionCamera(
             reduction_id=reduction.id,
@@ -156,23 +190,10 @@ def store_flight(
     ]
     db.add_all(used)
     db.flush()
-    result_ids = _insert_results(db, reduction.id, exposure_ids, result)
+    result_ids = _insert_results(db, reduction.id, list(exposure_ids), result)
     _insert_camera_results(db, result_ids, used, result)
     _insert_warnings(db, result_ids, result)
-    record_event(
-        db,
-        actor,
-        "create",
-        "horizon_flight",
-        flight.id,
-        after={
-            **snapshot(flight),
-            "reduction_id": reduction.id,
-            "algorithm_version": reduction.algorithm_version,
-            "inputs_sha256": reduction.inputs_sha256,
-        },
-    )
-    return flight
+    return reduction
 
 
 def _table(model: type[Base]) -> Table:

@@ -11,8 +11,14 @@ from pydantic import ValidationError
 from app.errors import FieldError, InvalidInput, field_path
 from app.forms import FORM_ERROR, checkbox, filled, plain_message, validate
 from app.horizon.flight_csv import FlightFileError, Problem
+from app.horizon.models import HorizonCamera
 from app.horizon.mount_csv import StandFile, parse_stand
-from app.horizon.schemas import HorizonCameraCreate, ImportCreate, MountCalibrationCreate
+from app.horizon.schemas import (
+    HorizonCameraCreate,
+    HorizonCameraUpdate,
+    ImportCreate,
+    MountCalibrationCreate,
+)
 from app.reductions.horizon import FilmOrientation
 from app.schemas import InputSchema
 
@@ -41,6 +47,7 @@ CAMERA_LABELS = {
     "mount_roll_u_arcsec": "u(κ)",
     "mount_determined_on": "Mount determined on",
     "notes": "Notes",
+    "reason": "Reason for the correction",
 }
 IMPORT_FIELDS = ("flown_on", "label", "film_orientation", "point_u_mm", "notes")
 IMPORT_LABELS = {
@@ -123,6 +130,41 @@ class HorizonCameraForm(InputSchema):
             raise InvalidInput("The form has errors.", errors=errors) from exc
 
 
+class HorizonCameraEditForm(HorizonCameraForm):
+    """The correction form: the register form's fields, all of them sent, and a reason."""
+
+    reason: str = ""
+
+    def update(self) -> HorizonCameraUpdate:
+        errors: list[FieldError] = []
+        if not self.reason.strip():
+            errors.append(FieldError("reason", "required", "say why the camera is corrected"))
+        try:
+            created = self.create()
+        except InvalidInput as exc:
+            raise InvalidInput("The form has errors.", errors=[*exc.errors, *errors]) from exc
+        if errors:
+            raise InvalidInput("The form has errors.", errors=errors)
+        data = created.model_dump(exclude={"mount_u_arcsec"}) | {
+            "mount_u_arcsec": created.mount_u_arcsec,
+            "reason": self.reason,
+        }
+        try:
+            return HorizonCameraUpdate.model_validate(data)
+        except ValidationError as exc:
+            errors = [
+                FieldError(_form_name(e["loc"]), e["type"], plain_message(e)) for e in exc.errors()
+            ]
+            raise InvalidInput("The form has errors.", errors=errors) from exc
+
+
+def camera_values(camera: HorizonCamera) -> dict[str, Any]:
+    """The correction form filled with the camera as it is (floats at full precision, so
+    that an untouched mount stays the calibrated one)."""
+    values = {name: getattr(camera, name) for name in CAMERA_FIELDS}
+    return {k: "" if v is None else str(v) for k, v in values.items()}
+
+
 def _form_name(loc: tuple[int | str, ...]) -> str:
     """``("mount_deg", "azimuth")`` → the form's ``mount_azimuth_deg``."""
     if len(loc) > 1 and loc[0] == "mount_deg":
@@ -134,6 +176,10 @@ def _form_name(loc: tuple[int | str, ...]) -> str:
 
 def camera_create(fields: Mapping[str, str]) -> HorizonCameraCreate:
     return validate(HorizonCameraForm, filled(fields, CAMERA_FIELDS)).create()
+
+
+def camera_update(fields: Mapping[str, str]) -> HorizonCameraUpdate:
+    return validate(HorizonCameraEditForm, filled(fields, (*CAMERA_FIELDS, "reason"))).update()
 
 
 def import_create(fields: Mapping[str, str]) -> ImportCreate:

@@ -10,7 +10,7 @@ import hashlib
 from collections.abc import Mapping
 from typing import Annotated, Any
 
-from fastapi import File, Request, UploadFile
+from fastapi import File, Query, Request, UploadFile
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
@@ -20,9 +20,10 @@ from app.auth.principal import Principal
 from app.db import utcnow
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
-from app.forms import FormFields, discard_changes, errors_by_field
-from app.horizon import flights, forms, importer, jobs, mounts, plots, service
+from app.forms import FormFields, discard_changes, errors_by_field, validate
+from app.horizon import flights, forms, importer, jobs, mounts, plots, result_sets, service
 from app.horizon.models import HorizonCamera
+from app.horizon.schemas import HorizonCameraRetire, ReductionCreate
 from app.pagination import Offset, PathId
 from app.reductions.horizon import FilmOrientation
 from app.routing import api_router
@@ -35,7 +36,7 @@ RESULTS_PER_PAGE = 100
 
 def _cameras_context(db: Db, camera_id: int) -> dict[str, Any]:
     camera = service.camera_body(db, camera_id)
-    cameras = service.list_horizon_cameras(db, camera_id)
+    cameras = service.list_horizon_cameras(db, camera_id, include_retired=True)
     calibrations = {c.id: mounts.list_mount_calibrations(db, camera_id, c.id) for c in cameras}
     now = utcnow()
     imports = [jobs.read_job(j, now) for j in jobs.list_jobs(db, camera_id, limit=10)]
@@ -223,17 +224,137 @@ def import_progress(request: Request, db: Db, actor: Viewer, job_id: PathId) -> 
     )
 
 
-@router.get("/horizon/flights/{flight_id}")
-def flight_page(
-    request: Request, db: Db, actor: Viewer, flight_id: PathId, offset: Offset = 0
+def _camera_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    camera_id: int,
+    horizon_camera_id: int,
+    *,
+    values: Mapping[str, Any] | None = None,
+    errors: Mapping[str, str] | None = None,
+    retire_errors: Mapping[str, str] | None = None,
+    saved: bool = False,
+    status_code: int = 200,
+) -> HTMLResponse:
+    horizon_camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
+    return render(
+        request,
+        "horizon/camera.html",
+        {
+            "camera": service.camera_body(db, camera_id),
+            "c": horizon_camera,
+            "revisions": service.list_revisions(db, camera_id, horizon_camera_id),
+            "values": values if values is not None else forms.camera_values(horizon_camera),
+            "errors": errors or {},
+            "retire_errors": retire_errors or {},
+            "labels": forms.CAMERA_LABELS,
+            "saved": saved,
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}")
+def horizon_camera_page(
+    request: Request,
+    db: Db,
+    actor: Viewer,
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    saved: bool = False,
+) -> HTMLResponse:
+    """A horizon camera, its history, and (for technicians) its correction and retirement."""
+    return _camera_page(request, db, actor, camera_id, horizon_camera_id, saved=saved)
+
+
+@router.post("/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}")
+def correct_horizon_camera(
+    request: Request,
+    db: Db,
+    actor: Technician,
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    fields: FormFields,
+) -> Response:
+    try:
+        data = forms.camera_update(fields)
+        service.update_horizon_camera(db, actor, camera_id, horizon_camera_id, data)
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {"label": exc.detail}
+        return _camera_page(
+            request,
+            db,
+            actor,
+            camera_id,
+            horizon_camera_id,
+            values=fields,
+            errors=errors,
+            status_code=422,
+        )
+    return RedirectResponse(
+        f"/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}?saved=1", status_code=303
+    )
+
+
+@router.post("/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}/retire")
+def retire_horizon_camera(
+    request: Request,
+    db: Db,
+    actor: Technician,
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    fields: FormFields,
+) -> Response:
+    try:
+        data = validate(HorizonCameraRetire, {"reason": fields.get("reason", "")})
+        service.retire_horizon_camera(db, actor, camera_id, horizon_camera_id, data.reason)
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        message = "say why the camera is retired" if isinstance(exc, InvalidInput) else exc.detail
+        return _camera_page(
+            request,
+            db,
+            actor,
+            camera_id,
+            horizon_camera_id,
+            retire_errors={"reason": message},
+            status_code=422,
+        )
+    return RedirectResponse(
+        f"/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}?saved=1", status_code=303
+    )
+
+
+def _flight_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    flight_id: int,
+    *,
+    offset: int = 0,
+    set_: int | None = None,
+    reduced: bool = False,
+    reduce_error: str | None = None,
+    status_code: int = 200,
 ) -> HTMLResponse:
     flight = flights.get_flight(db, flight_id)
-    reduction = flights.latest_reduction(db, flight_id)
+    reduction = result_sets.get_result_set(db, flight_id, set_)
     offset = max(0, min(offset, max(flight.exposure_count - 1, 0)))
+    newest = result_sets.newest_sequence(db, flight_id)
     context: dict[str, Any] = {
         "flight": flight,
         "camera": service.camera_body(db, flight.camera_id),
         "reduction": reduction,
+        "newest_set": newest,
+        "sets": result_sets.list_result_sets(db, flight_id),
+        "set_query": ""
+        if reduction is None or reduction.sequence == newest
+        else f"&set={reduction.sequence}",
+        "reduced": reduced,
+        "reduce_error": reduce_error,
         "offset": offset,
         "per_page": RESULTS_PER_PAGE,
         "advice": forms.WARNING_ADVICE,
@@ -242,6 +363,7 @@ def flight_page(
     if reduction is not None:
         s = flights.series(db, reduction)
         context |= {
+            "changed_since": result_sets.changed_since(db, reduction),
             "attitude_plot": Markup(
                 plots.attitude_svg(s.sequence, s.frames, s.roll_deg, s.pitch_deg)
             ),
@@ -253,4 +375,45 @@ def flight_page(
             "warning_counts": flights.warning_counts(db, reduction),
             "per_camera": flights.per_camera_summary(db, reduction),
         }
-    return render(request, "horizon/flight.html", context, principal=actor, block="results")
+    return render(
+        request,
+        "horizon/flight.html",
+        context,
+        principal=actor,
+        block="results",
+        status_code=status_code,
+    )
+
+
+@router.get("/horizon/flights/{flight_id}")
+def flight_page(
+    request: Request,
+    db: Db,
+    actor: Viewer,
+    flight_id: PathId,
+    offset: Offset = 0,
+    set_: Annotated[int | None, Query(alias="set", ge=1)] = None,
+    reduced: bool = False,
+) -> HTMLResponse:
+    """The flight with one result set: the newest, or set N with ``?set=N``."""
+    return _flight_page(request, db, actor, flight_id, offset=offset, set_=set_, reduced=reduced)
+
+
+@router.post("/horizon/flights/{flight_id}/reductions")
+def reduce_flight_again(
+    request: Request, db: Db, actor: Technician, flight_id: PathId, fields: FormFields
+) -> Response:
+    """Reduce the flight again with the cameras and mounts in force now (a new set)."""
+    try:
+        data = validate(ReductionCreate, {"reason": fields.get("reason", "")})
+        computed = result_sets.compute_again(request.app.state.database, flight_id, data)
+        result_sets.store_again(db, actor, computed, data.reason)
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        message = (
+            "Say why the flight is reduced again."
+            if isinstance(exc, InvalidInput) and exc.errors and exc.errors[0].field == "reason"
+            else exc.detail
+        )
+        return _flight_page(request, db, actor, flight_id, reduce_error=message, status_code=422)
+    return RedirectResponse(f"/horizon/flights/{flight_id}?reduced=1", status_code=303)

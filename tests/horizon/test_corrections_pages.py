@@ -1,0 +1,97 @@
+"""Correcting and retiring a horizon camera, and reducing a flight again, as a browser
+without JavaScript does it: form posts with the CSRF token, 303 redirects, HTML back."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.auth.roles import Role
+from tests.api.conftest import Lab
+from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register, stand
+from tests.pages.conftest import Browser
+from tests.reductions.horizon_simulation import simulate_flight
+
+
+def _form(camera: dict[str, object], **changes: str) -> dict[str, str]:
+    mount = camera["mount_deg"]
+    assert isinstance(mount, dict)
+    values = {
+        "label": str(camera["label"]),
+        "serial": str(camera["serial"] or ""),
+        "focal_length_mm": repr(camera["focal_length_mm"]),
+        "mount_azimuth_deg": repr(mount["azimuth"]),
+        "mount_elevation_deg": repr(mount["elevation"]),
+        "mount_roll_deg": repr(mount["roll"]),
+        "notes": "",
+    }
+    return values | changes
+
+
+def test_correct_and_retire_a_horizon_camera(
+    page_lab: Lab, technician: Browser, viewer: Browser
+) -> None:
+    camera = page_lab.camera()
+    forward = register(page_lab, camera["id"], FORWARD_AFT[:1])[0]
+    path = f"/cameras/{camera['id']}/horizon/cameras/{forward['id']}"
+    listing = technician.get(f"/cameras/{camera['id']}/horizon")
+    assert f'href="{path}"' in listing.text
+    page = technician.get(path)
+    assert page.status_code == 200 and "Correct this camera" in page.text
+    assert 'value="100.0"' in page.text
+    # Without a reason nothing is saved, and the form says so next to the field.
+    refused = technician.post(path, _form(forward, focal_length_mm="101.5"))
+    assert refused.status_code == 422
+    assert 'id="err-reason">Say why the camera is corrected' in refused.text
+    done = technician.post(path, _form(forward, focal_length_mm="101.5", reason="mistyped"))
+    assert done.status_code == 303 and done.headers["location"] == f"{path}?saved=1"
+    page = technician.get(done.headers["location"])
+    assert "Saved as revision 2" in page.text and "mistyped" in page.text
+    api = page_lab.get(f"/api/v1/cameras/{camera['id']}/horizon-cameras/{forward['id']}").json()
+    assert api["focal_length_mm"] == 101.5 and api["mount_deg"] == forward["mount_deg"]
+    # Viewers read the history but get no forms, and may not post them.
+    seen = viewer.get(path)
+    assert "mistyped" in seen.text and "Correct this camera" not in seen.text
+    assert viewer.post(path, _form(forward, reason="x")).status_code == 403
+    assert viewer.post(f"{path}/retire", {"reason": "x"}).status_code == 403
+    assert technician.post(f"{path}/retire", {"reason": ""}).status_code == 422
+    retired = technician.post(f"{path}/retire", {"reason": "replaced by HC-12"})
+    assert retired.status_code == 303
+    page = technician.get(path)
+    assert "Retired on" in page.text and "Correct this camera" not in page.text
+    assert "replaced by HC-12" in page.text
+
+
+def test_reduce_a_flight_again_from_its_page(
+    page_lab: Lab, technician: Browser, viewer: Browser
+) -> None:
+    rng = np.random.default_rng(5)
+    flight = simulate_flight(rng, 40, FORWARD_AFT, points=(2, 3))
+    camera = page_lab.camera()
+    forward, _aft = register(page_lab, camera["id"], FORWARD_AFT)
+    job = import_flight(page_lab, camera["id"], flight_csv(flight, FORWARD_AFT))
+    path = f"/horizon/flights/{job['flight_id']}"
+    page = technician.get(path)
+    assert "Result set 1 of 1" in page.text and "Reduce again" in page.text
+    assert "Since this set was reduced" not in page.text
+    assert "Reduce again" not in viewer.get(path).text
+    base = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{forward['id']}"
+    body = {
+        "calibrated_on": "2026-06-01",
+        "method": "stand",
+        "exposures": stand(FORWARD_AFT[0], 8, rng),
+    }
+    calibration = page_lab.post(f"{base}/mount-calibrations", body, role=Role.ADMIN).json()
+    page = technician.get(path)
+    assert f"forward: mount calibration {calibration['id']} is newer" in page.text
+    refused = technician.post(f"{path}/reductions", {"reason": ""})
+    assert refused.status_code == 422 and "nothing was stored" in refused.text
+    assert viewer.post(f"{path}/reductions", {"reason": "x"}).status_code == 403
+    done = technician.post(f"{path}/reductions", {"reason": "forward calibrated"})
+    assert done.status_code == 303 and done.headers["location"] == f"{path}?reduced=1"
+    page = technician.get(done.headers["location"])
+    assert "Result set 2 of 2" in page.text and "forward calibrated" in page.text
+    assert "Since this set was reduced" not in page.text
+    old = technician.get(f"{path}?set=1")
+    assert "Result set 1 of 2" in old.text and "A newer result set exists" in old.text
+    assert "Since this set was reduced" in old.text
+    assert technician.get(f"{path}?set=9").status_code == 404

@@ -63,9 +63,13 @@ def arcmin(value: float | None, decimals: int = 1) -> str:
 
 
 def number(value: float | None, decimals: int = 2) -> str:
+    """The value to ``decimals`` places, U+2212 for minus; a value that rounds to zero
+    has no sign (−0.00001 is ``0.0000``, not ``−0.0000``)."""
     if value is None:
         return "—"
     text = f"{value:.{decimals}f}"
+    if text.startswith("-") and float(text) == 0:
+        text = text[1:]
     return text.replace("-", MINUS)
 
 

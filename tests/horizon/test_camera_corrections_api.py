@@ -150,3 +150,39 @@ def test_corrections_are_for_technicians(lab: Lab, role: Role) -> None:
     assert lab.post(f"{base}/retire", {"reason": "y"}, role=role).status_code == 403
     assert lab.get(f"{base}/revisions", role=role).status_code == 200
     assert lab.client.get(f"{base}/revisions").status_code == 401
+
+
+def test_a_flight_keeps_the_revision_it_was_reduced_with(lab: Lab) -> None:
+    camera = lab.camera()
+    forward, _aft = register(lab, camera["id"], FORWARD_AFT)
+    flight = simulate_flight(np.random.default_rng(6), 8, FORWARD_AFT, points=(2, 3))
+    job = import_flight(lab, camera["id"], flight_csv(flight, FORWARD_AFT))
+    flight_path = f"/api/v1/horizon-flights/{job['flight_id']}"
+    before = lab.get(f"{flight_path}/results").json()
+    base = _base(camera["id"], forward)
+    lab.patch(base, {"focal_length_mm": 101.5, "reason": "focal length mistyped"})
+    used = lab.get(flight_path).json()["reduction"]["cameras"]
+    forward_used = next(c for c in used if c["label"] == "forward")
+    assert (forward_used["focal_length_mm"], forward_used["camera_revision"]) == (100.0, 1)
+    after = lab.get(f"{flight_path}/results").json()
+    assert after["items"] == before["items"]
+    assert after["changed_since"] == ["forward: corrected since (now revision 2, this set used 1)"]
+    made = lab.post(f"{flight_path}/reductions", {"reason": "focal length corrected"}).json()
+    forward_now = next(c for c in made["cameras"] if c["label"] == "forward")
+    assert (forward_now["focal_length_mm"], forward_now["camera_revision"]) == (101.5, 2)
+    # Retiring it afterwards changes nothing a reduction uses: the new set stays current.
+    retired = lab.patch(base, {"retired": True, "reason": "replaced"})
+    assert retired.status_code == 200 and retired.json()["retired"] is True
+    assert lab.get(f"{flight_path}/results").json()["changed_since"] == []
+    with lab.database.transaction(write=False) as db:
+        actions = list(
+            db.scalars(
+                select(AuditEvent.action)
+                .where(
+                    AuditEvent.entity_type == "horizon_camera",
+                    AuditEvent.entity_id == str(forward["id"]),
+                )
+                .order_by(AuditEvent.id)
+            )
+        )
+    assert actions == ["create", "update", "retire"]

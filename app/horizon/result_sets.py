@@ -10,10 +10,13 @@ camera's revision and mount calibration, the algorithm version, who, when and wh
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from sqlalchemy import func, select
+from numpy.typing import NDArray
+from sqlalchemy import ClauseElement, func, select
 from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
@@ -98,12 +101,36 @@ def _flight_cameras(
     return cameras
 
 
+def _columns(db: Session, statement: ClauseElement, width: int) -> list[tuple[Any, ...]]:
+    """The statement's result as columns, read by the driver itself in the session's
+    transaction: a flight is millions of points, and building the ORM's row objects
+    costs several times the read (as app.horizon.bulk writes through the driver)."""
+    connection = db.connection()
+    sql = str(statement.compile(dialect=connection.dialect, compile_kwargs={"literal_binds": True}))
+    driver = connection.connection.driver_connection
+    assert driver is not None
+    cursor = driver.cursor()
+    try:
+        cursor.execute(sql)
+        rows: Sequence[Sequence[Any]] = cursor.fetchall()
+    finally:
+        cursor.close()
+    if not rows:
+        return [() for _ in range(width)]
+    return list(zip(*rows, strict=True))
+
+
+def _floats(column: tuple[Any, ...]) -> NDArray[np.float64]:
+    """Floats, NULL as NaN (not given)."""
+    return np.asarray(column, dtype=np.float64)
+
+
 def _batch(
     db: Session, flight: HorizonFlight, cameras: list[HorizonCamera]
 ) -> tuple[list[int], horizon.ExposureBatch]:
     """The stored exposures as the import reduced them: arrays over exposures in flight
     order, each camera's points at their column (NaN-padded)."""
-    rows = db.execute(
+    exposures = (
         select(
             HorizonExposure.id,
             HorizonExposure.frame_id,
@@ -113,43 +140,43 @@ def _batch(
         )
         .where(HorizonExposure.flight_id == flight.id)
         .order_by(HorizonExposure.sequence)
-    ).all()
-    n = len(rows)
-    exposure_ids = [r[0] for r in rows]
-    values = np.array([r[2:] for r in rows], dtype=np.float64).reshape(n, 3)
-    points = np.array(
-        db.execute(
-            select(
-                HorizonPoint.exposure_id,
-                HorizonPoint.horizon_camera_id,
-                HorizonPoint.point_index,
-                HorizonPoint.x_mm,
-                HorizonPoint.y_mm,
-            )
-            .join(HorizonExposure, HorizonExposure.id == HorizonPoint.exposure_id)
-            .where(HorizonExposure.flight_id == flight.id)
-        ).all(),
-        dtype=np.float64,
-    ).reshape(-1, 5)
+    )
+    ids_col, frames, altitude, heading, kappa = _columns(db, exposures, 5)
+    n = len(ids_col)
+    exposure_ids = [int(i) for i in ids_col]
+    points = (
+        select(
+            HorizonPoint.exposure_id,
+            HorizonPoint.horizon_camera_id,
+            HorizonPoint.point_index,
+            HorizonPoint.x_mm,
+            HorizonPoint.y_mm,
+        )
+        .join(HorizonExposure, HorizonExposure.id == HorizonPoint.exposure_id)
+        .where(HorizonExposure.flight_id == flight.id)
+    )
+    exposure_of, camera_of, index_of, x_mm, y_mm = _columns(db, points, 5)
     ids = np.asarray(exposure_ids, dtype=np.int64)
     order = np.argsort(ids)
-    row_of = order[np.searchsorted(ids[order], points[:, 0].astype(np.int64))]
-    index = points[:, 2].astype(np.int64)
+    row_of = order[np.searchsorted(ids[order], np.asarray(exposure_of, dtype=np.int64))]
+    camera_ids = np.asarray(camera_of, dtype=np.int64)
+    index = np.asarray(index_of, dtype=np.int64)
+    xy = np.column_stack([np.asarray(x_mm, dtype=np.float64), np.asarray(y_mm, dtype=np.float64)])
     points_mm: dict[str, np.ndarray] = {}
     for camera in cameras:
-        mine = points[:, 1] == camera.id
+        mine = camera_ids == camera.id
         width = int(index[mine].max()) + 1 if mine.any() else 0
         if width == 0:
             continue
         array = np.full((n, width, 2), np.nan)
-        array[row_of[mine], index[mine]] = points[mine, 3:5]
+        array[row_of[mine], index[mine]] = xy[mine]
         points_mm[camera.label] = array
     scale = horizon.METRES_PER_FOOT if flight.altitude_unit == "ft" else 1.0
     batch = horizon.ExposureBatch(
-        ids=tuple(r[1] for r in rows),
-        altitude_m=values[:, 0] * scale,
-        heading_deg=values[:, 1],
-        asp_kappa_deg=values[:, 2],
+        ids=tuple(frames),
+        altitude_m=_floats(altitude) * scale,
+        heading_deg=_floats(heading),
+        asp_kappa_deg=_floats(kappa),
         points_mm=points_mm,
     )
     return exposure_ids, batch

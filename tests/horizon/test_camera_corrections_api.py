@@ -14,7 +14,14 @@ from sqlalchemy.exc import DBAPIError
 from app.audit.models import AuditEvent
 from app.auth.roles import Role
 from tests.api.conftest import Lab
-from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register, upload
+from tests.horizon.conftest import (
+    FORWARD_AFT,
+    flight_csv,
+    import_flight,
+    register,
+    stand,
+    upload,
+)
 from tests.reductions.horizon_simulation import simulate_flight
 
 
@@ -94,6 +101,9 @@ def test_a_retired_camera_frees_its_label_and_is_not_imported(lab: Lab) -> None:
     # Retired for good: no correction, no second retirement, no calibration.
     assert lab.patch(base, {"notes": "x", "reason": "late"}).status_code == 409
     assert lab.post(f"{base}/retire", {"reason": "again"}).status_code == 409
+    exposures = stand(FORWARD_AFT[0], 4, np.random.default_rng(1))
+    calibration = {"calibrated_on": "2026-06-01", "method": "stand", "exposures": exposures}
+    assert lab.post(f"{base}/mount-calibrations", calibration, role=Role.ADMIN).status_code == 409
     # The label is free for a new camera; both are listed, the old one as retired.
     new = register(lab, camera["id"], FORWARD_AFT[:1])[0]
     assert new["id"] != forward["id"]

@@ -14,7 +14,7 @@ from app.body_limits import accepts_upload
 from app.deps import Db
 from app.errors import InvalidInput
 from app.forms import validate
-from app.horizon import export, flights, importer, jobs, mounts, service
+from app.horizon import export, flights, importer, jobs, mounts, result_sets, service
 from app.horizon.schemas import (
     FlightPage,
     FlightRead,
@@ -22,11 +22,18 @@ from app.horizon.schemas import (
     HorizonCameraCreate,
     HorizonCameraList,
     HorizonCameraRead,
+    HorizonCameraRetire,
+    HorizonCameraRevisionList,
+    HorizonCameraRevisionRead,
+    HorizonCameraUpdate,
     ImportCreate,
     ImportJobRead,
     MountCalibrationCreate,
     MountCalibrationList,
     MountCalibrationRead,
+    ReductionCreate,
+    ReductionList,
+    ReductionRead,
 )
 from app.pagination import Limit, Offset, PathId
 from app.reductions.horizon import FilmOrientation
@@ -35,6 +42,10 @@ from app.routing import api_router
 router = api_router(prefix="/api/v1", tags=["horizon"])
 
 ResultsLimit = Annotated[int, Query(ge=1, le=5000, description="Exposures per page.")]
+ResultSet = Annotated[
+    int | None,
+    Query(alias="set", ge=1, description="The result set (its number); the newest if left out."),
+]
 CSV_RESPONSE: dict[int | str, dict[str, Any]] = {
     200: {"description": "One row per exposure", "content": {"text/csv": {}}}
 }
@@ -51,7 +62,7 @@ def create_horizon_camera(
 
 @router.get("/cameras/{camera_id}/horizon-cameras")
 def list_horizon_cameras(camera_id: PathId, db: Db, _: Viewer) -> HorizonCameraList:
-    cameras = service.list_horizon_cameras(db, camera_id)
+    cameras = service.list_horizon_cameras(db, camera_id, include_retired=True)
     return HorizonCameraList(items=[service.read_horizon_camera(c) for c in cameras])
 
 
@@ -60,6 +71,46 @@ def get_horizon_camera(
     camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
 ) -> HorizonCameraRead:
     return service.read_horizon_camera(service.get_horizon_camera(db, camera_id, horizon_camera_id))
+
+
+@router.patch("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}")
+def update_horizon_camera(
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    data: HorizonCameraUpdate,
+    db: Db,
+    actor: Technician,
+) -> HorizonCameraRead:
+    """Correct a horizon camera (the fields given), with the reason why: a new revision,
+    the old ones kept. Flights keep the values they were reduced with; reduce a flight
+    again to use the correction. ``retired: true`` retires the camera."""
+    camera = service.update_horizon_camera(db, actor, camera_id, horizon_camera_id, data)
+    return service.read_horizon_camera(camera)
+
+
+@router.post("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/retire")
+def retire_horizon_camera(
+    camera_id: PathId,
+    horizon_camera_id: PathId,
+    data: HorizonCameraRetire,
+    db: Db,
+    actor: Technician,
+) -> HorizonCameraRead:
+    """Take a horizon camera out of service: offered for no new import, its label free
+    for a new camera; the flights that used it keep it."""
+    camera = service.retire_horizon_camera(db, actor, camera_id, horizon_camera_id, data.reason)
+    return service.read_horizon_camera(camera)
+
+
+@router.get("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/revisions")
+def list_horizon_camera_revisions(
+    camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
+) -> HorizonCameraRevisionList:
+    """Every state the camera has had, newest first, with who changed it and why."""
+    revisions = service.list_revisions(db, camera_id, horizon_camera_id)
+    return HorizonCameraRevisionList(
+        items=[HorizonCameraRevisionRead.model_validate(r) for r in revisions]
+    )
 
 
 @router.post(
@@ -187,19 +238,47 @@ def get_flight(flight_id: PathId, db: Db, _: Viewer) -> FlightRead:
     return flights.read_flight(flight, flights.latest_reduction(db, flight_id))
 
 
+@router.post("/horizon-flights/{flight_id}/reductions", status_code=status.HTTP_201_CREATED)
+def reduce_flight_again(
+    flight_id: PathId, data: ReductionCreate, request: Request, db: Db, actor: Technician
+) -> ReductionRead:
+    """Reduce a stored flight again: a new result set from its stored exposures with the
+    horizon cameras (current revisions), mounts (current calibrations) and the dip
+    settings in force now; the earlier sets stay and remain selectable (…/results?set=N).
+    Computed before the write, which is short; stored whole or not at all."""
+    computed = result_sets.compute_again(request.app.state.database, flight_id, data)
+    reduction = result_sets.store_again(db, actor, computed, data.reason)
+    return ReductionRead.model_validate(reduction)
+
+
+@router.get("/horizon-flights/{flight_id}/reductions")
+def list_flight_reductions(flight_id: PathId, db: Db, _: Viewer) -> ReductionList:
+    """The flight's result sets, newest first, each with what it was reduced with."""
+    sets = result_sets.list_result_sets(db, flight_id)
+    return ReductionList(items=[ReductionRead.model_validate(r) for r in sets])
+
+
 @router.get("/horizon-flights/{flight_id}/results")
 def flight_results(
-    flight_id: PathId, db: Db, _: Viewer, limit: ResultsLimit = 500, offset: Offset = 0
+    flight_id: PathId,
+    db: Db,
+    _: Viewer,
+    limit: ResultsLimit = 500,
+    offset: Offset = 0,
+    set_: ResultSet = None,
 ) -> FlightResultsPage:
-    """The exposures in flight order, each with its points and its result (the latest
-    reduction's), in the stateless reduction's shape."""
+    """The exposures in flight order, each with its points and its result (of the newest
+    result set, or of set N with ``?set=N``), in the stateless reduction's shape."""
     flight = flights.get_flight(db, flight_id)
-    reduction = flights.latest_reduction(db, flight_id)
+    reduction = result_sets.get_result_set(db, flight_id, set_)
     items = flights.exposures(db, flight, reduction, offset + 1, offset + limit)
     return FlightResultsPage.model_validate(
         {
             "flight_id": flight.id,
             "reduction_id": None if reduction is None else reduction.id,
+            "set": None if reduction is None else reduction.sequence,
+            "newest_set": result_sets.newest_sequence(db, flight_id),
+            "changed_since": [] if reduction is None else result_sets.changed_since(db, reduction),
             "algorithm_version": None if reduction is None else reduction.algorithm_version,
             "items": items,
             "limit": limit,
@@ -212,11 +291,14 @@ def flight_results(
 @router.get(
     "/horizon-flights/{flight_id}/results.csv", response_class=Response, responses=CSV_RESPONSE
 )
-def flight_results_csv(flight_id: PathId, db: Db, _: Viewer) -> Response:
+def flight_results_csv(flight_id: PathId, db: Db, _: Viewer, set_: ResultSet = None) -> Response:
     flight = flights.get_flight(db, flight_id)
-    reduction = flights.latest_reduction(db, flight_id)
+    reduction = result_sets.get_result_set(db, flight_id, set_)
+    suffix = "" if reduction is None else f"-set{reduction.sequence}"
     return Response(
         export.results_csv(db, flight, reduction),
         media_type="text/csv; charset=utf-8",
-        headers={"Content-Disposition": f'attachment; filename="{flight.reference}-results.csv"'},
+        headers={
+            "Content-Disposition": f'attachment; filename="{flight.reference}{suffix}-results.csv"'
+        },
     )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 
@@ -43,13 +43,57 @@ class ReadingSetIn(InputSchema):
     readings: Readings
 
 
-class Coordinates(InputSchema):
+# A comparator's stage travel: no aerial camera's frame reaches beyond ±300 mm.
+MAX_COORDINATE_MM = 300.0
+
+CoordinateMm = Annotated[float, Field(gt=-MAX_COORDINATE_MM, lt=MAX_COORDINATE_MM)]
+Point = tuple[CoordinateMm, CoordinateMm]
+
+
+class MarkCoordinates(InputSchema):
+    """Comparator coordinates (x, y) in mm of the marks: the four midside marks (N, W, S,
+    E), the four corners (NW, SW, SE, NE) or all eight (fiducial-calibration.md)."""
+
+    N: Point | None = None
+    W: Point | None = None
+    S: Point | None = None
+    E: Point | None = None
+    NW: Point | None = None
+    SW: Point | None = None
+    SE: Point | None = None
+    NE: Point | None = None
+
+    def given(self) -> dict[str, tuple[float, float]]:
+        """The marks measured, by name."""
+        return {k: v for k, v in self.model_dump().items() if v is not None}
+
+
+class Coordinates(MarkCoordinates):
     """Comparator coordinates (x, y) in mm of the four images of the negative."""
 
-    N: tuple[float, float]
-    W: tuple[float, float]
-    S: tuple[float, float]
-    E: tuple[float, float]
+    N: Point
+    W: Point
+    S: Point
+    E: Point
+
+
+class CoordinateSetIn(InputSchema):
+    """One plate position (or one repeated pointing) of a comparator calibration."""
+
+    coordinates_mm: MarkCoordinates
+    position_deg: Literal[0, 90, 180, 270] = Field(
+        default=0, description="How far the plate is turned counterclockwise on the comparator."
+    )
+    label: str = Field(default="", max_length=80)
+
+
+class ComparatorCalibrationIn(InputSchema):
+    """The comparator's own calibration: corrected, and its uncertainties budgeted."""
+
+    scale_error_ppm: float = Field(default=0.0, gt=-10_000, lt=10_000)
+    scale_error_u_ppm: float = Field(default=0.0, ge=0, lt=10_000)
+    squareness_arcsec: float = Field(default=0.0, gt=-3600, lt=3600)
+    squareness_u_arcsec: float = Field(default=0.0, ge=0, lt=3600)
 
 
 PAPER_CONTROL_SET: dict[str, Any] = {
@@ -90,7 +134,43 @@ class FiducialReductionRequest(InputSchema):
     tolerance_arcsec: float = Field(default=60.0, gt=0, le=3600)
     decision_rule: DecisionRule = DecisionRule.SIMPLE
     sets: list[ReadingSetIn] = Field(default_factory=list, max_length=500)
-    coordinates_mm: Coordinates | None = None
+    coordinates_mm: MarkCoordinates | None = None
+    coordinate_sets: list[CoordinateSetIn] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=64,
+        description="Method comparator: one set per plate position or repeated pointing, "
+        "instead of coordinates_mm.",
+    )
+    principal_point_mm: Point | None = Field(
+        default=None, description="The calibrated principal point; default the frame's origin."
+    )
+    principal_point_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    coordinate_u_mm: float | None = Field(
+        default=None, ge=0, lt=1, description="Standard uncertainty of each coordinate."
+    )
+    comparator: ComparatorCalibrationIn | None = None
+    corner_tolerance_arcsec: float | None = Field(
+        default=None,
+        gt=0,
+        le=3600,
+        description="Limit of the corner pair's ϑ; default tolerance_arcsec.",
+    )
+    centre_tolerance_um: float | None = Field(
+        default=None, gt=0, lt=10_000, description="The radial centre criterion, if any."
+    )
+
+
+COMPARATOR_FIELDS = (
+    "coordinate_sets",
+    "principal_point_mm",
+    "principal_point_u_mm",
+    "coordinate_u_mm",
+    "comparator",
+    "corner_tolerance_arcsec",
+    "centre_tolerance_um",
+)
+"""The fiducial calibration's request fields: absent from a request, absent from its digest."""
 
 
 class WarningOut(BaseModel):
@@ -118,6 +198,41 @@ class BudgetLineOut(BaseModel):
     note: str
 
 
+class MarkOut(BaseModel):
+    name: str
+    x_mm: float
+    y_mm: float
+    expanded_u_x_mm: float
+    expanded_u_y_mm: float
+
+
+class CriterionOut(BaseModel):
+    name: str = Field(description="midside_theta, corner_theta or centre_offset_radial")
+    value: float
+    expanded_uncertainty: float
+    tolerance: float
+    unit: str
+    verdict: Verdict
+
+
+class CoordinateSetOut(BaseModel):
+    index: int
+    label: str
+    position_deg: int
+    turn_deg: float
+    midside_theta_arcsec: float | None
+    corner_theta_arcsec: float | None
+    fiducial_centre_mm: tuple[float, float] | None
+    corner_centre_mm: tuple[float, float] | None
+    flagged: bool
+
+
+class CentreDifferenceOut(BaseModel):
+    difference_um: tuple[float, float]
+    length_um: float
+    expanded_u_um: float
+
+
 class FiducialReductionResponse(BaseModel):
     method: Method
     theta_rad: float
@@ -140,3 +255,21 @@ class FiducialReductionResponse(BaseModel):
     budget: list[BudgetLineOut]
     warnings: list[WarningOut]
     algorithm_version: str
+    # The fiducial calibration (method comparator); absent from results stored before it.
+    corner_theta_arcsec: float | None = None
+    corner_expanded_uncertainty_arcsec: float | None = None
+    distances_mm: dict[str, float] | None = None
+    distances_expanded_u_mm: dict[str, float] | None = None
+    fiducial_centre_mm: tuple[float, float] | None = None
+    corner_centre_mm: tuple[float, float] | None = None
+    principal_point_mm: tuple[float, float] | None = None
+    centre_offset_um: tuple[float, float] | None = None
+    centre_offset_radial_um: float | None = None
+    centre_offset_expanded_u_um: float | None = Field(
+        default=None, description="k = 2, of the radial offset."
+    )
+    centre_difference: CentreDifferenceOut | None = None
+    marks: list[MarkOut] | None = None
+    coordinate_sets: list[CoordinateSetOut] | None = None
+    criteria: list[CriterionOut] | None = None
+    calibration_algorithm_version: str | None = None

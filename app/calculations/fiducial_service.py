@@ -6,7 +6,9 @@ import hashlib
 import json
 from typing import Any
 
+from app.calculations import fiducial_calibration_service as calibration
 from app.calculations.fiducial_schemas import (
+    COMPARATOR_FIELDS,
     MAX_READING_MM,
     BudgetLineOut,
     FiducialReductionRequest,
@@ -55,22 +57,33 @@ def _check_plausible(request: FiducialReductionRequest) -> list[FieldError]:
     return errors
 
 
-def to_fiducial_input(request: FiducialReductionRequest) -> fiducial.FiducialInput:
-    """The reduction's input, or InvalidInput naming every field that cannot be used."""
+def _raise_for(errors: list[FieldError]) -> None:
+    if errors:
+        raise InvalidInput("; ".join(f"{e.field}: {e.message}" for e in errors), errors=errors)
+
+
+def request_errors(request: FiducialReductionRequest) -> list[FieldError]:
+    """Every field of the request that cannot be used, whichever reduction it goes to."""
     errors: list[FieldError] = []
     needs_sets = request.method != fiducial.Method.COMPARATOR
     if needs_sets and not request.sets:
         errors.append(
             FieldError("sets", "required", f"the {request.method.value} method needs reading sets")
         )
-    if request.method == fiducial.Method.COMPARATOR and request.coordinates_mm is None:
+    if (
+        request.method == fiducial.Method.COMPARATOR
+        and request.coordinates_mm is None
+        and request.coordinate_sets is None
+    ):
         errors.append(
             FieldError(
                 "coordinates_mm",
                 "required",
-                "the comparator method needs the coordinates of N, W, S and E",
+                "the comparator method needs the coordinates of the marks: N, W, S and E, "
+                "the corners NW, SW, SE and NE, or all eight (or coordinate_sets)",
             )
         )
+    errors += calibration.check_request(request)
     if (
         any(s.unit == fiducial.ReadingUnit.DIV for s in request.sets)
         and request.division_mm is None
@@ -92,11 +105,15 @@ def to_fiducial_input(request: FiducialReductionRequest) -> fiducial.FiducialInp
             )
         )
     errors += _check_plausible(request)
-    if errors:
-        raise InvalidInput("; ".join(f"{e.field}: {e.message}" for e in errors), errors=errors)
+    return errors
+
+
+def to_fiducial_input(request: FiducialReductionRequest) -> fiducial.FiducialInput:
+    """The reduction's input, or InvalidInput naming every field that cannot be used."""
+    _raise_for(request_errors(request))
     coordinates = None
     if request.coordinates_mm is not None:
-        coordinates = tuple(getattr(request.coordinates_mm, m) for m in MARKS)
+        coordinates = tuple(request.coordinates_mm.given()[m] for m in MARKS)
     return fiducial.FiducialInput(
         method=request.method,
         sets=tuple(_reading_set(s, i) for i, s in enumerate(request.sets)),
@@ -143,6 +160,28 @@ def _set_out(result: fiducial.SetResult) -> SetOut:
 
 
 def reduce_request(request: FiducialReductionRequest) -> FiducialReductionResponse:
+    """The response of spec/api.md: Method C's fields, and for the comparator method the
+    fiducial calibration's beside them (fiducial_calibration_service)."""
+    if request.method is not fiducial.Method.COMPARATOR:
+        return _reduce_readings(request)
+    if calibration.is_method_c(request):
+        response = _reduce_readings(request)
+        return calibration.merge_into_method_c(response, calibration.reduce_calibration(request))
+    errors = request_errors(request)
+    if request.sets:
+        errors.append(
+            FieldError(
+                "sets",
+                "comparator_coordinates",
+                "the comparator method reduces coordinates; reading sets belong to the "
+                "superposition and right-angle master methods",
+            )
+        )
+    _raise_for(errors)
+    return calibration.calibration_response(request, calibration.reduce_calibration(request))
+
+
+def _reduce_readings(request: FiducialReductionRequest) -> FiducialReductionResponse:
     try:
         result = fiducial.reduce_fiducial(to_fiducial_input(request))
     except fiducial.FiducialInputError as exc:
@@ -182,6 +221,15 @@ def inputs_digest(request: FiducialReductionRequest) -> tuple[dict[str, Any], st
     """The request as canonical JSON, and the SHA-256 of that JSON with the algorithm
     version: two results with the same digest were computed from the same inputs."""
     inputs = request.model_dump(mode="json")
+    # Fields a request leaves out stay out, so that a digest stored before the fiducial
+    # calibration's fields existed is still the digest of the same request.
+    for name in COMPARATOR_FIELDS:
+        if inputs[name] is None:
+            del inputs[name]
+    if inputs["coordinates_mm"] is not None:
+        inputs["coordinates_mm"] = {
+            k: v for k, v in inputs["coordinates_mm"].items() if v is not None
+        }
     canonical = json.dumps(
         {"algorithm_version": fiducial.ALGORITHM_VERSION, "inputs": inputs},
         sort_keys=True,

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import datetime as dt
 
-from sqlalchemy import Float, ForeignKey, String, Text
+from sqlalchemy import JSON, Float, ForeignKey, String, Text
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db import Base, utcnow
@@ -27,6 +27,8 @@ class CameraBody(Base):
     fiducial_distance_mm: Mapped[float] = mapped_column(Float)
     s_ac_mm: Mapped[float | None] = mapped_column(Float)
     s_bd_mm: Mapped[float | None] = mapped_column(Float)
+    # The maker's mark numbers ("1"–"8") → camcal's names (app/cameras/fiducial_numbering).
+    fiducial_numbering: Mapped[dict[str, str] | None] = mapped_column(JSON)
     received_on: Mapped[dt.date | None]
     notes: Mapped[str] = mapped_column(Text, default="")
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)

@@ -15,6 +15,7 @@ from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras import service
+from app.cameras.fiducial_numbering import MARK_NAMES, NUMBERS, name_of, number_of
 from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate, FiducialLayout
 from app.customers.service import list_customers
 from app.deps import Db
@@ -28,7 +29,9 @@ from app.web import render
 
 router = api_router(prefix="/cameras", include_in_schema=False)
 
-FIELDS = tuple(n for n in CameraBodyCreate.model_fields)
+FIELDS = tuple(n for n in CameraBodyCreate.model_fields if n != "fiducial_numbering")
+NUMBER_FIELDS = {number: f"mark_number_{number}" for number in NUMBERS}
+"""The form's one select per maker's number, naming the mark it stands for."""
 SEARCH_LIMIT = 100
 LABELS = {
     "make": "Make",
@@ -45,6 +48,8 @@ LABELS = {
     "fiducial_distance_mm": "Distance between opposite marks (s)",
     "s_ac_mm": "Diagonal N–S (s_ac)",
     "s_bd_mm": "Diagonal W–E (s_bd)",
+    "fiducial_numbering": "The maker's numbers of the marks",
+    **{field: f"Mark {number}" for number, field in NUMBER_FIELDS.items()},
     "received_on": "Received on",
     "notes": "Notes",
 }
@@ -85,6 +90,8 @@ def _form_page(
             "camera_id": camera_id,
             "customers": [(str(c.id), c.name) for c in customers],
             "layouts": [(v.value, v.value.replace("_", " and ")) for v in FiducialLayout],
+            "number_fields": NUMBER_FIELDS,
+            "mark_names": [(name, name) for name in MARK_NAMES],
         },
         principal=actor,
         status_code=status_code,
@@ -97,7 +104,11 @@ def new_camera(request: Request, db: Db, actor: Technician) -> HTMLResponse:
 
 
 def _parse(fields: Mapping[str, str]) -> CameraBodyCreate:
-    return validate(CameraBodyCreate, filled(fields, FIELDS))
+    data = filled(fields, FIELDS)
+    numbering = {n: fields[f] for n, f in NUMBER_FIELDS.items() if fields.get(f, "") != ""}
+    if numbering:
+        data["fiducial_numbering"] = numbering
+    return validate(CameraBodyCreate, data)
 
 
 @router.post("")
@@ -145,6 +156,7 @@ def camera_detail(
             "chart": chart,
             "saved": saved,
             "labels": LABELS,
+            "numbers": number_of(camera.fiducial_numbering),
             "trail": trail_of(db, "camera_body", camera.id),
         },
         principal=actor,
@@ -155,6 +167,8 @@ def camera_detail(
 def edit_camera(request: Request, db: Db, actor: Technician, camera_id: PathId) -> HTMLResponse:
     camera = service.get_camera(db, camera_id)
     values = {n: "" if getattr(camera, n) is None else str(getattr(camera, n)) for n in FIELDS}
+    for number, name in name_of(camera.fiducial_numbering).items():
+        values[NUMBER_FIELDS[number]] = name
     return _form_page(request, db, actor, values=values, camera_id=camera_id)
 
 

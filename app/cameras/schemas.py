@@ -2,10 +2,11 @@ from __future__ import annotations
 
 import datetime as dt
 from enum import StrEnum
-from typing import Self
+from typing import Annotated, Self
 
 from pydantic import Field, model_validator
 
+from app.cameras.fiducial_numbering import MarkName
 from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
 
 
@@ -16,6 +17,13 @@ class FiducialLayout(StrEnum):
 
 
 _Length = Field(gt=0, lt=2000)
+
+MakerNumber = Annotated[int, Field(ge=1, le=8)]
+Numbering = dict[MakerNumber, MarkName]
+_NUMBERING_HELP = (
+    "The maker's mark numbers (1–8) and the names they stand for: N, W, S, E (midside, "
+    "+x, +y, −x, −y) and NW, SW, SE, NE (corners); every mark of the layout once."
+)
 
 
 class CameraBodyFields(InputSchema):
@@ -35,6 +43,7 @@ class CameraBodyFields(InputSchema):
     )
     s_ac_mm: float | None = Field(default=None, gt=0, lt=2000, description="N–S diagonal.")
     s_bd_mm: float | None = Field(default=None, gt=0, lt=2000, description="W–E diagonal.")
+    fiducial_numbering: Numbering | None = Field(default=None, description=_NUMBERING_HELP)
     received_on: dt.date | None = None
     notes: str = Field(default="", max_length=5000)
 
@@ -62,6 +71,7 @@ class CameraBodyUpdate(InputSchema):
     fiducial_distance_mm: float | None = Field(default=None, gt=0, lt=2000)
     s_ac_mm: float | None = Field(default=None, gt=0, lt=2000)
     s_bd_mm: float | None = Field(default=None, gt=0, lt=2000)
+    fiducial_numbering: Numbering | None = Field(default=None, description=_NUMBERING_HELP)
     received_on: dt.date | None = None
     notes: str | None = Field(default=None, max_length=5000)
 
@@ -82,6 +92,7 @@ class CameraBodyRead(ReadSchema):
     fiducial_distance_mm: float
     s_ac_mm: float | None
     s_bd_mm: float | None
+    fiducial_numbering: Numbering | None
     received_on: dt.date | None
     notes: str
     created_at: dt.datetime

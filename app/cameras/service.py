@@ -1,14 +1,30 @@
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.auth.principal import Principal
+from app.cameras.fiducial_numbering import numbering_problem
 from app.cameras.models import CameraBody
 from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate
 from app.customers.models import Customer
 from app.errors import InvalidInput
 from app.records import create_audited, get_or_404, update_audited
+
+
+def _stored_numbering(
+    layout: str, numbering: Mapping[int, str] | Mapping[str, str] | None
+) -> dict[str, str] | None:
+    """The numbering as stored (JSON keys are strings), or InvalidInput if it does not fit."""
+    if numbering is None:
+        return None
+    by_number = {int(k): v for k, v in numbering.items()}
+    problem = numbering_problem(layout, by_number)
+    if problem is not None:
+        raise InvalidInput.on("fiducial_numbering", "fits_layout", problem)
+    return {str(k): by_number[k] for k in sorted(by_number)}
 
 
 def _check_customer(db: Session, customer_id: int | None) -> None:
@@ -18,10 +34,12 @@ def _check_customer(db: Session, customer_id: int | None) -> None:
 
 def create_camera(db: Session, actor: Principal, data: CameraBodyCreate) -> CameraBody:
     _check_customer(db, data.customer_id)
+    fields = data.model_dump()
+    fields["fiducial_numbering"] = _stored_numbering(data.fiducial_layout, data.fiducial_numbering)
     return create_audited(
         db,
         actor,
-        CameraBody(**data.model_dump()),
+        CameraBody(**fields),
         "camera_body",
         conflict=f"A camera body with serial {data.serial!r} is already registered.",
     )
@@ -56,6 +74,11 @@ def update_camera(
             "s_ac_mm" if s_ac is None else "s_bd_mm",
             "both_diagonals",
             "give both diagonals s_ac_mm and s_bd_mm, or neither",
+        )
+    if "fiducial_numbering" in changes or "fiducial_layout" in changes:
+        changes["fiducial_numbering"] = _stored_numbering(
+            changes.get("fiducial_layout", camera.fiducial_layout),
+            changes.get("fiducial_numbering", camera.fiducial_numbering),
         )
     return update_audited(
         db, actor, camera, changes, "camera_body", conflict="Another camera has that serial."

@@ -27,8 +27,14 @@ class Instrument(Base):
     division_mm: Mapped[float | None] = mapped_column(Float)
     division_u_mm: Mapped[float | None] = mapped_column(Float)
     reading_u_div: Mapped[float | None] = mapped_column(Float)
-    # Comparator: standard uncertainty of one coordinate.
+    # Comparator: standard uncertainty of one coordinate; its own calibration (scale error
+    # m: it reads L·(1 + m·10⁻⁶); squareness δ: its axes stand at 90° + δ), each with its
+    # standard uncertainty. Corrected in the fiducial calibration, and budgeted.
     coordinate_u_mm: Mapped[float | None] = mapped_column(Float)
+    scale_error_ppm: Mapped[float | None] = mapped_column(Float)
+    scale_error_u_ppm: Mapped[float | None] = mapped_column(Float)
+    squareness_arcsec: Mapped[float | None] = mapped_column(Float)
+    squareness_u_arcsec: Mapped[float | None] = mapped_column(Float)
     # Right-angle master: certified deviation of its cross from 90°, same sign as ϑ.
     deviation_arcsec: Mapped[float | None] = mapped_column(Float)
     deviation_u_arcsec: Mapped[float | None] = mapped_column(Float)

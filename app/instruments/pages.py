@@ -26,10 +26,12 @@ from app.forms import (
 )
 from app.instruments import service
 from app.instruments.schemas import (
+    COMPARATOR_CALIBRATION,
     REQUIRED_BY_KIND,
     InstrumentCreate,
     InstrumentKind,
     InstrumentUpdate,
+    unpaired_uncertainties,
 )
 from app.pagination import PathId
 from app.routing import api_router
@@ -40,7 +42,13 @@ router = api_router(prefix="/instruments", include_in_schema=False)
 COMMON = ("name", "manufacturer", "serial", "certificate_number", "calibrated_on", "due_on")
 BY_KIND: dict[InstrumentKind, tuple[str, ...]] = {
     InstrumentKind.MICROSCOPE: ("division_mm", "division_u_mm", "reading_u_div"),
-    InstrumentKind.COMPARATOR: ("coordinate_u_mm",),
+    InstrumentKind.COMPARATOR: (
+        "coordinate_u_mm",
+        "scale_error_ppm",
+        "scale_error_u_ppm",
+        "squareness_arcsec",
+        "squareness_u_arcsec",
+    ),
     InstrumentKind.RIGHT_ANGLE_MASTER: ("deviation_arcsec", "deviation_u_arcsec"),
 }
 LABELS = {
@@ -55,6 +63,10 @@ LABELS = {
     "division_u_mm": "Standard uncertainty of k (mm)",
     "reading_u_div": "Standard uncertainty of one reading (divisions)",
     "coordinate_u_mm": "Standard uncertainty of one coordinate (mm)",
+    "scale_error_ppm": "Scale error m (ppm): reads L·(1 + m·10⁻⁶)",
+    "scale_error_u_ppm": "Standard uncertainty of m (ppm)",
+    "squareness_arcsec": "Squareness δ of the axes (″): they stand at 90° + δ",
+    "squareness_u_arcsec": "Standard uncertainty of δ (″)",
     "deviation_arcsec": "Certified deviation ϑ_m of the cross (″)",
     "deviation_u_arcsec": "Standard uncertainty of ϑ_m (″)",
     "active": "In use",
@@ -132,6 +144,12 @@ def _parse(fields: Mapping[str, str], kind: InstrumentKind) -> InstrumentCreate:
             )
     except ValueError:
         pass  # the schema names the unreadable date
+    own += [
+        FieldError(
+            COMPARATOR_CALIBRATION[name], "required", "State the uncertainty of this value too."
+        )
+        for name in unpaired_uncertainties({k: fields.get(k) or None for k in fields})
+    ]
     data = {**filled(fields, COMMON + BY_KIND[kind]), "kind": kind.value}
     try:
         created = validate(InstrumentCreate, data)

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import datetime as dt
+from collections.abc import Mapping
 from enum import StrEnum
 from typing import Self
 
@@ -29,6 +30,23 @@ REQUIRED_BY_KIND: dict[InstrumentKind, tuple[str, ...]] = {
 }
 
 
+COMPARATOR_CALIBRATION = {
+    "scale_error_ppm": "scale_error_u_ppm",
+    "squareness_arcsec": "squareness_u_arcsec",
+}
+"""A comparator's stated scale error and squareness, each with its standard uncertainty."""
+
+
+def unpaired_uncertainties(values: Mapping[str, object]) -> list[str]:
+    """The comparator's calibration values stated without their uncertainty: a correction
+    whose uncertainty is unknown cannot enter the budget."""
+    return [
+        v
+        for v, u in COMPARATOR_CALIBRATION.items()
+        if values.get(v) is not None and values.get(u) is None
+    ]
+
+
 class InstrumentFields(InputSchema):
     name: str = Field(min_length=1, max_length=200)
     manufacturer: str | None = Field(default=None, max_length=100)
@@ -46,6 +64,14 @@ class InstrumentFields(InputSchema):
         default=None, ge=0, lt=100, description="Standard uncertainty of one reading."
     )
     coordinate_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    scale_error_ppm: float | None = Field(
+        default=None, gt=-10_000, lt=10_000, description="Comparator: it reads L·(1 + m·10⁻⁶)."
+    )
+    scale_error_u_ppm: float | None = Field(default=None, ge=0, lt=10_000)
+    squareness_arcsec: float | None = Field(
+        default=None, gt=-3600, lt=3600, description="Comparator: its axes stand at 90° + δ."
+    )
+    squareness_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
     deviation_arcsec: float | None = Field(
         default=None, gt=-3600, lt=3600, description="Certified deviation of the master's cross."
     )
@@ -62,6 +88,9 @@ class InstrumentCreate(InstrumentFields):
             raise ValueError(f"a {self.kind.value} needs {', '.join(missing)}")
         if self.due_on < self.calibrated_on:
             raise ValueError("due_on must not be before calibrated_on")
+        unpaired = unpaired_uncertainties(self.model_dump())
+        if unpaired:
+            raise ValueError(f"{unpaired[0]} needs its standard uncertainty too")
         return self
 
 
@@ -75,6 +104,10 @@ class InstrumentUpdate(InputSchema):
     division_u_mm: float | None = Field(default=None, ge=0, lt=1)
     reading_u_div: float | None = Field(default=None, ge=0, lt=100)
     coordinate_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    scale_error_ppm: float | None = Field(default=None, gt=-10_000, lt=10_000)
+    scale_error_u_ppm: float | None = Field(default=None, ge=0, lt=10_000)
+    squareness_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
+    squareness_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
     deviation_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
     deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
     active: bool | None = None
@@ -93,6 +126,10 @@ class InstrumentRead(ReadSchema):
     division_u_mm: float | None
     reading_u_div: float | None
     coordinate_u_mm: float | None
+    scale_error_ppm: float | None
+    scale_error_u_ppm: float | None
+    squareness_arcsec: float | None
+    squareness_u_arcsec: float | None
     deviation_arcsec: float | None
     deviation_u_arcsec: float | None
     active: bool

@@ -9,14 +9,18 @@ from app.auth.principal import Principal
 from app.errors import InvalidInput
 from app.instruments.models import Instrument
 from app.instruments.schemas import (
+    COMPARATOR_CALIBRATION,
     REQUIRED_BY_KIND,
     CalibrationStatus,
     InstrumentCreate,
     InstrumentKind,
     InstrumentRead,
     InstrumentUpdate,
+    unpaired_uncertainties,
 )
 from app.records import create_audited, get_or_404, update_audited
+
+_CALIBRATION_NAMES = tuple(COMPARATOR_CALIBRATION) + tuple(COMPARATOR_CALIBRATION.values())
 
 
 def today() -> dt.date:
@@ -85,6 +89,15 @@ def update_instrument(
     for name in REQUIRED_BY_KIND[InstrumentKind(instrument.kind)]:
         if name in changes and changes[name] is None:
             raise InvalidInput.on(name, "required", f"a {instrument.kind} needs {name}")
+    unpaired = unpaired_uncertainties(
+        {name: changes.get(name, getattr(instrument, name)) for name in _CALIBRATION_NAMES}
+    )
+    if unpaired:
+        raise InvalidInput.on(
+            COMPARATOR_CALIBRATION[unpaired[0]],
+            "required",
+            f"{unpaired[0]} needs its standard uncertainty too",
+        )
     calibrated_on = changes.get("calibrated_on", instrument.calibrated_on)
     due_on = changes.get("due_on", instrument.due_on)
     if due_on < calibrated_on:

@@ -23,10 +23,19 @@ from app.web import render
 
 router = api_router(prefix="/specifications", include_in_schema=False)
 
-FIELDS = ("name", "tolerance_arcsec", "decision_rule", "description")
+FIELDS = (
+    "name",
+    "tolerance_arcsec",
+    "corner_tolerance_arcsec",
+    "centre_tolerance_um",
+    "decision_rule",
+    "description",
+)
 LABELS = {
     "name": "Name",
     "tolerance_arcsec": "Tolerance T on |ϑ| (seconds of arc)",
+    "corner_tolerance_arcsec": "Tolerance on |ϑ| of the corner marks (seconds of arc)",
+    "centre_tolerance_um": "Largest offset of the fiducial centre from the principal point (µm)",
     "decision_rule": "Decision rule",
     "description": "Description (source, scope)",
     "active": "Offered for new sessions",
@@ -85,7 +94,7 @@ def edit_specification(
     request: Request, db: Db, actor: Admin, specification_id: PathId
 ) -> HTMLResponse:
     spec = service.get_specification(db, specification_id)
-    values = {n: str(getattr(spec, n)) for n in FIELDS}
+    values = {n: "" if getattr(spec, n) is None else str(getattr(spec, n)) for n in FIELDS}
     values["active"] = "on" if spec.active else ""
     return _form_page(request, actor, values=values, specification_id=specification_id)
 

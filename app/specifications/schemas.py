@@ -11,6 +11,15 @@ from app.schemas import InputSchema, PageMeta, ReadSchema
 class SpecificationCreate(InputSchema):
     name: str = Field(min_length=1, max_length=200)
     tolerance_arcsec: float = Field(gt=0, le=3600, description="Largest |ϑ| that conforms.")
+    corner_tolerance_arcsec: float | None = Field(
+        default=None, gt=0, le=3600, description="Largest |ϑ| of the corner pair; none if absent."
+    )
+    centre_tolerance_um: float | None = Field(
+        default=None,
+        gt=0,
+        lt=10_000,
+        description="Largest radial offset of the fiducial centre from the principal point.",
+    )
     decision_rule: DecisionRule = DecisionRule.SIMPLE
     description: str = Field(default="", max_length=5000)
 
@@ -18,6 +27,8 @@ class SpecificationCreate(InputSchema):
 class SpecificationUpdate(InputSchema):
     name: str | None = Field(default=None, min_length=1, max_length=200)
     tolerance_arcsec: float | None = Field(default=None, gt=0, le=3600)
+    corner_tolerance_arcsec: float | None = Field(default=None, gt=0, le=3600)
+    centre_tolerance_um: float | None = Field(default=None, gt=0, lt=10_000)
     decision_rule: DecisionRule | None = None
     description: str | None = Field(default=None, max_length=5000)
     active: bool | None = None
@@ -27,6 +38,8 @@ class SpecificationRead(ReadSchema):
     id: int
     name: str
     tolerance_arcsec: float
+    corner_tolerance_arcsec: float | None
+    centre_tolerance_um: float | None
     decision_rule: DecisionRule
     description: str
     active: bool

@@ -480,35 +480,101 @@ def history_svg(points: Sequence[HistoryPoint]) -> str:
     return _document(width, height, "ϑ across past sessions", desc, body, "history")
 
 
-def comparator_layout_svg() -> str:
-    """Where the comparator's coordinates of the four marks are expected: N on +x, then
-    W, S, E counterclockwise, in a right-handed frame (x right, y up)."""
-    o, r = (120.0, 110.0), 70.0
+FRAME_POSITION: dict[str, Point] = {
+    **MARK_POSITION,
+    "NW": (0.8, 0.8),
+    "SW": (-0.8, 0.8),
+    "SE": (-0.8, -0.8),
+    "NE": (0.8, -0.8),
+}
+"""Where each of the eight marks is drawn: midside on the axes, corners between them."""
+
+
+def _side(value: float) -> str:
+    return "+" if value > 0 else "−" if value < 0 else "0"
+
+
+def _mark_label(mark: str, numbers: dict[str, int]) -> str:
+    return f"{mark} ({numbers[mark]})" if mark in numbers else mark
+
+
+def fiducial_frame_svg(marks: Sequence[str], numbers: dict[str, int]) -> str:
+    """The camera's marks in the comparator's frame (x right, y up), each named and, where
+    the camera record numbers them, with the maker's number: which mark is which."""
+    o, r = (150.0, 130.0), 85.0
     body = [
-        _line(
-            _svg((-1.35, 0), o, r), _svg((1.35, 0), o, r), class_="axis", marker_end="url(#arrow)"
-        ),
-        _line(
-            _svg((0, -1.35), o, r), _svg((0, 1.35), o, r), class_="axis", marker_end="url(#arrow)"
-        ),
-        _text(o[0] + 1.35 * r + 4, o[1] + 16, "+x", class_="small"),
-        _text(o[0] - 8, o[1] - 1.35 * r + 8, "+y", class_="small", text_anchor="end"),
-        _tag(
-            "path",
-            {"d": _arc_path(o, 30.0, 10.0, 260.0), "class": "sense", "marker-end": "url(#arrow)"},
-        ),
+        _line(_svg((-1.3, 0), o, r), _svg((1.3, 0), o, r), class_="axis", marker_end="url(#arrow)"),
+        _line(_svg((0, -1.3), o, r), _svg((0, 1.3), o, r), class_="axis", marker_end="url(#arrow)"),
+        _text(o[0] + 1.3 * r + 4, o[1] + 16, "+x", class_="small"),
+        _text(o[0] - 8, o[1] - 1.3 * r + 8, "+y", class_="small", text_anchor="end"),
     ]
-    for m in MARKS:
-        p = _svg(MARK_POSITION[m], o, r)
+    for m in marks:
+        p = _svg(FRAME_POSITION[m], o, r)
         body.append(_circle(p, 5.0, class_="mark here"))
-        # Beside each mark, clear of the axes and their arrowheads.
-        body.append(_text(p[0] + 10, p[1] - 9, m, class_="label strong"))
-    return _document(
-        250,
-        220,
-        "Expected layout of the marks",
-        "N lies on +x, W on +y, S on −x and E on −y: counterclockwise in a right-handed "
-        "frame with x to the right and y up.",
-        body,
-        "layout",
+        body.append(_text(p[0] + 9, p[1] - 9, _mark_label(m, numbers), class_="label strong"))
+    desc = "; ".join(
+        f"{_mark_label(m, numbers)} at x {_side(FRAME_POSITION[m][0])}, "
+        f"y {_side(FRAME_POSITION[m][1])}"
+        for m in marks
     )
+    return _document(300, 260, "Expected layout of the marks", desc, body, "frame")
+
+
+def fiducial_result_svg(
+    marks_mm: dict[str, Point],
+    centre_mm: Point | None,
+    corner_centre_mm: Point | None,
+    principal_point_mm: Point,
+    numbers: dict[str, int],
+) -> tuple[str, float]:
+    """The measured marks, the lines joining opposite ones, where they meet and the
+    principal point. The centres' offsets from the principal point are micrometres on a
+    frame of 200 mm, so they are drawn exaggerated; the factor is returned with the SVG."""
+    o, size = (170.0, 160.0), 120.0
+    extent = max((max(abs(x), abs(y)) for x, y in marks_mm.values()), default=1.0) or 1.0
+    scale = size / extent
+    offsets = [c for c in (centre_mm, corner_centre_mm) if c is not None]
+    largest = max(
+        (math.hypot(c[0] - principal_point_mm[0], c[1] - principal_point_mm[1]) for c in offsets),
+        default=0.0,
+    )
+    # The largest offset drawn as a quarter of the frame's half-width, in round numbers.
+    factor = nice_factor(0.25 * extent / largest) if largest > 0 else 1.0
+
+    def at(p: Point) -> Point:
+        return _svg((p[0] * scale, p[1] * scale), o, 1.0)
+
+    def exaggerated(c: Point) -> Point:
+        dx, dy = c[0] - principal_point_mm[0], c[1] - principal_point_mm[1]
+        return at((principal_point_mm[0] + dx * factor, principal_point_mm[1] + dy * factor))
+
+    body: list[str] = []
+    for a, b in (("N", "S"), ("W", "E"), ("NW", "SE"), ("SW", "NE")):
+        if a in marks_mm and b in marks_mm:
+            cls = "line midside" if len(a) == 1 else "line corner"
+            body.append(_line(at(marks_mm[a]), at(marks_mm[b]), class_=cls))
+    for m, p in marks_mm.items():
+        q = at(p)
+        body.append(_circle(q, 4.0, class_="mark here"))
+        body.append(_text(q[0] + 8, q[1] - 8, _mark_label(m, numbers), class_="label strong"))
+    pp = at(principal_point_mm)
+    body.append(_line((pp[0] - 7, pp[1]), (pp[0] + 7, pp[1]), class_="pp"))
+    body.append(_line((pp[0], pp[1] - 7), (pp[0], pp[1] + 7), class_="pp"))
+    for c, name in ((centre_mm, "centre"), (corner_centre_mm, "corner centre")):
+        if c is None:
+            continue
+        q = exaggerated(c)
+        body.append(_line(pp, q, class_="offset", marker_end="url(#arrow)"))
+        body.append(_circle(q, 3.0, class_="centre"))
+        body.append(_text(q[0] + 6, q[1] + 14, name, class_="small"))
+    body.append(
+        _text(8, 312, f"offsets from the principal point (+) drawn ×{factor:g}", class_="small")
+    )
+    desc = "Measured marks, the lines between opposite marks, the fiducial centre"
+    if centre_mm is not None:
+        dx = (centre_mm[0] - principal_point_mm[0]) * 1000
+        dy = (centre_mm[1] - principal_point_mm[1]) * 1000
+        desc += f" {dx:+.1f} µm in x and {dy:+.1f} µm in y from the principal point"
+    return _document(
+        340, 320, "The fiducial centre", desc + f", drawn ×{factor:g}.", body, "fiducial-result"
+    ), factor

@@ -8,12 +8,13 @@ never be negated twice (a typed minus sign is refused with an explanation).
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
 from app.calculations.fiducial_schemas import NearFar
+from app.cameras.fiducial_numbering import MARK_NAMES
 from app.errors import InvalidInput
 from app.forms import FORM_ERROR, errors_by_field, validate
 from app.reductions.fiducial import MARKS, Method, Orientation, ReadingUnit
@@ -191,14 +192,40 @@ def parse_plate_set(fields: Mapping[str, str], kind: SetKind, *, revision: bool)
     return parsed
 
 
-def parse_coordinates(fields: Mapping[str, str], *, revision: bool) -> ParsedSet:
-    """Comparator coordinates (x, y) in mm of N, W, S and E; signs as the comparator gives
-    them, so a minus sign is expected here."""
+POSITION = "position_deg"
+POSITIONS = ("0", "90", "180", "270")
+
+
+def _blank_pairs(fields: Mapping[str, str], marks: Sequence[str]) -> set[str]:
+    """The marks of a pair of lines left wholly blank while the other pair is typed: a
+    camera with all eight marks may be measured on one pair alone."""
+    pairs = [p for p in (MARK_NAMES[:4], MARK_NAMES[4:]) if all(m in marks for m in p)]
+    blank = [
+        p
+        for p in pairs
+        if all(fields.get(coordinate_field(m, a), "") == "" for m in p for a in "xy")
+    ]
+    if len(pairs) == 2 and len(blank) == 1:
+        return set(blank[0])
+    return set()
+
+
+def parse_coordinates(
+    fields: Mapping[str, str], *, revision: bool, marks: Sequence[str] = MARKS
+) -> ParsedSet:
+    """Comparator coordinates (x, y) in mm of the camera's marks, and the plate position;
+    signs as the comparator gives them, so a minus sign is expected here."""
     errors: dict[str, str] = {}
     reason = _reason(fields, revision, errors)
     coordinates: dict[str, tuple[float, float]] = {}
     missing: list[str] = []
-    for mark in MARKS:
+    position = fields.get(POSITION, "") or "0"
+    if position not in POSITIONS:
+        errors[POSITION] = "Choose 0°, 90°, 180° or 270°."
+    skipped = _blank_pairs(fields, marks)
+    for mark in marks:
+        if mark in skipped:
+            continue
         names = (coordinate_field(mark, "x"), coordinate_field(mark, "y"))
         if all(fields.get(n, "") == "" for n in names):
             missing.append(mark)
@@ -212,7 +239,8 @@ def parse_coordinates(fields: Mapping[str, str], *, revision: bool) -> ParsedSet
     parsed = ParsedSet(errors=errors, missing=missing, reason=reason)
     if errors or missing:
         return parsed
-    parsed.data = _validated({"unit": ReadingUnit.MM, "coordinates_mm": coordinates}, parsed)
+    body = {"unit": ReadingUnit.MM, "coordinates_mm": coordinates, "position_deg": int(position)}
+    parsed.data = _validated(body, parsed)
     return parsed
 
 
@@ -230,6 +258,7 @@ def form_from_set(reading_set: ReadingSetRead) -> dict[str, str]:
     if reading_set.orientation is not None:
         fields["orientation"] = reading_set.orientation.value
     if reading_set.coordinates_mm is not None:
+        fields[POSITION] = str(reading_set.position_deg or 0)
         for mark, (x, y) in reading_set.coordinates_mm.items():
             fields[coordinate_field(mark, "x")] = f"{x:g}"
             fields[coordinate_field(mark, "y")] = f"{y:g}"
@@ -250,7 +279,10 @@ def form_from_set(reading_set: ReadingSetRead) -> dict[str, str]:
 
 
 READING_PATH = re.compile(r"^sets\[(\d+)\]\.readings(?:\.([NWSE])|\[(\d)\])(?:\.(near|far))?$")
-COORDINATE_PATH = re.compile(r"^coordinates_mm(?:\.([NWSE])|\[(\d)\])?$")
+COORDINATE_PATH = re.compile(
+    r"^(?:coordinate_sets\[(\d+)\]\.)?coordinates_mm"
+    r"(?:\.(NW|SW|SE|NE|N|W|S|E)(?:\[\d\])?|\[(\d)\])?$"
+)
 
 
 def form_field_for(path: str, set_index: int, fields: Mapping[str, str]) -> str | None:
@@ -269,6 +301,8 @@ def form_field_for(path: str, set_index: int, fields: Mapping[str, str]) -> str 
         return value_field(mark)
     match = COORDINATE_PATH.match(path)
     if match:
-        mark = match.group(1) or (MARKS[int(match.group(2))] if match.group(2) else None)
+        if match.group(1) is not None and int(match.group(1)) != set_index:
+            return None
+        mark = match.group(2) or (MARKS[int(match.group(3))] if match.group(3) else None)
         return coordinate_field(mark, "x") if mark else FORM_ERROR
     return None

@@ -71,6 +71,8 @@ class ReadingSet(Base):
     reason: Mapped[str | None] = mapped_column(Text)
     orientation: Mapped[str | None] = mapped_column(String(1))
     unit: Mapped[str] = mapped_column(String(4))
+    # Comparator sets: how far the plate was turned on the comparator (0, 90, 180, 270).
+    position_deg: Mapped[int | None]
     created_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 
@@ -88,7 +90,7 @@ class Reading(Base):
 
     id: Mapped[int] = mapped_column(primary_key=True)
     reading_set_id: Mapped[int] = mapped_column(ForeignKey("reading_set.id"), index=True)
-    mark: Mapped[str] = mapped_column(String(1))
+    mark: Mapped[str] = mapped_column(String(2))
     position: Mapped[int]
     value: Mapped[float | None] = mapped_column(Float)
     near: Mapped[float | None] = mapped_column(Float)

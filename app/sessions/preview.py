@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from sqlalchemy.orm import Session
 
 from app.calculations.fiducial_schemas import (
+    CoordinateSetIn,
     FiducialReductionRequest,
     FiducialReductionResponse,
     Readings,
@@ -59,7 +60,7 @@ def _typed_request(
     request, numbers = numbered_reduction_request(db, session)
     assert parsed.data is not None
     if Method(session.method) == Method.COMPARATOR:
-        return request.model_copy(update={"coordinates_mm": parsed.data.coordinates_mm}), 0
+        return _typed_coordinates(request, numbers, parsed, replaces)
     sets = list(request.sets)
     typed = _as_input(parsed)
     if replaces is not None and replaces in numbers:
@@ -69,6 +70,34 @@ def _typed_request(
         index = len(sets)
         sets.append(typed)
     return request.model_copy(update={"sets": sets}), index
+
+
+def _typed_coordinates(
+    request: FiducialReductionRequest, numbers: list[int], parsed: ParsedSet, replaces: int | None
+) -> tuple[FiducialReductionRequest, int]:
+    """The comparator request with the typed plate position in it (coordinate_sets when
+    the session then holds more than one set, or a turned one)."""
+    data = parsed.data
+    assert data is not None and data.coordinates_mm is not None
+    if request.coordinate_sets is not None:
+        sets = list(request.coordinate_sets)
+    elif request.coordinates_mm is not None:
+        sets = [CoordinateSetIn(coordinates_mm=request.coordinates_mm, label=f"set {numbers[0]}")]
+    else:
+        sets = []
+    typed = CoordinateSetIn(
+        coordinates_mm=data.coordinates_mm, position_deg=data.position_deg or 0, label="this set"
+    )
+    if replaces is not None and replaces in numbers:
+        index = numbers.index(replaces)
+        sets[index] = typed
+    else:
+        index = len(sets)
+        sets.append(typed)
+    if len(sets) == 1 and sets[0].position_deg == 0:
+        update = {"coordinates_mm": sets[0].coordinates_mm, "coordinate_sets": None}
+        return request.model_copy(update=update), 0
+    return request.model_copy(update={"coordinates_mm": None, "coordinate_sets": sets}), index
 
 
 def _only_controls(request: FiducialReductionRequest) -> bool:
@@ -136,7 +165,7 @@ def preview_stored(db: Session, session: CalibrationSession) -> Preview:
     """The session's stored sets reduced, as submit would reduce them."""
     preview = Preview()
     request = reduction_request(db, session)
-    if not request.sets and request.coordinates_mm is None:
+    if not request.sets and request.coordinates_mm is None and request.coordinate_sets is None:
         preview.problems.append("No readings yet.")
         return preview
     if _only_controls(request):

@@ -10,8 +10,8 @@ from typing import Any, Protocol
 from sqlalchemy.orm import Session
 
 from app.calculations.fiducial_schemas import (
-    Coordinates,
     FiducialReductionRequest,
+    MarkCoordinates,
     NearFar,
     Readings,
     ReadingSetIn,
@@ -97,8 +97,8 @@ def request_from(
     }
     if method == Method.COMPARATOR:
         body["reading_u_mm"] = constants.coordinate_u_mm
-        if sets:
-            body["coordinates_mm"] = Coordinates.model_validate(coordinates_of(sets[-1]))
+        body.update(calibration_constants(constants))
+        body.update(coordinate_sets_of(sets))
     else:
         body["division_mm"] = constants.division_mm
         body["division_u_mm"] = constants.division_u_mm or 0.0
@@ -108,6 +108,42 @@ def request_from(
         body["master_deviation_arcsec"] = master.deviation_arcsec or 0.0
         body["master_u_arcsec"] = master.deviation_u_arcsec or 0.0
     return FiducialReductionRequest.model_validate(body)
+
+
+def calibration_constants(constants: AnyRow) -> dict[str, Any]:
+    """The specification's fiducial limits and the comparator's own calibration, where
+    stated: a session without them asks what the comparator method always asked."""
+    body: dict[str, Any] = {}
+    for name in ("corner_tolerance_arcsec", "centre_tolerance_um"):
+        if getattr(constants, name) is not None:
+            body[name] = getattr(constants, name)
+    if constants.scale_error_ppm is not None or constants.squareness_arcsec is not None:
+        body["comparator"] = {
+            "scale_error_ppm": constants.scale_error_ppm or 0.0,
+            "scale_error_u_ppm": constants.scale_error_u_ppm or 0.0,
+            "squareness_arcsec": constants.squareness_arcsec or 0.0,
+            "squareness_u_arcsec": constants.squareness_u_arcsec or 0.0,
+        }
+    return body
+
+
+def coordinate_sets_of(sets: Sequence[Sequence[AnyRow]]) -> dict[str, Any]:
+    """One set at position 0° as coordinates_mm (the request Method C always took), several
+    sets or a turned plate as coordinate_sets, each labelled with its set number."""
+    if not sets:
+        return {}
+    if len(sets) == 1 and not sets[0][0].position_deg:
+        return {"coordinates_mm": MarkCoordinates.model_validate(coordinates_of(sets[0]))}
+    return {
+        "coordinate_sets": [
+            {
+                "coordinates_mm": coordinates_of(readings),
+                "position_deg": readings[0].position_deg or 0,
+                "label": f"set {readings[0].set_number}",
+            }
+            for readings in sets
+        ]
+    }
 
 
 def coordinates_of(readings: Iterable[StoredReading]) -> dict[str, tuple[float, float]]:

@@ -2,15 +2,15 @@ from __future__ import annotations
 
 import datetime as dt
 from enum import StrEnum
-from typing import Any, Self
+from typing import Any, Literal, Self
 
 from pydantic import BaseModel, Field, model_validator
 
 from app.calculations.fiducial_schemas import (
     PAPER_CONTROL_SET,
     PAPER_MEASURING_SET,
-    Coordinates,
     FiducialReductionResponse,
+    MarkCoordinates,
     NearFar,
     Readings,
 )
@@ -65,7 +65,8 @@ class SessionUpdate(InputSchema):
 
 
 class ReadingSetCreate(InputSchema):
-    """Plate readings (orientation, unit, readings), or comparator coordinates."""
+    """Plate readings (orientation, unit, readings), or comparator coordinates: the
+    midside marks, the corners or all eight, of one plate position."""
 
     model_config = InputSchema.model_config | {
         "json_schema_extra": {"examples": [PAPER_CONTROL_SET, PAPER_MEASURING_SET]}
@@ -74,12 +75,18 @@ class ReadingSetCreate(InputSchema):
     orientation: Orientation | None = None
     unit: ReadingUnit = ReadingUnit.DIV
     readings: Readings | None = None
-    coordinates_mm: Coordinates | None = None
+    coordinates_mm: MarkCoordinates | None = None
+    position_deg: Literal[0, 90, 180, 270] | None = Field(
+        default=None,
+        description="Comparator: how far the plate is turned counterclockwise (default 0).",
+    )
 
     @model_validator(mode="after")
     def _one_kind(self) -> Self:
         if (self.readings is None) == (self.coordinates_mm is None):
             raise ValueError("give either readings (with orientation) or coordinates_mm")
+        if self.readings is not None and self.position_deg is not None:
+            raise ValueError("position_deg belongs to comparator coordinates")
         if self.readings is not None and self.orientation is None:
             raise ValueError("plate readings need an orientation (N, W, S or E)")
         return self
@@ -99,6 +106,7 @@ class ReadingSetRead(BaseModel):
     unit: ReadingUnit
     readings: dict[str, float | NearFar] | None
     coordinates_mm: dict[str, tuple[float, float]] | None
+    position_deg: int | None = None
     current: bool
     created_by_id: int
     created_at: dt.datetime

@@ -26,6 +26,8 @@ from app.calculations.fiducial_schemas import (
     NearFar,
 )
 from app.calculations.fiducial_service import inputs_digest, reduce_request
+from app.cameras.fiducial_numbering import MARK_NAMES, MARKS_OF_LAYOUT
+from app.cameras.models import CameraBody
 from app.db import utcnow
 from app.errors import Conflict, InvalidInput, NotFound
 from app.instruments.schemas import InstrumentKind
@@ -58,7 +60,6 @@ from app.sessions.schemas import (
 )
 from app.sessions.statements import (
     CAMERA_AND_SPECIFICATION,
-    HAS_SETS,
     INSERT_NEXT_SET,
     INSERT_READINGS,
     INSERT_RESULT,
@@ -107,6 +108,7 @@ class WrittenSet:
     reason: str | None
     orientation: str | None
     unit: str
+    position_deg: int | None
     created_by_id: int
     created_at: dt.datetime
     readings: tuple[WrittenReading, ...]
@@ -309,13 +311,43 @@ def _check_kind(session: SessionLike, data: ReadingSetCreate) -> None:
         )
 
 
+def _check_marks(db: Session, session: SessionLike, data: ReadingSetCreate) -> None:
+    """Comparator coordinates of marks the camera has, in whole pairs of lines."""
+    if data.coordinates_mm is None:
+        return
+    given = data.coordinates_mm.given()
+    camera = db.get(CameraBody, session.camera_id)
+    assert camera is not None
+    layout = camera.fiducial_layout
+    has = MARKS_OF_LAYOUT[layout]
+    foreign = [m for m in MARK_NAMES if m in given and m not in has]
+    if foreign:
+        raise InvalidInput.on(
+            f"coordinates_mm.{foreign[0]}",
+            "camera_mark",
+            f"camera {camera.serial} has no mark {foreign[0]}: its marks are {', '.join(has)}",
+        )
+    for pair in (MARK_NAMES[:4], MARK_NAMES[4:]):
+        missing = [m for m in pair if m not in given]
+        if 0 < len(missing) < 4:
+            raise InvalidInput.on(
+                f"coordinates_mm.{missing[0]}",
+                "complete_pair",
+                f"the lines {pair[0]}–{pair[2]} and {pair[1]}–{pair[3]} need all four of "
+                f"{', '.join(pair)}: {', '.join(missing)} missing",
+            )
+
+
 def _readings_of(data: ReadingSetCreate) -> tuple[WrittenReading, ...]:
     readings: list[WrittenReading] = []
+    if data.coordinates_mm is not None:
+        given = data.coordinates_mm.given()
+        return tuple(
+            WrittenReading(mark, x_mm=given[mark][0], y_mm=given[mark][1])
+            for mark in MARK_NAMES
+            if mark in given
+        )
     for mark in MARKS:
-        if data.coordinates_mm is not None:
-            x, y = getattr(data.coordinates_mm, mark)
-            readings.append(WrittenReading(mark, x_mm=x, y_mm=y))
-            continue
         assert data.readings is not None
         value = getattr(data.readings, mark)
         if isinstance(value, NearFar):
@@ -343,6 +375,7 @@ def _insert_set(
         "reason": reason,
         "orientation": data.orientation.value if data.orientation else None,
         "unit": data.unit.value,
+        "position_deg": (data.position_deg or 0) if _is_coordinates(data) else None,
         "created_by_id": actor.user_id,
         "created_at": utcnow(),
     }
@@ -377,10 +410,7 @@ def add_reading_set(
     session = lock_session(db, session_id)
     _require_editable(session, "adding reading sets")
     _check_kind(session, data)
-    if _is_coordinates(data) and db.execute(HAS_SETS, {"session_id": session_id}).scalar():
-        raise Conflict(
-            f"{session.reference} already holds its coordinate set; correct it with a revision."
-        )
+    _check_marks(db, session, data)
     reading_set = _insert_set(
         db,
         actor,
@@ -409,6 +439,7 @@ def revise_reading_set(
             f"{session.reference} is approved: a correction needs an amended certificate."
         )
     _check_kind(session, data)
+    _check_marks(db, session, data)
     history = all_reading_sets(db, session_id)
     latest = next((s for s in current_sets(history) if s.set_number == set_number), None)
     if latest is None:
@@ -579,6 +610,7 @@ def to_reading_set_read(reading_set: ReadingSet | WrittenSet, *, current: bool) 
         unit=fiducial.ReadingUnit(reading_set.unit),
         readings=None if comparator else reading_values(readings),
         coordinates_mm=coordinates_of(readings) if comparator else None,
+        position_deg=reading_set.position_deg,
         current=current,
         created_by_id=reading_set.created_by_id,
         created_at=reading_set.created_at or dt.datetime.now(dt.UTC),

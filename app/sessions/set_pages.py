@@ -7,7 +7,7 @@ in a read transaction and does not queue behind writers on SQLite.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from fastapi import Request
@@ -17,6 +17,7 @@ from markupsafe import Markup
 from app import display  # noqa: F401  (registers the template filters)
 from app.auth.dependencies import Technician
 from app.auth.principal import Principal
+from app.cameras.fiducial_numbering import MARK_NAMES, MARKS_OF_LAYOUT, number_of
 from app.deps import Db, short_read
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, query_fields
@@ -26,7 +27,7 @@ from app.routing import api_router
 from app.sessions import forms, service
 from app.sessions.drawings import (
     clockwise_neighbour,
-    comparator_layout_svg,
+    fiducial_frame_svg,
     mark_guide_svg,
     positive_over,
     reading_name,
@@ -42,14 +43,14 @@ router = api_router(prefix="/sessions/{session_id}/sets", include_in_schema=Fals
 
 # The guides depend only on the mark, so they are drawn once.
 GUIDES = {mark: Markup(mark_guide_svg(mark)) for mark in MARKS}
-LAYOUT = Markup(comparator_layout_svg())
 FIELD_LABELS = {
     "orientation": "Which positive mark lies over negative N",
     "unit": "Readings in",
     **{forms.value_field(m): f"Reading {reading_name(m)} at {m}" for m in MARKS},
     **{forms.near_field(m): f"Near edge at {m}" for m in MARKS},
     **{forms.far_field(m): f"Far edge at {m}" for m in MARKS},
-    **{forms.coordinate_field(m, a): f"{m}: {a}" for m in MARKS for a in "xy"},
+    **{forms.coordinate_field(m, a): f"{m}: {a}" for m in MARK_NAMES for a in "xy"},
+    forms.POSITION: "Plate position on the comparator",
     forms.REASON: "Reason",
 }
 CHECK = "check"
@@ -63,9 +64,16 @@ def _kind(view: SessionView, raw: str | None) -> SetKind:
     return view.kinds[0]
 
 
-def _parse(kind: SetKind, fields: Mapping[str, str], revision: bool) -> ParsedSet:
+def _coordinate_marks(view: SessionView) -> tuple[str, ...]:
+    """The marks the camera has, in the order of fiducial-calibration.md."""
+    return MARKS_OF_LAYOUT[view.camera.fiducial_layout]
+
+
+def _parse(
+    view: SessionView, kind: SetKind, fields: Mapping[str, str], revision: bool
+) -> ParsedSet:
     if kind is SetKind.COORDINATES:
-        return forms.parse_coordinates(fields, revision=revision)
+        return forms.parse_coordinates(fields, revision=revision, marks=_coordinate_marks(view))
     return forms.parse_plate_set(fields, kind, revision=revision)
 
 
@@ -96,6 +104,8 @@ def _set_page(
     status_code: int = 200,
 ) -> HTMLResponse:
     shown_errors = {**preview.field_errors, **(errors or {})}
+    coordinate_marks = _coordinate_marks(view)
+    numbers = number_of(view.camera.fiducial_numbering)
     return render(
         request,
         "sessions/set_form.html",
@@ -110,9 +120,12 @@ def _set_page(
             "marks": MARKS,
             "mark_text": _mark_text(kind),
             "guides": GUIDES,
-            "layout": LAYOUT,
+            "layout": Markup(fiducial_frame_svg(coordinate_marks, numbers)),
+            "coordinate_marks": coordinate_marks,
+            "numbers": numbers,
+            "positions": forms.POSITIONS,
             "oob": is_htmx(request),
-            "all_fields": _all_fields(kind),
+            "all_fields": _all_fields(kind, coordinate_marks),
             "labels": FIELD_LABELS,
         },
         principal=actor,
@@ -121,10 +134,11 @@ def _set_page(
     )
 
 
-def _all_fields(kind: SetKind) -> list[str]:
+def _all_fields(kind: SetKind, coordinate_marks: Sequence[str]) -> list[str]:
     """Every field that can carry an error: the preview clears or fills each one."""
     if kind is SetKind.COORDINATES:
-        names = [forms.coordinate_field(m, a) for m in MARKS for a in "xy"]
+        names = [forms.coordinate_field(m, a) for m in coordinate_marks for a in "xy"]
+        names.append(forms.POSITION)
     else:
         names = [
             f(m) for m in MARKS for f in (forms.value_field, forms.near_field, forms.far_field)
@@ -159,12 +173,17 @@ def new_set(
     _refuse_if_closed(view, None)
     chosen = _kind(view, kind)
     parsed = ParsedSet(missing=list(MARKS))
+    values = _defaults(view, chosen)
+    if chosen is SetKind.COORDINATES and view.sets:
+        # A further plate position: the next quarter turn of the last one entered.
+        last = view.sets[-1].current.position_deg or 0
+        values[forms.POSITION] = str((last + 90) % 360)
     return _set_page(
         request,
         view,
         actor,
         kind=chosen,
-        values=_defaults(view, chosen),
+        values=values,
         preview=preview_typed(db, view.session, parsed),
     )
 
@@ -178,7 +197,7 @@ def preview_set(request: Request, db: Db, actor: Technician, session_id: PathId)
     fields = query_fields(request)
     revise = int(fields["revise"]) if fields.get("revise", "").isdigit() else None
     kind = _kind(view, fields.get("kind"))
-    parsed = _parse(kind, fields, revise is not None)
+    parsed = _parse(view, kind, fields, revise is not None)
     preview = preview_typed(db, view.session, parsed, replaces=revise)
     # While typing, a missing reason is not yet an error worth showing.
     errors = {k: v for k, v in parsed.errors.items() if k != forms.REASON or not is_htmx(request)}
@@ -211,7 +230,7 @@ def _complete(parsed: ParsedSet, kind: SetKind, fields: Mapping[str, str]) -> di
 def _check_and_preview(
     db: Db, view: SessionView, kind: SetKind, fields: Mapping[str, str], revise: int | None
 ) -> tuple[ParsedSet, Preview, dict[str, str]]:
-    parsed = _parse(kind, fields, revise is not None)
+    parsed = _parse(view, kind, fields, revise is not None)
     preview = preview_typed(db, view.session, parsed, replaces=revise)
     errors = {**_complete(parsed, kind, fields), **preview.field_errors}
     return parsed, preview, errors
@@ -268,7 +287,7 @@ def revise_form(
     _refuse_if_closed(view, set_number)
     history = _current(view, set_number)
     values = forms.form_from_set(history.current)
-    parsed = _parse(history.kind, values, False)
+    parsed = _parse(view, history.kind, values, False)
     return _set_page(
         request,
         view,

@@ -123,6 +123,8 @@ REDUCTION_CONSTANTS = (
         CAMERA.c.s_ac_mm,
         CAMERA.c.s_bd_mm,
         SPECIFICATION.c.tolerance_arcsec,
+        SPECIFICATION.c.corner_tolerance_arcsec,
+        SPECIFICATION.c.centre_tolerance_um,
         SPECIFICATION.c.decision_rule,
         INSTRUMENT.c.name,
         INSTRUMENT.c.serial,
@@ -132,6 +134,10 @@ REDUCTION_CONSTANTS = (
         INSTRUMENT.c.division_u_mm,
         INSTRUMENT.c.reading_u_div,
         INSTRUMENT.c.coordinate_u_mm,
+        INSTRUMENT.c.scale_error_ppm,
+        INSTRUMENT.c.scale_error_u_ppm,
+        INSTRUMENT.c.squareness_arcsec,
+        INSTRUMENT.c.squareness_u_arcsec,
     )
     .select_from(SESSION)
     .join(CAMERA, CAMERA.c.id == SESSION.c.camera_id)
@@ -151,6 +157,7 @@ READINGS_OF_SESSION = (
         SET.c.revision,
         SET.c.orientation,
         SET.c.unit,
+        SET.c.position_deg,
         READING.c.mark,
         READING.c.value,
         READING.c.near,

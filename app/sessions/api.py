@@ -1,15 +1,16 @@
 from __future__ import annotations
 
 import datetime as dt
+from typing import Annotated, Literal
 
-from fastapi import status
+from fastapi import File, Form, UploadFile, status
 
 from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.deps import Db, read_only, short_read
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
 from app.routing import api_router
-from app.sessions import service
+from app.sessions import comparator_csv, coordinate_imports, service
 from app.sessions.listing import session_summaries
 from app.sessions.models import Result
 from app.sessions.schemas import (
@@ -81,6 +82,24 @@ def add_reading_set(
 ) -> ReadingSetRead:
     reading_set = service.add_reading_set(db, actor, session_id, data)
     return service.to_reading_set_read(reading_set, current=True)
+
+
+@router.post("/{session_id}/reading-sets/csv", status_code=status.HTTP_201_CREATED)
+def import_reading_sets(
+    session_id: PathId,
+    db: Db,
+    actor: Technician,
+    file: Annotated[
+        UploadFile, File(description="The comparator's CSV: mark, x, y (mm), optionally position.")
+    ],
+    position_deg: Annotated[Literal[0, 90, 180, 270], Form()] = 0,
+) -> list[ReadingSetRead]:
+    """Comparator coordinates from a CSV file (docs/methods/fiducial-calibration.md): one
+    set per plate position, the marks by the maker's number or by name. Every problem is
+    named by line and column, and nothing of a bad file is stored."""
+    content = file.file.read(comparator_csv.MAX_BYTES + 1)
+    written = coordinate_imports.import_coordinates(db, actor, session_id, content, position_deg)
+    return [service.to_reading_set_read(s, current=True) for s in written]
 
 
 @router.get("/{session_id}/reading-sets")

@@ -216,6 +216,7 @@ def _session_page(
             "preview": preview_stored(db, view.session),
             "error": error,
             "saved_set": request.query_params.get("saved_set"),
+            "imported_sets": request.query_params.get("imported_sets"),
             "revised_set": request.query_params.get("revised_set"),
             "kinds": SetKind,
             "trail": trail_of(db, "calibration_session", session_id),

@@ -311,7 +311,7 @@ def _check_kind(session: SessionLike, data: ReadingSetCreate) -> None:
         )
 
 
-def _check_marks(db: Session, session: SessionLike, data: ReadingSetCreate) -> None:
+def check_marks(db: Session, session: SessionLike, data: ReadingSetCreate) -> None:
     """Comparator coordinates of marks the camera has, in whole pairs of lines."""
     if data.coordinates_mm is None:
         return
@@ -410,7 +410,7 @@ def add_reading_set(
     session = lock_session(db, session_id)
     _require_editable(session, "adding reading sets")
     _check_kind(session, data)
-    _check_marks(db, session, data)
+    check_marks(db, session, data)
     reading_set = _insert_set(
         db,
         actor,
@@ -439,7 +439,7 @@ def revise_reading_set(
             f"{session.reference} is approved: a correction needs an amended certificate."
         )
     _check_kind(session, data)
-    _check_marks(db, session, data)
+    check_marks(db, session, data)
     history = all_reading_sets(db, session_id)
     latest = next((s for s in current_sets(history) if s.set_number == set_number), None)
     if latest is None:

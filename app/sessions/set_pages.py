@@ -8,9 +8,9 @@ in a read transaction and does not queue behind writers on SQLite.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import Request
+from fastapi import File, Request, UploadFile
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from markupsafe import Markup
 
@@ -24,7 +24,7 @@ from app.forms import FormFields, discard_changes, errors_by_field, query_fields
 from app.pagination import PathId
 from app.reductions.fiducial import MARKS
 from app.routing import api_router
-from app.sessions import forms, service
+from app.sessions import comparator_csv, coordinate_imports, forms, service
 from app.sessions.drawings import (
     clockwise_neighbour,
     fiducial_frame_svg,
@@ -345,3 +345,68 @@ def revise_set(
         revise=set_number,
         status_code=422,
     )
+
+
+def _import_page(
+    request: Request,
+    view: SessionView,
+    actor: Principal,
+    *,
+    values: Mapping[str, str],
+    problems: list[str] | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    coordinate_marks = _coordinate_marks(view)
+    numbers = number_of(view.camera.fiducial_numbering)
+    return render(
+        request,
+        "sessions/import.html",
+        {
+            "v": view,
+            "values": values,
+            "problems": problems or [],
+            "layout": Markup(fiducial_frame_svg(coordinate_marks, numbers)),
+            "numbers": numbers,
+            "coordinate_marks": coordinate_marks,
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/import")
+def import_form(request: Request, db: Db, actor: Technician, session_id: PathId) -> HTMLResponse:
+    view = session_view(db, session_id)
+    _refuse_if_closed(view, None)
+    return _import_page(request, view, actor, values={forms.POSITION: "0"})
+
+
+@router.post("/import")
+def import_file(
+    request: Request,
+    db: Db,
+    actor: Technician,
+    session_id: PathId,
+    fields: FormFields,
+    file: Annotated[UploadFile | None, File()] = None,
+) -> Response:
+    """The comparator's CSV file: every set it holds, or, on any problem, none of them and
+    each problem by line and column."""
+    view = session_view(db, session_id)
+    _refuse_if_closed(view, None)
+    position = fields.get(forms.POSITION, "0")
+    try:
+        if file is None or not file.filename:
+            raise InvalidInput.on("file", "required", "Choose the comparator's CSV file.")
+        if position not in forms.POSITIONS:
+            raise InvalidInput.on(forms.POSITION, "position", "Choose 0°, 90°, 180° or 270°.")
+        content = file.file.read(comparator_csv.MAX_BYTES + 1)
+        written = coordinate_imports.import_coordinates(
+            db, actor, session_id, content, int(position)
+        )
+    except InvalidInput as exc:
+        discard_changes(db)
+        problems = [e.message for e in exc.errors] or [exc.detail]
+        return _import_page(request, view, actor, values=fields, problems=problems, status_code=422)
+    numbers = ",".join(str(s.set_number) for s in written)
+    return RedirectResponse(f"/sessions/{session_id}?imported_sets={numbers}#sets", status_code=303)

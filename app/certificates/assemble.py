@@ -30,6 +30,7 @@ from app.certificates.content import (
     conformity_from,
     results_from,
 )
+from app.certificates.fiducial_content import fiducial_from
 from app.customers.models import Customer
 from app.errors import Conflict
 from app.instruments.models import Instrument
@@ -212,4 +213,5 @@ def build_content(
             software_version=__version__,
         ),
         statements=[ONLY_THIS_ITEM, FULL_REPRODUCTION, TRACEABILITY_STATEMENT],
+        fiducial=fiducial_from(detail, camera.fiducial_numbering),
     )

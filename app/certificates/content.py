@@ -18,6 +18,7 @@ from typing import Literal
 from pydantic import BaseModel
 
 from app.calculations.fiducial_schemas import FiducialReductionResponse, SetOut
+from app.certificates.fiducial_content import FiducialCalibration
 from app.reductions.angles import format_arcsec
 
 CONTENT_VERSION = 1
@@ -221,6 +222,8 @@ class CertificateContent(BaseModel):
     verify_url: str
     provenance: Provenance
     statements: list[str]
+    # The fiducial calibration's figures (comparator sessions); absent before it existed.
+    fiducial: FiducialCalibration | None = None
 
     @property
     def is_amendment(self) -> bool:

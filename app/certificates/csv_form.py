@@ -1,5 +1,8 @@
 """The CSV form: one row per result — the certificate's result first, then each control
-set and each measuring set it was reduced from.
+set and each measuring set it was reduced from; for a fiducial calibration then each mark
+(``mark``), distance, pair of lines (``pair``), the centre offset and each criterion, with
+``value``, ``unit``, ``expanded_uncertainty`` (k as ``coverage_factor``) and, for a
+criterion, its ``tolerance`` in that unit.
 
 ϑ is given twice: ``theta_arcsec`` as the certificate prints it (0.1″), and ``theta_rad``
 as stored, at full precision (Python's shortest round-trip repr), so a spreadsheet can
@@ -10,8 +13,10 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Callable
 
 from app.certificates.content import CertificateContent, SetLine
+from app.certificates.fiducial_content import FiducialCalibration
 
 COLUMNS = (
     "certificate_number",
@@ -32,6 +37,13 @@ COLUMNS = (
     "issued_on",
     "algorithm_version",
     "inputs_sha256",
+    "mark_number",
+    "x_mm",
+    "y_mm",
+    "value",
+    "unit",
+    "expanded_uncertainty",
+    "tolerance",
 )
 
 
@@ -90,4 +102,66 @@ def render_csv(content: CertificateContent) -> bytes:
         set_row("control", line)
     for line in results.sets:
         set_row("set", line)
+    if content.fiducial is not None:
+        _fiducial_rows(content.fiducial, row)
     return out.getvalue().encode("utf-8")
+
+
+def _fiducial_rows(f: FiducialCalibration, row: Callable[[dict[str, str]], None]) -> None:
+    for mark in f.marks:
+        row(
+            {
+                "row": "mark",
+                "label": mark.name,
+                "mark_number": "" if mark.number is None else str(mark.number),
+                "x_mm": repr(mark.x_mm),
+                "y_mm": repr(mark.y_mm),
+                "unit": "mm",
+                "expanded_uncertainty": repr(max(mark.expanded_u_x_mm, mark.expanded_u_y_mm)),
+            }
+        )
+    for d in f.distances:
+        u = "" if d.expanded_u_mm is None else repr(d.expanded_u_mm)
+        row(
+            {
+                "row": "distance",
+                "label": d.name,
+                "value": repr(d.distance_mm),
+                "unit": "mm",
+                "expanded_uncertainty": u,
+            }
+        )
+    for p in f.pairs:
+        row(
+            {
+                "row": "pair",
+                "label": p.pair,
+                "theta_arcsec": _one_decimal(p.theta_arcsec),
+                "value": repr(p.theta_arcsec),
+                "unit": "arcsec",
+                "expanded_uncertainty": repr(p.expanded_uncertainty_arcsec),
+            }
+        )
+    for axis, value in zip(("x", "y"), f.centre.offset_um, strict=True):
+        row({"row": "centre_offset", "label": axis, "value": repr(value), "unit": "um"})
+    row(
+        {
+            "row": "centre_offset",
+            "label": "radial",
+            "value": repr(f.centre.radial_um),
+            "unit": "um",
+            "expanded_uncertainty": repr(f.centre.expanded_u_um),
+        }
+    )
+    for c in f.criteria:
+        row(
+            {
+                "row": "criterion",
+                "label": c.name,
+                "value": repr(c.value),
+                "unit": c.unit,
+                "expanded_uncertainty": repr(c.expanded_uncertainty),
+                "tolerance": repr(c.tolerance),
+                "verdict": c.verdict,
+            }
+        )

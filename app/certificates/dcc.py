@@ -27,6 +27,7 @@ from app.certificates.content import (
     Person,
     SetLine,
 )
+from app.certificates.fiducial_content import FiducialCalibration
 from app.reductions.angles import ARCSEC_PER_RAD, DEG_PER_RAD
 
 XSD_DIR = resources.DCC_XSD_DIR
@@ -400,6 +401,73 @@ def _results(parent: ET.Element, content: CertificateContent) -> None:
         data = _result(results, "rotation_offset", "Rotation offset ε of the plates", None)
         quantity = _el(data, _d("quantity"))
         _real(quantity, r.rotation_offset_arcmin, "\\arcminute", label="epsilon")
+    if content.fiducial is not None:
+        _fiducial_results(results, content.fiducial, r.coverage_factor)
+
+
+def _fiducial_results(results: ET.Element, f: FiducialCalibration, k: float) -> None:
+    """The fiducial calibration's quantities: marks, distances, ϑ per pair, the centre."""
+    data = _result(results, "fiducial_marks", "Coordinates of the fiducial marks", None)
+    listing = _el(data, _d("list"))
+    for mark in f.marks:
+        number = "" if mark.number is None else f" (maker's number {mark.number})"
+        for axis, value, u in (
+            ("x", mark.x_mm, mark.expanded_u_x_mm),
+            ("y", mark.y_mm, mark.expanded_u_y_mm),
+        ):
+            quantity = _el(listing, _d("quantity"))
+            _text(quantity, "name", f"Mark {mark.name}{number}, {axis}")
+            _real(quantity, value, "\\milli\\metre", label=f"{axis} {mark.name}", expanded=u, k=k)
+    data = _result(results, "fiducial_distances", "Distances between opposite marks", None)
+    listing = _el(data, _d("list"))
+    for d in f.distances:
+        quantity = _el(listing, _d("quantity"))
+        _text(quantity, "name", d.name)
+        _real(quantity, d.distance_mm, "\\milli\\metre", expanded=d.expanded_u_mm, k=k)
+    data = _result(results, "fiducial_pairs", "ϑ of each pair of lines", SIGN_CONVENTION)
+    listing = _el(data, _d("list"))
+    for p in f.pairs:
+        quantity = _el(listing, _d("quantity"))
+        _text(quantity, "name", p.pair_text)
+        _angle(
+            quantity,
+            p.theta_arcsec / ARCSEC_PER_RAD,
+            p.expanded_uncertainty_arcsec / ARCSEC_PER_RAD,
+            k,
+            f"theta {p.pair}",
+        )
+    data = _result(
+        results,
+        "fiducial_centre",
+        "Offset of the fiducial centre from the principal point",
+        "The intersection of the lines joining opposite marks, minus the principal point.",
+    )
+    listing = _el(data, _d("list"))
+    for label, value in zip(("dx", "dy"), f.centre.offset_um, strict=True):
+        quantity = _el(listing, _d("quantity"))
+        _text(quantity, "name", label)
+        _real(quantity, value, "\\micro\\metre", label=label)
+    quantity = _el(listing, _d("quantity"), refType="camcal_centre_offset")
+    _text(quantity, "name", "radial offset")
+    _real(
+        quantity,
+        f.centre.radial_um,
+        "\\micro\\metre",
+        label="radial",
+        expanded=f.centre.expanded_u_um,
+        k=k,
+    )
+    # Every criterion's verdict beside the radial offset: the DCC has no quantity of its own
+    # for "the camera's fiducial calibration", and the verdicts belong together.
+    meta = _el(quantity, _d("measurementMetaData"))
+    for c in f.criteria:
+        conformity = _el(meta, _d("metaData"), refType="basic_conformity")
+        _text(
+            conformity,
+            "declaration",
+            f"{c.text}: {c.value_text}, limit {c.tolerance_text}: {c.verdict_text}",
+        )
+        _el(conformity, _d("conformity"), CONFORMITY[c.verdict])
 
 
 def _measurement(parent: ET.Element, content: CertificateContent) -> None:

@@ -18,6 +18,7 @@ from app.audit.service import trail_of
 from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
+from app.cameras.fiducial_numbering import number_of
 from app.cameras.service import list_cameras
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
@@ -30,7 +31,7 @@ from app.reductions.conformity import DecisionRule
 from app.reductions.fiducial import Method
 from app.routing import api_router
 from app.sessions import service
-from app.sessions.drawings import cross_svg, gauge_svg
+from app.sessions.drawings import cross_svg, fiducial_result_svg, gauge_svg
 from app.sessions.forms import SetKind
 from app.sessions.listing import session_summaries
 from app.sessions.preview import preview_stored
@@ -277,6 +278,23 @@ def session_result(request: Request, db: Db, actor: Viewer, session_id: PathId) 
                 )
             ),
             "submitted": request.query_params.get("submitted"),
+            "numbers": number_of(view.camera.fiducial_numbering),
+            "fiducial_drawing": _fiducial_drawing(detail, view.camera.fiducial_numbering),
         },
         principal=actor,
     )
+
+
+def _fiducial_drawing(
+    detail: FiducialReductionResponse, numbering: dict[str, str] | None
+) -> tuple[Markup, float] | None:
+    if detail.marks is None or detail.centre_offset_um is None:
+        return None
+    svg, factor = fiducial_result_svg(
+        {m.name: (m.x_mm, m.y_mm) for m in detail.marks},
+        detail.fiducial_centre_mm,
+        detail.corner_centre_mm,
+        detail.principal_point_mm or (0.0, 0.0),
+        number_of(numbering),
+    )
+    return Markup(svg), factor

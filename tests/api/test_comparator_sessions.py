@@ -50,7 +50,9 @@ def _csv(positions: tuple[int, ...], *, by_number: bool = True) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
-def _session(lab: Lab, *, calibrated: bool = True) -> dict[str, Any]:
+def _session(
+    lab: Lab, *, calibrated: bool = True, customer_id: int | None = None
+) -> dict[str, Any]:
     today = dt.date.today()
     comparator = lab.post(
         "/api/v1/instruments",
@@ -85,7 +87,9 @@ def _session(lab: Lab, *, calibrated: bool = True) -> dict[str, Any]:
         },
         role=Role.ADMIN,
     ).json()
-    camera = lab.camera(fiducial_layout="side_and_corner", fiducial_numbering=NUMBERING)
+    camera = lab.camera(
+        fiducial_layout="side_and_corner", fiducial_numbering=NUMBERING, customer_id=customer_id
+    )
     return lab.session(
         camera=camera,
         instrument=comparator,

@@ -530,7 +530,7 @@ def fiducial_result_svg(
     """The measured marks, the lines joining opposite ones, where they meet and the
     principal point. The centres' offsets from the principal point are micrometres on a
     frame of 200 mm, so they are drawn exaggerated; the factor is returned with the SVG."""
-    o, size = (170.0, 160.0), 120.0
+    o, size = (170.0, 160.0), 110.0
     extent = max((max(abs(x), abs(y)) for x, y in marks_mm.values()), default=1.0) or 1.0
     scale = size / extent
     offsets = [c for c in (centre_mm, corner_centre_mm) if c is not None]
@@ -576,5 +576,5 @@ def fiducial_result_svg(
         dy = (centre_mm[1] - principal_point_mm[1]) * 1000
         desc += f" {dx:+.1f} µm in x and {dy:+.1f} µm in y from the principal point"
     return _document(
-        340, 320, "The fiducial centre", desc + f", drawn ×{factor:g}.", body, "fiducial-result"
+        380, 320, "The fiducial centre", desc + f", drawn ×{factor:g}.", body, "fiducial-result"
     ), factor

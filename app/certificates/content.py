@@ -18,6 +18,7 @@ from typing import Literal
 from pydantic import BaseModel
 
 from app.calculations.fiducial_schemas import FiducialReductionResponse, SetOut
+from app.certificates.fiducial_content import FiducialCalibration
 from app.reductions.angles import format_arcsec
 
 CONTENT_VERSION = 1
@@ -225,6 +226,8 @@ class CertificateContent(BaseModel):
     statements: list[str]
     # The laboratory's logo as it was at issue, a data: URI (PNG or checked SVG).
     lab_logo: str | None = None
+    # The fiducial calibration's figures (comparator sessions); absent before it existed.
+    fiducial: FiducialCalibration | None = None
 
     @property
     def is_amendment(self) -> bool:

@@ -73,12 +73,12 @@ def key_ring(request: Request) -> KeyRing:
     return ring
 
 
-def links(number: str, lab: LabIdentity) -> FormLinks:
+def links(number: str, lab: LabIdentity, code: str | None = None) -> FormLinks:
     return FormLinks(
         pdf=f"{API}/{number}/pdf",
         csv=f"{API}/{number}/csv",
         xml=f"{API}/{number}/xml",
-        verify=lab.verify_url(number),
+        verify=lab.verify_url(number, code),
     )
 
 
@@ -114,7 +114,7 @@ def to_read(
         pdf_sha256=certificate.pdf_sha256,
         csv_sha256=certificate.csv_sha256,
         dcc_sha256=certificate.dcc_sha256,
-        links=links(certificate.number, lab),
+        links=links(certificate.number, lab, certificate.verification_code),
     )
 
 
@@ -277,17 +277,35 @@ def signature_read(check: SignatureCheck) -> SignatureRead:
 
 
 def verification(
-    db: Session, number: str, checked: str | None, data: bytes | None = None
+    db: Session,
+    number: str,
+    checked: str | None,
+    data: bytes | None = None,
+    *,
+    code: str | None = None,
+    signed_in: bool = False,
 ) -> VerificationRead:
-    found = service.verify(db, number, checked, data)
+    found = service.verify(db, number, checked, data, code=code, signed_in=signed_in)
     certificate = found.certificate
     if certificate is None:
         return VerificationRead(number=number, found=False, checked_sha256=found.checked_sha256)
+    if not found.disclosed:
+        # The number alone: whether it exists and its status, nothing of what it says.
+        return VerificationRead(
+            number=number,
+            found=True,
+            status=found.status,
+            details_shown=False,
+            checked_sha256=found.checked_sha256,
+            matches=None if found.checked_sha256 is None else False,
+            signature=signature_read(found.signature) if found.signature else None,
+        )
     change = certificate.status_change
     return VerificationRead(
         number=number,
         found=True,
         status=found.status,
+        details_shown=True,
         status_reason=change.reason if change else None,
         status_changed_on=change.changed_at.date() if change else None,
         superseded_by=found.successor,
@@ -325,10 +343,17 @@ def _checked_digest(sha256: str | None) -> str | None:
 
 
 @verify_router.get("/{number}", dependencies=[Public])
-def verify(number: IdentifierText, db: Db, sha256: str | None = None) -> VerificationRead:
-    """Whether certificate ``number`` stands; with ``sha256``, whether a file with that
-    digest is one of its forms as issued."""
-    return verification(db, number, _checked_digest(sha256))
+def verify(
+    number: IdentifierText,
+    db: Db,
+    sha256: str | None = None,
+    code: IdentifierText | None = None,
+) -> VerificationRead:
+    """Whether certificate ``number`` exists and stands. What it certifies (the item, the
+    laboratory, dates, reasons) only with the ``code`` printed on it, or with ``sha256``
+    of one of its forms as issued: the numbers are sequential, so the number alone must
+    not let anyone read the register."""
+    return verification(db, number, _checked_digest(sha256), code=code)
 
 
 @verify_router.post("/{number}", dependencies=[Public])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import datetime as dt
+import secrets
 from dataclasses import dataclass
 
 from sqlalchemy.orm import Session
@@ -60,8 +61,11 @@ class LabIdentity:
     loopback_confirmed: bool = False
     accreditation: str = ""
 
-    def verify_url(self, number: str) -> str:
-        return f"{self.public_base_url.rstrip('/')}/verify/{number}"
+    def verify_url(self, number: str, code: str | None = None) -> str:
+        """The public verify page of ``number``; with its code, the page that also shows
+        what the certificate certifies."""
+        url = f"{self.public_base_url.rstrip('/')}/verify/{number}"
+        return f"{url}?code={code}" if code else url
 
 
 def _logo_data_uri(db: Session) -> str | None:
@@ -166,6 +170,16 @@ def _recalibration(session: CalibrationSession) -> Recalibration | None:
     return Recalibration(interval_months=months, due_on=add_months(session.performed_on, months))
 
 
+# Without 0/O and 1/I/L, so that a code read off paper is typed right.
+CODE_ALPHABET = "23456789ABCDEFGHJKMNPQRSTUVWXYZ"
+CODE_LENGTH = 12
+
+
+def new_verification_code() -> str:
+    """A random code (about 59 bits) for the certificate's public verify link."""
+    return "".join(secrets.choice(CODE_ALPHABET) for _ in range(CODE_LENGTH))
+
+
 def build_content(
     db: Session,
     *,
@@ -180,6 +194,7 @@ def build_content(
     instruments: list[InstrumentUsed],
     supersedes: Supersession | None,
 ) -> CertificateContent:
+    code = new_verification_code()
     camera = db.get(CameraBody, session.camera_id)
     spec = db.get(Specification, session.specification_id)
     performer = db.get(User, session.performed_by_id)
@@ -221,7 +236,8 @@ def build_content(
             user_id=authorizer.user_id, name=authorizer.name, email=authorizer.email
         ),
         supersedes=supersedes,
-        verify_url=lab.verify_url(number),
+        verify_url=lab.verify_url(number, code),
+        verification_code=code,
         provenance=Provenance(
             session_reference=session.reference,
             result_id=result.id,

@@ -222,6 +222,8 @@ class CertificateContent(BaseModel):
     authorized_by: Person
     supersedes: Supersession | None
     verify_url: str
+    # The code printed beside the QR code (absent on certificates issued before codes).
+    verification_code: str | None = None
     provenance: Provenance
     statements: list[str]
     # The laboratory's logo as it was at issue, a data: URI (PNG or checked SVG).

@@ -169,6 +169,7 @@ def store_forms(
         csv_sha256=sha256_hex(forms.csv),
         dcc_xml=forms.xml,
         dcc_sha256=sha256_hex(forms.xml),
+        verification_code=content.verification_code,
     )
     db.add(certificate)
     flush_or_conflict(

@@ -83,6 +83,10 @@ class Certificate(Base):
     csv_sha256: Mapped[str] = mapped_column(String(64))
     dcc_xml: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
     dcc_sha256: Mapped[str] = mapped_column(String(64))
+    # Printed on the certificate and in its QR link: who holds the certificate may see
+    # what it certifies on the public verify page; the number alone tells only its status.
+    # None for certificates issued before codes existed.
+    verification_code: Mapped[str | None] = mapped_column(String(16))
 
     status_change: Mapped[CertificateStatusChange | None] = relationship(
         foreign_keys="CertificateStatusChange.certificate_id", lazy="selectin", viewonly=True

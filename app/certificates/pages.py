@@ -201,7 +201,7 @@ def _certificate_page(
             "certificate": certificate,
             "status": service.status_of(certificate),
             "revisions": service.revisions_of(db, certificate.base_number),
-            "links": links(number, lab_identity(request, db)),
+            "links": links(number, lab_identity(request, db), certificate.verification_code),
             "may_review": actor.role.at_least(Role.REVIEWER),
             "notice": notice,
             "error": error,
@@ -283,9 +283,11 @@ def _verify_page(
     principal: Principal | None,
     *,
     data: bytes | None = None,
+    code: str | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
-    result = verification(db, number, checked, data)
+    # A signed-in person of the lab sees what the certificate says anyway.
+    result = verification(db, number, checked, data, code=code, signed_in=principal is not None)
     return render(
         request,
         "certificates/verify.html",
@@ -316,8 +318,10 @@ def verify_form(request: Request, db: Db, number: IdentifierText | None = None) 
 
 
 @router.get("/verify/{number}", dependencies=[Public])
-def verify_page(request: Request, db: Db, number: IdentifierText) -> HTMLResponse:
-    return _verify_page(request, db, number, None, _viewer_or_none(request, db))
+def verify_page(
+    request: Request, db: Db, number: IdentifierText, code: IdentifierText | None = None
+) -> HTMLResponse:
+    return _verify_page(request, db, number, None, _viewer_or_none(request, db), code=code)
 
 
 @router.post("/verify/{number}", dependencies=[Public])

@@ -133,6 +133,11 @@ class VerificationRead(BaseModel):
     number: str
     found: bool
     status: CertificateStatus | None = None
+    details_shown: bool = Field(
+        default=False,
+        description="Whether the details below are given: only with the certificate's "
+        "verification code or a file that is one of its forms as issued.",
+    )
     status_reason: str | None = None
     status_changed_on: dt.date | None = None
     superseded_by: str | None = None

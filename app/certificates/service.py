@@ -297,6 +297,8 @@ class Verification:
     checked_sha256: str | None
     matched_form: CertificateForm | None
     signature: SignatureCheck | None = None
+    # Whether what the certificate certifies may be shown (app.certificates.api.verify).
+    disclosed: bool = False
 
 
 def _starts_like_xml(data: bytes) -> bool:
@@ -316,7 +318,13 @@ def check_signature(
 
 
 def verify(
-    db: Session, number: str, checked_sha256: str | None, data: bytes | None = None
+    db: Session,
+    number: str,
+    checked_sha256: str | None,
+    data: bytes | None = None,
+    *,
+    code: str | None = None,
+    signed_in: bool = False,
 ) -> Verification:
     """Whether ``number`` stands, and whether a file with ``checked_sha256`` is one of its
     forms exactly as issued. A file is checked against the stored hashes, never trusted
@@ -339,6 +347,14 @@ def verify(
         ):
             if hmac.compare_digest(stored, checked_sha256.lower()):
                 matched = form
+    stored_code = certificate.verification_code
+    # In constant time: how long a comparison takes must not tell how much of a guess fits.
+    code_fits = bool(
+        code
+        and stored_code
+        and hmac.compare_digest(code.strip().upper().encode(), stored_code.encode())
+    )
+    disclosed = signed_in or code_fits or matched is not None
     content = db.scalar(select(Certificate.content).where(Certificate.id == certificate.id))
     item = content["item"] if content else {}
     return Verification(
@@ -355,6 +371,7 @@ def verify(
         signature=check_signature(db, data, issued_at=certificate.issued_at)
         if data is not None
         else None,
+        disclosed=disclosed,
     )
 
 

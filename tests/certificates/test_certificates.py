@@ -8,6 +8,7 @@ import csv
 import datetime as dt
 import hashlib
 import io
+import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -162,17 +163,36 @@ def test_revocation(lab: Lab) -> None:
     assert lab.get(f"/api/v1/certificates/{number}/pdf").status_code == 200
 
 
+def _pdf_text(lab: Lab, number: str) -> str:
+    pdf = lab.get(f"/api/v1/certificates/{number}/pdf").content
+    done = subprocess.run(
+        ["pdftotext", "-layout", "-", "-"], input=pdf, check=True, capture_output=True
+    )
+    return done.stdout.decode()
+
+
 def test_public_verification_checks_a_file_against_the_stored_hash(lab: Lab) -> None:
     certificate = approve(lab, submitted_session(lab)["id"])
     number = certificate["number"]
     pdf = _form(lab, number, "pdf")
 
+    # The number alone (numbers are sequential): whether it exists and its status only.
     public = lab.client.get(f"/api/v1/verify/{number}")
     assert public.status_code == 200
     body = public.json()
-    assert body["found"] and body["status"] == "valid"
-    assert body["pdf_sha256"] == certificate["pdf_sha256"]
-    assert "theta" not in str(body) and "Customer" not in str(body)
+    assert body["found"] and body["status"] == "valid" and body["details_shown"] is False
+    assert body["pdf_sha256"] is None and body["item"] is None and body["laboratory"] is None
+    guessed = lab.client.get(f"/api/v1/verify/{number}", params={"code": "ABCDEFGHJKMN"}).json()
+    assert guessed["details_shown"] is False and guessed["item"] is None
+
+    # The code printed on the certificate (and in its QR link) shows what it certifies.
+    verify_link = lab.get(f"/api/v1/certificates/{number}").json()["links"]["verify"]
+    code = verify_link.split("?code=", 1)[1]
+    assert code in _pdf_text(lab, number), "the code is printed on the certificate"
+    holder = lab.client.get(f"/api/v1/verify/{number}", params={"code": code.lower()}).json()
+    assert holder["details_shown"] is True
+    assert holder["pdf_sha256"] == certificate["pdf_sha256"]
+    assert "theta" not in str(holder) and "Customer" not in str(holder)
 
     matched = lab.client.post(
         f"/api/v1/verify/{number}", files={"file": ("c.pdf", pdf, "application/pdf")}
@@ -198,11 +218,15 @@ def test_public_verification_checks_a_file_against_the_stored_hash(lab: Lab) -> 
     assert unknown == {**unknown, "found": False, "status": None}
 
     lab.post(f"/api/v1/certificates/{number}/amend", {"reason": "typo"}, role=Role.REVIEWER)
-    superseded = lab.client.get(f"/api/v1/verify/{number}").json()
+    superseded = lab.client.get(f"/api/v1/verify/{number}", params={"code": code}).json()
     assert superseded["status"] == "superseded"
     assert superseded["superseded_by"] == f"{number}-R1"
     lab.post(f"/api/v1/certificates/{number}-R1/revoke", {"reason": "void"}, role=Role.REVIEWER)
-    revoked = lab.client.get(f"/api/v1/verify/{number}-R1").json()
+    anyone = lab.client.get(f"/api/v1/verify/{number}-R1").json()
+    assert anyone["status"] == "revoked" and anyone["status_reason"] is None, "no reasons"
+    new_link = lab.get(f"/api/v1/certificates/{number}-R1").json()["links"]["verify"]
+    new_code = new_link.split("?code=", 1)[1]
+    revoked = lab.client.get(f"/api/v1/verify/{number}-R1", params={"code": new_code}).json()
     assert (revoked["status"], revoked["status_reason"]) == ("revoked", "void")
 
 

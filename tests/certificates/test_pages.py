@@ -158,8 +158,11 @@ def test_public_verification_page(sqlite_lab: Lab) -> None:
 
     page = anonymous.get(f"/verify/{number}", headers=HTML)
     assert page.status_code == 200
-    assert "valid" in page.text and "Aerial mapping camera Wild RC8, serial RC8-1001" in page.text
+    assert "valid" in page.text and "serial RC8-1001" not in page.text, "the number alone"
     assert "Sign out" not in page.text
+    code = lab.get(f"/api/v1/certificates/{number}").json()["links"]["verify"].split("=", 1)[1]
+    holder = anonymous.get(f"/verify/{number}", params={"code": code}, headers=HTML)
+    assert "Aerial mapping camera Wild RC8, serial RC8-1001" in holder.text
 
     good = anonymous.post(f"/verify/{number}", files={"file": ("c.pdf", pdf)}, headers=HTML)
     assert "Your file is the issued PDF" in good.text

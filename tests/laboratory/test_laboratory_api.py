@@ -60,13 +60,15 @@ def test_a_set_laboratory_is_named_on_the_certificate(unset_lab: Lab, tmp_path: 
     certificate = approve(lab, session["id"])
 
     number = certificate["number"]
-    assert certificate["links"]["verify"] == f"{COMPLETE['public_base_url']}/verify/{number}"
+    verify_link = certificate["links"]["verify"]
+    assert verify_link.startswith(f"{COMPLETE['public_base_url']}/verify/{number}?code=")
+    code = verify_link.split("?code=", 1)[1]
     pdf = lab.get(f"/api/v1/certificates/{number}/pdf")
     text = pdf_text(pdf.content, tmp_path)
     assert COMPLETE["name"] in text
     assert "Messweg 4" in text
     assert "Accredited: DAkkS D-K-12345-01-00" in text
-    verified = lab.client.get(f"/api/v1/verify/{number}").json()
+    verified = lab.client.get(f"/api/v1/verify/{number}", params={"code": code}).json()
     assert verified["laboratory"] == COMPLETE["name"]
     xml = lab.get(f"/api/v1/certificates/{number}/xml").text
     assert "<dcc:countryCodeISO3166_1>DE</dcc:countryCodeISO3166_1>" in xml

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime as dt
 import functools
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -23,6 +24,7 @@ from app.main import create_app
 from tests.conftest import DatabaseUnderTest, IssuingKey
 
 PASSWORD = "a long enough password"
+CSRF_FIELD = re.compile(r'name="csrf_token" value="([^"]+)"')
 
 
 @dataclass
@@ -173,3 +175,24 @@ PAPER_MEASURING = {
     "unit": "div",
     "readings": {"N": 14.40, "W": 10.35, "S": 6.05, "E": 10.40},
 }
+
+
+def signed_in_browser(lab: Lab, email: str, password: str = PASSWORD) -> TestClient:
+    """A browser of its own on ``lab``'s app, signed in through the sign-in form."""
+    client = TestClient(lab.client.app)
+    token = CSRF_FIELD.search(client.get("/login").text)
+    assert token is not None
+    answer = client.post(
+        "/login",
+        data={"email": email, "password": password, "csrf_token": token.group(1)},
+        follow_redirects=False,
+    )
+    assert answer.status_code == 303, answer.text
+    return client
+
+
+def page_csrf(client: TestClient, page: str = "/account") -> str:
+    """The CSRF token a signed-in page hands its forms."""
+    match = CSRF_FIELD.search(client.get(page).text)
+    assert match is not None
+    return match.group(1)

@@ -5,7 +5,6 @@ audits a bounded number of refused tries), and weak passwords are refused."""
 from __future__ import annotations
 
 import datetime as dt
-import re
 
 import pytest
 from fastapi.testclient import TestClient
@@ -17,32 +16,11 @@ from app.auth.models import ApiToken, LoginAttempt
 from app.auth.roles import Role
 from app.config import Settings
 from app.db import utcnow
-from tests.api.conftest import PASSWORD, Lab
+from tests.api.conftest import CSRF_FIELD, PASSWORD, Lab, page_csrf, signed_in_browser
 
-CSRF_FIELD = re.compile(r'name="csrf_token" value="([^"]+)"')
 STRANGER = "203.0.113.66"
 OWNER_DESK = "192.0.2.10"
 POLICY = throttle.policy_from(Settings())
-
-
-def _browser(lab: Lab, email: str, password: str = PASSWORD) -> TestClient:
-    client = TestClient(lab.client.app)
-    page = client.get("/login")
-    token = CSRF_FIELD.search(page.text)
-    assert token is not None
-    signed_in = client.post(
-        "/login",
-        data={"email": email, "password": password, "csrf_token": token.group(1)},
-        follow_redirects=False,
-    )
-    assert signed_in.status_code == 303, signed_in.text
-    return client
-
-
-def _csrf(client: TestClient) -> str:
-    match = CSRF_FIELD.search(client.get("/account").text)
-    assert match is not None
-    return match.group(1)
 
 
 def _events(lab: Lab, action: str) -> list[AuditEvent]:
@@ -51,15 +29,15 @@ def _events(lab: Lab, action: str) -> list[AuditEvent]:
 
 
 def _change_password_in_browser(client: TestClient, new: str, *, revoke_tokens: bool) -> int:
-    form = {"csrf_token": _csrf(client), "current_password": PASSWORD, "new_password": new}
+    form = {"csrf_token": page_csrf(client), "current_password": PASSWORD, "new_password": new}
     if revoke_tokens:
         form["revoke_tokens"] = "true"
     return client.post("/account/password", data=form, follow_redirects=False).status_code
 
 
 def test_a_password_change_signs_out_every_other_session(lab: Lab) -> None:
-    here = _browser(lab, "technician@lab.test")
-    elsewhere = _browser(lab, "technician@lab.test")
+    here = signed_in_browser(lab, "technician@lab.test")
+    elsewhere = signed_in_browser(lab, "technician@lab.test")
     assert elsewhere.get("/api/v1/me").status_code == 200
     assert "Also revoke my 1 API token" in here.get("/account").text
 
@@ -75,7 +53,7 @@ def test_a_password_change_signs_out_every_other_session(lab: Lab) -> None:
 
 
 def test_a_password_change_can_revoke_the_tokens_too(lab: Lab) -> None:
-    here = _browser(lab, "reviewer@lab.test")
+    here = signed_in_browser(lab, "reviewer@lab.test")
     assert (
         _change_password_in_browser(here, "pale lantern over quiet harbour", revoke_tokens=True)
         == 303
@@ -86,7 +64,7 @@ def test_a_password_change_can_revoke_the_tokens_too(lab: Lab) -> None:
 
 
 def test_the_api_password_change_ends_the_browser_sessions(lab: Lab) -> None:
-    browser = _browser(lab, "viewer@lab.test")
+    browser = signed_in_browser(lab, "viewer@lab.test")
     changed = lab.post(
         "/api/v1/me/password",
         {"current_password": PASSWORD, "new_password": "pale lantern over quiet harbour"},
@@ -227,11 +205,11 @@ def test_the_browser_is_told_how_long_to_wait(slow_lab: Lab) -> None:
 
 
 def test_sign_in_and_sign_out_are_audited(lab: Lab) -> None:
-    client = _browser(lab, "technician@lab.test")
+    client = signed_in_browser(lab, "technician@lab.test")
     signed_in = _events(lab, "sign_in")
     assert signed_in and signed_in[-1].actor_user_id == lab.user_ids[Role.TECHNICIAN]
     assert signed_in[-1].address
-    out = client.post("/logout", data={"csrf_token": _csrf(client)}, follow_redirects=False)
+    out = client.post("/logout", data={"csrf_token": page_csrf(client)}, follow_redirects=False)
     assert out.status_code == 303
     signed_out = _events(lab, "sign_out")
     assert signed_out and signed_out[-1].actor_label == "technician@lab.test"

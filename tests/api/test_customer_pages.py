@@ -3,49 +3,25 @@
 
 from __future__ import annotations
 
-import re
-
-from fastapi.testclient import TestClient
 from sqlalchemy import select
 
 from app.audit.models import AuditEvent
-from tests.api.conftest import PASSWORD, Lab
-
-CSRF_FIELD = re.compile(r'name="csrf_token" value="([^"]+)"')
-
-
-def _browser(lab: Lab, email: str) -> TestClient:
-    client = TestClient(lab.client.app)
-    token = CSRF_FIELD.search(client.get("/login").text)
-    assert token is not None
-    answer = client.post(
-        "/login",
-        data={"email": email, "password": PASSWORD, "csrf_token": token.group(1)},
-        follow_redirects=False,
-    )
-    assert answer.status_code == 303
-    return client
-
-
-def _csrf(client: TestClient, page: str) -> str:
-    match = CSRF_FIELD.search(client.get(page).text)
-    assert match is not None
-    return match.group(1)
+from tests.api.conftest import Lab, page_csrf, signed_in_browser
 
 
 def test_a_technician_adds_edits_and_deactivates_a_customer(lab: Lab) -> None:
-    tech = _browser(lab, "technician@lab.test")
+    tech = signed_in_browser(lab, "technician@lab.test")
     assert "No customers yet" in tech.get("/customers").text
     bad = tech.post(
         "/customers",
-        data={"csrf_token": _csrf(tech, "/customers/new"), "name": "", "country": "Germany"},
+        data={"csrf_token": page_csrf(tech, "/customers/new"), "name": "", "country": "Germany"},
     )
     assert bad.status_code == 422
     assert 'id="err-name"' in bad.text and 'id="err-country"' in bad.text
     made = tech.post(
         "/customers",
         data={
-            "csrf_token": _csrf(tech, "/customers/new"),
+            "csrf_token": page_csrf(tech, "/customers/new"),
             "name": "Aerofoto GmbH",
             "address": "Bahnhofstr. 1\n80335 München",
             "country": "DE",
@@ -69,7 +45,7 @@ def test_a_technician_adds_edits_and_deactivates_a_customer(lab: Lab) -> None:
     edited = tech.post(
         page,
         data={
-            "csrf_token": _csrf(tech, page + "/edit"),
+            "csrf_token": page_csrf(tech, page + "/edit"),
             "name": "Aerofoto GmbH",
             "address": "Bahnhofstr. 1\n80335 München",
             "country": "DE",
@@ -99,7 +75,7 @@ def test_a_technician_adds_edits_and_deactivates_a_customer(lab: Lab) -> None:
 def test_a_customers_page_lists_their_cameras(lab: Lab) -> None:
     made = lab.post("/api/v1/customers", {"name": "Skyline Survey", "contact_name": "A. Ng"})
     camera = lab.camera(serial="SKY-1", customer_id=made.json()["id"])
-    viewer = _browser(lab, "viewer@lab.test")
+    viewer = signed_in_browser(lab, "viewer@lab.test")
     shown = viewer.get(f"/customers/{made.json()['id']}").text
     assert camera["serial"] in shown
     assert "Add a customer" not in viewer.get("/customers").text, "a viewer only reads"

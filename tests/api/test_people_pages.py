@@ -10,30 +10,10 @@ from sqlalchemy import select
 
 from app.audit.models import AuditEvent
 from app.auth.roles import Role
-from tests.api.conftest import PASSWORD, Lab
+from tests.api.conftest import CSRF_FIELD, Lab, page_csrf, signed_in_browser
 
-CSRF_FIELD = re.compile(r'name="csrf_token" value="([^"]+)"')
 LINK = re.compile(r'value="(https?://[^"]+/password-link/[^"]+)"')
 NEW_PASSWORD = "pale lantern over quiet harbour"
-
-
-def _browser(lab: Lab, email: str, password: str = PASSWORD) -> TestClient:
-    client = TestClient(lab.client.app)
-    token = CSRF_FIELD.search(client.get("/login").text)
-    assert token is not None
-    answer = client.post(
-        "/login",
-        data={"email": email, "password": password, "csrf_token": token.group(1)},
-        follow_redirects=False,
-    )
-    assert answer.status_code == 303, answer.text
-    return client
-
-
-def _csrf(client: TestClient, page: str = "/account") -> str:
-    match = CSRF_FIELD.search(client.get(page).text)
-    assert match is not None
-    return match.group(1)
 
 
 def _actions(lab: Lab) -> list[str]:
@@ -46,12 +26,12 @@ def _path(link: str) -> str:
 
 
 def test_an_invitation_lets_the_person_set_their_own_password_once(lab: Lab) -> None:
-    admin = _browser(lab, "admin@lab.test")
+    admin = signed_in_browser(lab, "admin@lab.test")
     assert "People" in admin.get("/").text
     made = admin.post(
         "/people",
         data={
-            "csrf_token": _csrf(admin),
+            "csrf_token": page_csrf(admin),
             "name": "Nora New",
             "email": "nora@lab.test",
             "role": "technician",
@@ -86,16 +66,16 @@ def test_an_invitation_lets_the_person_set_their_own_password_once(lab: Lab) -> 
     assert done.status_code == 303 and done.headers["location"] == "/login?password_set=true"
     again = stranger.get(_path(link.group(1)))
     assert again.status_code == 404 and "not valid" in again.text, "a link works once"
-    nora = _browser(lab, "nora@lab.test", NEW_PASSWORD)
+    nora = signed_in_browser(lab, "nora@lab.test", NEW_PASSWORD)
     assert nora.get("/api/v1/me").json()["role"] == "technician"
     assert {"password_link_invitation", "password_set_by_link"} <= set(_actions(lab))
 
 
 def test_an_invited_account_cannot_be_signed_into_before_its_password_is_set(lab: Lab) -> None:
-    admin = _browser(lab, "admin@lab.test")
+    admin = signed_in_browser(lab, "admin@lab.test")
     admin.post(
         "/people",
-        data={"csrf_token": _csrf(admin), "name": "P", "email": "p@lab.test", "role": "viewer"},
+        data={"csrf_token": page_csrf(admin), "name": "P", "email": "p@lab.test", "role": "viewer"},
     )
     client = TestClient(lab.client.app)
     token = CSRF_FIELD.search(client.get("/login").text)
@@ -110,19 +90,19 @@ def test_an_invited_account_cannot_be_signed_into_before_its_password_is_set(lab
 def test_a_reset_link_replaces_the_earlier_one_and_the_old_password_works_until_used(
     lab: Lab,
 ) -> None:
-    admin = _browser(lab, "admin@lab.test")
+    admin = signed_in_browser(lab, "admin@lab.test")
     person_id = lab.user_ids[Role.VIEWER]
     page = f"/people/{person_id}"
     first = LINK.search(
-        admin.post(f"{page}/password-link", data={"csrf_token": _csrf(admin, page)}).text
+        admin.post(f"{page}/password-link", data={"csrf_token": page_csrf(admin, page)}).text
     )
     second = LINK.search(
-        admin.post(f"{page}/password-link", data={"csrf_token": _csrf(admin, page)}).text
+        admin.post(f"{page}/password-link", data={"csrf_token": page_csrf(admin, page)}).text
     )
     assert first and second and first.group(1) != second.group(1)
     stranger = TestClient(lab.client.app)
     assert stranger.get(_path(first.group(1))).status_code == 404, "replaced by the newer link"
-    old_session = _browser(lab, "viewer@lab.test")
+    old_session = signed_in_browser(lab, "viewer@lab.test")
     done = stranger.post(
         _path(second.group(1)),
         data={"new_password": NEW_PASSWORD, "new_password_again": NEW_PASSWORD},
@@ -130,11 +110,11 @@ def test_a_reset_link_replaces_the_earlier_one_and_the_old_password_works_until_
     )
     assert done.status_code == 303
     assert old_session.get("/api/v1/me").status_code == 401, "a reset ends the old sessions"
-    _browser(lab, "viewer@lab.test", NEW_PASSWORD)
+    signed_in_browser(lab, "viewer@lab.test", NEW_PASSWORD)
 
 
 def test_the_admin_changes_a_role_deactivates_and_revokes_a_token(lab: Lab) -> None:
-    admin = _browser(lab, "admin@lab.test")
+    admin = signed_in_browser(lab, "admin@lab.test")
     reviewer_id = lab.user_ids[Role.REVIEWER]
     page = f"/people/{reviewer_id}"
     shown = admin.get(page)
@@ -142,7 +122,7 @@ def test_the_admin_changes_a_role_deactivates_and_revokes_a_token(lab: Lab) -> N
     demoted = admin.post(
         page,
         data={
-            "csrf_token": _csrf(admin, page),
+            "csrf_token": page_csrf(admin, page),
             "name": "Reviewer Person",
             "role": "viewer",
             "active": "true",
@@ -156,7 +136,7 @@ def test_the_admin_changes_a_role_deactivates_and_revokes_a_token(lab: Lab) -> N
     assert token_id is not None
     revoked = admin.post(
         f"{page}/tokens/{token_id.group(1)}/revoke",
-        data={"csrf_token": _csrf(admin, page)},
+        data={"csrf_token": page_csrf(admin, page)},
         follow_redirects=False,
     )
     assert revoked.status_code == 303
@@ -164,7 +144,7 @@ def test_the_admin_changes_a_role_deactivates_and_revokes_a_token(lab: Lab) -> N
 
     myself = admin.post(
         f"/people/{lab.user_ids[Role.ADMIN]}",
-        data={"csrf_token": _csrf(admin, page), "name": "Admin Person", "role": "admin"},
+        data={"csrf_token": page_csrf(admin, page), "name": "Admin Person", "role": "admin"},
     )
     assert myself.status_code == 422 and "cannot deactivate yourself" in myself.text
 
@@ -172,26 +152,31 @@ def test_the_admin_changes_a_role_deactivates_and_revokes_a_token(lab: Lab) -> N
 def test_people_pages_are_the_admins_alone(lab: Lab) -> None:
     anonymous = TestClient(lab.client.app)
     assert anonymous.get("/people", follow_redirects=False).status_code in (303, 401)
-    technician = _browser(lab, "technician@lab.test")
+    technician = signed_in_browser(lab, "technician@lab.test")
     assert technician.get("/people").status_code == 403
     assert "/people" not in technician.get("/").text.split("<main", 1)[0]
     denied = technician.post(
         "/people",
-        data={"csrf_token": _csrf(technician), "name": "X", "email": "x@lab.test", "role": "admin"},
+        data={
+            "csrf_token": page_csrf(technician),
+            "name": "X",
+            "email": "x@lab.test",
+            "role": "admin",
+        },
     )
     assert denied.status_code == 403
 
 
 def test_a_person_makes_and_revokes_their_own_tokens(lab: Lab) -> None:
-    me = _browser(lab, "technician@lab.test")
+    me = signed_in_browser(lab, "technician@lab.test")
     too_high = me.post(
         "/account/tokens",
-        data={"csrf_token": _csrf(me), "token_name": "LIMS", "token_role": "admin"},
+        data={"csrf_token": page_csrf(me), "token_name": "LIMS", "token_role": "admin"},
     )
     assert too_high.status_code == 422 and "exceed your own role" in too_high.text
     made = me.post(
         "/account/tokens",
-        data={"csrf_token": _csrf(me), "token_name": "LIMS", "token_role": "viewer"},
+        data={"csrf_token": page_csrf(me), "token_name": "LIMS", "token_role": "viewer"},
     )
     assert made.status_code == 200
     raw = re.search(r'id="new-token" value="([^"]+)"|value="(ccl_[^"]+)"', made.text)
@@ -203,7 +188,9 @@ def test_a_person_makes_and_revokes_their_own_tokens(lab: Lab) -> None:
     assert "LIMS" in listed and token not in listed, "shown once, never again"
     token_id = re.findall(r"/account/tokens/(\d+)/revoke", listed)[-1]
     out = me.post(
-        f"/account/tokens/{token_id}/revoke", data={"csrf_token": _csrf(me)}, follow_redirects=False
+        f"/account/tokens/{token_id}/revoke",
+        data={"csrf_token": page_csrf(me)},
+        follow_redirects=False,
     )
     assert out.status_code == 303
     assert lab.client.get("/api/v1/me", headers=bearer).status_code == 401

@@ -228,7 +228,7 @@ def test_from_an_empty_database_to_a_certificate_of_this_laboratory(
     # The QR code's caption is a narrow column: pdftotext breaks the address into lines.
     assert verify_url in re.sub(r"\s+", "", text)
     # The QR link carries the certificate's verification code, which shows its details.
-    code = re.search(rf"/verify/{number}\?code=([A-Z0-9]+)", re.sub(r"\s+", "", text))
+    code = re.search(rf"/verify/{number}\?code=([A-Z0-9]{{12}})", re.sub(r"\s+", "", text))
     assert code, "the verify link on the certificate carries its code"
     verified = httpx.get(
         f"{server.url}/api/v1/verify/{number}", params={"code": code[1]}, timeout=10

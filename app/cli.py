@@ -1,4 +1,9 @@
-"""The ``camcal`` command: serve, migrate, users and tokens, offline reductions, validation."""
+"""The ``camcal`` command: serve, migrate, users and tokens, offline reductions, validation.
+
+Each command imports what it needs inside its own function, on purpose: a command starts
+a new interpreter, and ``camcal migrate`` or ``camcal create-user`` should not pay for the
+web stack, the PDF renderer and the signing libraries that ``camcal serve`` loads.
+"""
 
 from __future__ import annotations
 

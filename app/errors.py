@@ -1,8 +1,5 @@
-"""Domain errors, and how each reaches a client.
-
-Services raise these; they never build HTTP responses. The API answers with RFC 9457
-problem details (``application/problem+json``); the browser gets an error page, or is
-sent to the sign-in page when it is not signed in.
+"""Domain errors: what services raise when they refuse. Nothing here knows HTTP; how each
+reaches a client (problem details, the error page, the sign-in page) is app.problems.
 """
 
 from __future__ import annotations
@@ -10,26 +7,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
-
-from fastapi import FastAPI, Request
-from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, RedirectResponse, Response
-from pydantic import BaseModel
-from sqlalchemy.exc import IntegrityError, OperationalError
-from starlette.exceptions import HTTPException as StarletteHTTPException
-
-from app.request_ids import request_id_of
-
-PROBLEM_JSON = "application/problem+json"
-PROBLEM_BASE = "https://camcal.invalid/problems/"
-MALFORMED_JSON = "The request body is not valid JSON"
-# Titles that say what is wrong, for the errors Starlette and FastAPI raise themselves.
-HTTP_TITLES = {
-    400: "The request body could not be read",
-    404: "Not found",
-    405: "Method not allowed",
-    413: "The request body is too large",
-}
 
 
 @dataclass(frozen=True)
@@ -103,48 +80,6 @@ class TooManyRequests(DomainError):
     title = "Too many attempts"
 
 
-class FieldErrorOut(BaseModel):
-    field: str
-    rule: str
-    message: str
-
-
-class Problem(BaseModel):
-    """RFC 9457 problem details, as every error of the API is reported."""
-
-    type: str
-    title: str
-    status: int
-    detail: str
-    errors: list[FieldErrorOut] | None = None
-    request_id: str | None = None
-
-
-def problem(
-    status: int,
-    title: str,
-    detail: str,
-    *,
-    slug: str,
-    errors: Sequence[FieldError] = (),
-    extensions: dict[str, Any] | None = None,
-    request_id: str | None = None,
-) -> JSONResponse:
-    body: dict[str, Any] = {
-        **(extensions or {}),
-        "type": PROBLEM_BASE + slug,
-        "title": title,
-        "status": status,
-        "detail": detail,
-    }
-    if errors:
-        body["errors"] = [e.as_dict() for e in errors]
-    if request_id is not None:
-        body["request_id"] = request_id
-    headers = {"WWW-Authenticate": "Bearer"} if status == 401 else None
-    return JSONResponse(body, status_code=status, media_type=PROBLEM_JSON, headers=headers)
-
-
 def field_path(loc: Sequence[str | int]) -> str:
     """``("body", "sets", 0, "readings", "N")`` -> ``sets[0].readings.N``."""
     parts = list(loc)
@@ -157,121 +92,3 @@ def field_path(loc: Sequence[str | int]) -> str:
         else:
             out += ("." if out else "") + str(part)
     return out or "body"
-
-
-def _wants_html(request: Request) -> bool:
-    if request.url.path.startswith("/api/"):
-        return False
-    return "text/html" in request.headers.get("accept", "")
-
-
-def install_error_handlers(app: FastAPI) -> None:
-    @app.exception_handler(DomainError)
-    async def _domain(request: Request, exc: DomainError) -> Response:
-        if _wants_html(request):
-            if isinstance(exc, NotAuthenticated):
-                return RedirectResponse(f"/login?next={request.url.path}", status_code=303)
-            from app.web import render_error_page
-
-            return render_error_page(request, exc.status, exc.title, exc.detail, exc.errors)
-        return problem(
-            exc.status,
-            exc.title,
-            exc.detail,
-            slug=exc.slug,
-            errors=exc.errors,
-            extensions=exc.extensions,
-            request_id=request_id_of(request),
-        )
-
-    @app.exception_handler(RequestValidationError)
-    async def _validation(request: Request, exc: RequestValidationError) -> Response:
-        broken = next((e for e in exc.errors() if e.get("type") == "json_invalid"), None)
-        if broken is not None:
-            # Not a bad field but an unreadable body: say where the JSON breaks.
-            reason = str((broken.get("ctx") or {}).get("error", "JSON decode error"))
-            at = broken.get("loc", ("body", "?"))[-1]
-            return _error(
-                request, 400, MALFORMED_JSON, f"{reason} at character {at}", "malformed-json"
-            )
-        errors = [
-            FieldError(field_path(e.get("loc", ())), str(e.get("type", "invalid")), e["msg"])
-            for e in exc.errors()
-        ]
-        detail = "; ".join(f"{e.field}: {e.message}" for e in errors[:5])
-        if _wants_html(request):
-            from app.web import render_error_page
-
-            return render_error_page(request, 422, InvalidInput.title, detail, errors)
-        return problem(
-            422,
-            InvalidInput.title,
-            detail,
-            slug=InvalidInput.slug,
-            errors=errors,
-            request_id=request_id_of(request),
-        )
-
-    @app.exception_handler(IntegrityError)
-    async def _integrity(request: Request, exc: IntegrityError) -> Response:
-        # Writers lock what they extend, so this is a race the locks did not foresee;
-        # the transaction was rolled back whole, and a retry will see the other write.
-        return problem(
-            409,
-            Conflict.title,
-            "Someone else changed this record at the same moment; nothing was saved. "
-            "Reload and try again.",
-            slug=Conflict.slug,
-            request_id=request_id_of(request),
-        )
-
-    @app.exception_handler(OperationalError)
-    async def _database_unavailable(request: Request, exc: OperationalError) -> Response:
-        # The database went away (restart, failover, network): nothing was committed, and
-        # the pool reconnects on the next checkout, so the client should simply retry.
-        response = problem(
-            503,
-            "The database is not reachable",
-            "camcal could not reach its database; nothing was saved. Retry in a moment.",
-            slug="database-unavailable",
-            request_id=request_id_of(request),
-        )
-        response.headers["Retry-After"] = "1"
-        return response
-
-    @app.exception_handler(StarletteHTTPException)
-    async def _http(request: Request, exc: StarletteHTTPException) -> Response:
-        status = exc.status_code
-        title = HTTP_TITLES.get(status, "The request cannot be answered")
-        return _error(request, status, title, str(exc.detail), f"http-{status}")
-
-
-def _error(request: Request, status: int, title: str, detail: str, slug: str) -> Response:
-    if _wants_html(request):
-        from app.web import render_error_page
-
-        return render_error_page(request, status, title, detail, ())
-    return problem(status, title, detail, slug=slug, request_id=request_id_of(request))
-
-
-UNEXPECTED_TITLE = "Something went wrong on our side"
-UNEXPECTED_DETAIL = (
-    "The error has been logged and nothing was saved. If it happens again, give the "
-    "administrator the request id."
-)
-
-
-def unexpected_error_response(request: Request) -> Response:
-    """The answer to an exception nothing handled (app.request_ids logs it)."""
-    if _wants_html(request):
-        try:
-            return _error(request, 500, UNEXPECTED_TITLE, UNEXPECTED_DETAIL, "internal-error")
-        except Exception:  # the error page itself failed: the problem body still informs
-            pass
-    return problem(
-        500,
-        UNEXPECTED_TITLE,
-        UNEXPECTED_DETAIL,
-        slug="internal-error",
-        request_id=request_id_of(request),
-    )

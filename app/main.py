@@ -37,7 +37,6 @@ from app.customers.pages import router as customer_pages
 from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
-from app.errors import install_error_handlers
 from app.horizon.api import router as horizon_router
 from app.horizon.pages import router as horizon_pages
 from app.horizon.reductions_api import router as horizon_reductions_router
@@ -47,6 +46,7 @@ from app.instruments.pages import router as instrument_pages
 from app.laboratory.api import router as laboratory_router
 from app.laboratory.pages import router as laboratory_pages
 from app.openapi import install_openapi
+from app.problems import install_error_handlers, unexpected_error_response
 from app.request_ids import RequestIdMiddleware
 from app.route_facts import ACCESS_KEY
 from app.routing import api_router
@@ -151,7 +151,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
     install_error_handlers(app)
     app.add_middleware(BodyLimitMiddleware, default_limit=settings.max_body_bytes)
     # Outermost last: every answer, a 500 included, gets its request id and the headers.
-    app.add_middleware(RequestIdMiddleware)
+    app.add_middleware(RequestIdMiddleware, unexpected=unexpected_error_response)
     app.add_middleware(SecurityHeadersMiddleware, hsts=settings.secure_cookies)
     for router in (
         health_router,

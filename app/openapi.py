@@ -20,9 +20,9 @@ from fastapi.routing import APIRoute, iter_route_contexts
 
 from app.auth.roles import Role
 from app.deps import SESSION_COOKIE, get_db
-from app.errors import Problem
 from app.idempotency.service import HEADER as IDEMPOTENCY_HEADER
 from app.idempotency.service import MAX_KEY_LENGTH
+from app.problems import Problem
 from app.route_facts import ACCESS_KEY, is_read_only, keeps_idempotency_keys
 
 BEARER = "bearerToken"

@@ -13,9 +13,11 @@ from __future__ import annotations
 import logging
 import re
 import uuid
+from collections.abc import Callable
 
 from starlette.datastructures import MutableHeaders
 from starlette.requests import Request
+from starlette.responses import Response
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 HEADER = "X-Request-ID"
@@ -42,8 +44,13 @@ def _chosen(scope: Scope) -> str:
 
 
 class RequestIdMiddleware:
-    def __init__(self, app: ASGIApp) -> None:
+    """Gives every request its id; an exception nothing handled is logged with it and
+    answered by ``unexpected`` (app.problems, passed in: it renders pages, which need
+    this module's ids, so it cannot be imported here)."""
+
+    def __init__(self, app: ASGIApp, *, unexpected: Callable[[Request], Response]) -> None:
         self.app = app
+        self.unexpected = unexpected
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -71,7 +78,5 @@ class RequestIdMiddleware:
             )
             if started:
                 raise
-            from app.errors import unexpected_error_response
-
-            response = unexpected_error_response(Request(scope, receive))
+            response = self.unexpected(Request(scope, receive))
             await response(scope, receive, with_id)

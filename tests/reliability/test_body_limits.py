@@ -26,6 +26,10 @@ from tests.conftest import DatabaseUnderTest
 pytestmark = pytest.mark.slow
 
 MiB = 1024 * 1024
+# What the client may have handed to the kernel before it sees the answer: loopback
+# sockets' send and receive buffers grow to several MiB each under load. Far below the
+# 50 and 200 MB sent, so a server that read the whole body still fails these tests.
+IN_FLIGHT = 12 * MiB
 JSON_LIMIT = MiB  # CAMCAL_MAX_BODY_BYTES's default
 
 
@@ -133,7 +137,7 @@ def test_a_body_over_the_limit_is_refused_before_it_is_sent(served: Served) -> N
     )
     body = _problem(answer, 413)
     assert str(JSON_LIMIT) in str(body["detail"])
-    assert answer.sent_body_bytes < 4 * MiB  # the socket buffers, not the 200 MB
+    assert answer.sent_body_bytes < IN_FLIGHT  # the socket buffers, not the 200 MB
 
 
 def test_an_anonymous_body_is_refused_before_it_is_read(served: Served) -> None:
@@ -145,7 +149,7 @@ def test_an_anonymous_body_is_refused_before_it_is_read(served: Served) -> None:
         "POST", "/api/v1/cameras", {**plain, "Transfer-Encoding": "chunked"}, _chunked(50 * MiB)
     )
     _problem(chunked, 401)
-    assert chunked.sent_body_bytes < 4 * MiB
+    assert chunked.sent_body_bytes < IN_FLIGHT
 
 
 def test_a_chunked_body_is_stopped_at_the_limit(served: Served) -> None:
@@ -154,7 +158,7 @@ def test_a_chunked_body_is_stopped_at_the_limit(served: Served) -> None:
         "POST", "/api/v1/customers", {**bearer, "Transfer-Encoding": "chunked"}, _chunked(50 * MiB)
     )
     _problem(answer, 413)
-    assert answer.sent_body_bytes < JSON_LIMIT + 4 * MiB
+    assert answer.sent_body_bytes < JSON_LIMIT + IN_FLIGHT
 
 
 def test_upload_routes_take_more_than_json_routes(served: Served) -> None:

@@ -22,6 +22,7 @@ from app.forms import FORM_ERROR, FormFields, discard_changes, errors_by_field
 from app.laboratory.service import effective_laboratory
 from app.pagination import PathId
 from app.routing import api_router
+from app.schemas import Text
 from app.signing import queries, service
 from app.web import render
 
@@ -107,7 +108,7 @@ def import_key(
     actor: Admin,
     file: Annotated[UploadFile, File()],
     passphrase: Annotated[str, Form(max_length=1000)] = "",
-    name: Annotated[str, Form(max_length=100)] = "",
+    name: Annotated[Text, Form(max_length=100)] = "",
 ) -> Response:
     data = file.file.read(MAX_P12_BYTES + 1)
     if len(data) > MAX_P12_BYTES:

@@ -124,13 +124,17 @@ def validate(model: type[ModelT], data: Mapping[str, Any]) -> ModelT:
         raise InvalidInput("The form has errors.", errors=errors) from exc
 
 
-def errors_by_field(exc: DomainError, rename: Mapping[str, str] | None = None) -> dict[str, str]:
+def errors_by_field(
+    exc: DomainError, rename: Mapping[str, str] | None = None, *, unplaced: str = FORM_ERROR
+) -> dict[str, str]:
     """One message per form field (the first); unknown fields go under FORM_ERROR.
 
-    ``rename`` maps a service's field name to the form's, where they differ.
+    ``rename`` maps a service's field name to the form's, where they differ. An error that
+    names no field (a Conflict, say) goes under ``unplaced``: the field it is about, where
+    the page knows it (a duplicate name, an e-mail already taken).
     """
     out: dict[str, str] = {}
-    for error in exc.errors or (FieldError(FORM_ERROR, "invalid", exc.detail),):
+    for error in exc.errors or (FieldError(unplaced, "invalid", exc.detail),):
         field = (rename or {}).get(error.field, error.field)
         message = error.message[:1].upper() + error.message[1:]
         out.setdefault(field, message if message.endswith(".") else message + ".")

@@ -141,8 +141,9 @@ def logout(request: Request, db: Db, _: Viewer) -> Response:
 def account_page(
     request: Request, db: Db, actor: Principal, status_code: int = 200, **context: object
 ) -> HTMLResponse:
-    context["live_tokens"] = service.live_token_count(db, actor.user_id)
-    context["tokens"] = service.list_tokens(db, actor, everyone=False)
+    tokens = service.list_tokens(db, actor, everyone=False)
+    context["tokens"] = tokens
+    context["live_tokens"] = sum(1 for t in tokens if t.revoked_at is None)
     context["roles"] = [(r.value, r.value.title()) for r in Role if actor.role.at_least(r)]
     return render(request, "auth/account.html", context, principal=actor, status_code=status_code)
 

@@ -34,6 +34,11 @@ NO_PASSWORD = "!no password set"
 _hasher = PasswordHash((Argon2Hasher(),))
 
 
+def has_password(password_hash: str) -> bool:
+    """Whether the account's person has set a password (not an open invitation)."""
+    return password_hash != NO_PASSWORD
+
+
 @cache
 def _dummy_hash() -> str:
     """Verified against when the account does not exist, so that a wrong e-mail costs as

@@ -14,7 +14,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from app import display  # noqa: F401  (registers the template filters)
 from app.auth import password_links, service
 from app.auth.dependencies import Admin, Public
-from app.auth.passwords import NO_PASSWORD
+from app.auth.passwords import has_password
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.auth.schemas import UserCreate, UserUpdate
@@ -54,7 +54,7 @@ def _person_page(
     status_code: int = 200,
 ) -> HTMLResponse:
     person = service.get_user(db, user_id)
-    tokens = [t for t in service.list_tokens(db, actor, everyone=True) if t.user_id == user_id]
+    tokens = service.tokens_of(db, user_id)
     return render(
         request,
         "auth/person.html",
@@ -66,7 +66,7 @@ def _person_page(
             "link": link,
             "link_purpose": link_purpose,
             "errors": errors or {},
-            "has_password": person.password_hash != NO_PASSWORD,
+            "has_password": has_password(person.password_hash),
         },
         principal=actor,
         status_code=status_code,
@@ -80,7 +80,12 @@ def people(request: Request, db: Db, actor: Admin) -> HTMLResponse:
     return render(
         request,
         "auth/people.html",
-        {"users": users, "live_tokens": live, "role_meaning": ROLE_MEANING},
+        {
+            "users": users,
+            "invited": {u.id for u in users if not has_password(u.password_hash)},
+            "live_tokens": live,
+            "role_meaning": ROLE_MEANING,
+        },
         principal=actor,
     )
 
@@ -119,7 +124,7 @@ def invite_person(request: Request, db: Db, actor: Admin, fields: FormFields) ->
         )
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {"email": exc.detail}
+        errors = errors_by_field(exc, unplaced="email")
         return _new_page(request, actor, fields, errors, status_code=422)
     return _person_page(
         request, db, actor, user.id, link=_link_url(request, raw), link_purpose="invitation"
@@ -141,7 +146,7 @@ def update_person(
         service.update_user(db, actor, user_id, validate(UserUpdate, changes))
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {FORM_ERROR: exc.detail}
+        errors = errors_by_field(exc)
         return _person_page(request, db, actor, user_id, errors=errors, status_code=422)
     return RedirectResponse(f"/people/{user_id}", status_code=303)
 

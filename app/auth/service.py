@@ -148,17 +148,6 @@ def _revoke_tokens(db: Session, user_id: int) -> list[int]:
     return revoked
 
 
-def live_token_count(db: Session, user_id: int) -> int:
-    return int(
-        db.scalar(
-            select(func.count())
-            .select_from(ApiToken)
-            .where(ApiToken.user_id == user_id, ApiToken.revoked_at.is_(None))
-        )
-        or 0
-    )
-
-
 def live_token_counts(db: Session) -> dict[int, int]:
     """Per user id, how many API tokens are not revoked."""
     rows = db.execute(
@@ -356,6 +345,13 @@ def list_tokens(db: Session, actor: Principal, *, everyone: bool) -> list[ApiTok
     if not (everyone and actor.role == Role.ADMIN):
         query = query.where(ApiToken.user_id == actor.user_id)
     return list(db.scalars(query))
+
+
+def tokens_of(db: Session, user_id: int) -> list[ApiToken]:
+    """One person's tokens, for the admin's page of that person."""
+    return list(
+        db.scalars(select(ApiToken).where(ApiToken.user_id == user_id).order_by(ApiToken.id))
+    )
 
 
 def revoke_token(db: Session, actor: Principal, token_id: int) -> ApiToken:

@@ -77,10 +77,6 @@ def _form_page(
     )
 
 
-def _refused(exc: InvalidInput | Conflict) -> dict[str, str]:
-    return errors_by_field(exc) if isinstance(exc, InvalidInput) else {"name": exc.detail}
-
-
 @router.get("/new")
 def new_customer(request: Request, actor: Technician) -> HTMLResponse:
     return _form_page(request, actor, values={})
@@ -93,7 +89,13 @@ def create_customer(request: Request, db: Db, actor: Technician, fields: FormFie
         customer = service.create_customer(db, actor, data)
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        return _form_page(request, actor, values=fields, errors=_refused(exc), status_code=422)
+        return _form_page(
+            request,
+            actor,
+            values=fields,
+            errors=errors_by_field(exc, unplaced="name"),
+            status_code=422,
+        )
     return RedirectResponse(f"/customers/{customer.id}?saved=1", status_code=303)
 
 
@@ -151,7 +153,7 @@ def update_customer(
             request,
             actor,
             values={**fields, "active": changes["active"]},
-            errors=_refused(exc),
+            errors=errors_by_field(exc, unplaced="name"),
             customer_id=customer_id,
             status_code=422,
         )

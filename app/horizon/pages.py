@@ -96,7 +96,7 @@ def create_horizon_camera(
         service.create_horizon_camera(db, actor, camera_id, forms.camera_create(fields))
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {"label": exc.detail}
+        errors = errors_by_field(exc, unplaced="label")
         return _cameras_page(
             request, db, actor, camera_id, values=fields, errors=errors, status_code=422
         )
@@ -287,7 +287,7 @@ def correct_horizon_camera(
         service.update_horizon_camera(db, actor, camera_id, horizon_camera_id, data)
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {"label": exc.detail}
+        errors = errors_by_field(exc, unplaced="label")
         return _camera_page(
             request,
             db,

@@ -81,6 +81,6 @@ def create_first_admin(
         service.create_first_admin(db, token, data, client_address(request))
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {"email": exc.detail}
+        errors = errors_by_field(exc, unplaced="email")
         return _page(request, token, values, errors, status_code=422)
     return RedirectResponse("/login?next=/laboratory", status_code=303)

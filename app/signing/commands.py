@@ -26,8 +26,6 @@ if TYPE_CHECKING:
     from app.db import Database
     from app.signing.models import SigningKey
 
-DAYS_PER_YEAR = 365.25
-
 
 def _database(args: argparse.Namespace) -> Database:
     # At run time (see the module's docstring). The users' and tokens' tables, which an
@@ -50,7 +48,11 @@ def _register(args: argparse.Namespace, make: str) -> int:
     """Run ``create`` or ``import`` in one transaction; the key file written is removed
     again if the transaction does not commit, so no file outlives a failed command."""
     from app.laboratory.service import effective_laboratory
-    from app.signing.service import create_key, import_key  # at run time: see the docstring
+    from app.signing.service import (  # at run time: see the docstring
+        DAYS_PER_YEAR,
+        create_key,
+        import_key,
+    )
 
     settings = get_settings()
     database = _database(args)

@@ -28,7 +28,6 @@ from app.web import render
 
 router = api_router(prefix="/signing-keys", include_in_schema=False)
 
-DAYS_PER_YEAR = 365.25
 MAX_P12_BYTES = 256 * 1024
 
 
@@ -89,12 +88,12 @@ def create_key(request: Request, db: Db, actor: Admin, fields: FormFields) -> Re
             organisation=lab.name or "camcal",
             country=lab.country or settings.lab_country,
             key_dir=settings.key_dir,
-            valid_days=round(years * DAYS_PER_YEAR),
+            valid_days=round(years * service.DAYS_PER_YEAR),
         )
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
         _written_then_refused(path)
-        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {FORM_ERROR: exc.detail}
+        errors = errors_by_field(exc)
         return _page(request, db, actor, errors=errors, status_code=422)
     request.app.state.key_ring.reload()
     return _page(request, db, actor, made=key.name)
@@ -132,7 +131,7 @@ def import_key(
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
         _written_then_refused(path)
-        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {FORM_ERROR: exc.detail}
+        errors = errors_by_field(exc)
         return _page(request, db, actor, errors=errors, status_code=422)
     request.app.state.key_ring.reload()
     return _page(request, db, actor, made=key.name)

@@ -36,6 +36,8 @@ from app.signing.queries import get_key
 
 NAME_MAX = 100
 MAX_VALID_DAYS = 30 * 366
+# Years of validity asked for are turned into days with the mean Gregorian year.
+DAYS_PER_YEAR = 365.25
 ENTITY = "signing_key"
 COMMAND_LINE = "command line"
 AUDIT_ACTION = {"created": "create", "imported": "import"}

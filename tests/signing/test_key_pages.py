@@ -13,12 +13,10 @@ from cryptography.hazmat.primitives.serialization import pkcs12
 from fastapi.testclient import TestClient
 
 from app.auth.roles import Role
-from tests.api.conftest import PASSWORD, Lab, make_lab
+from tests.api.conftest import Lab, make_lab, page_csrf, signed_in_browser
 from tests.certificates.conftest import submitted_session
 from tests.conftest import DatabaseUnderTest
 from tests.signing.conftest import CaIssued
-
-CSRF_FIELD = re.compile(r'name="csrf_token" value="([^"]+)"')
 
 
 @pytest.fixture
@@ -27,18 +25,8 @@ def keyless_lab(database: DatabaseUnderTest, tmp_path: Path) -> Iterator[Lab]:
 
 
 def _admin(lab: Lab) -> tuple[TestClient, str]:
-    client = TestClient(lab.client.app)
-    token = CSRF_FIELD.search(client.get("/login").text)
-    assert token is not None
-    client.post(
-        "/login",
-        data={"email": "admin@lab.test", "password": PASSWORD, "csrf_token": token.group(1)},
-    )
-    page = client.get("/signing-keys")
-    assert page.status_code == 200
-    csrf = CSRF_FIELD.search(page.text)
-    assert csrf is not None
-    return client, csrf.group(1)
+    admin = signed_in_browser(lab, "admin@lab.test")
+    return admin, page_csrf(admin, "/signing-keys")
 
 
 def test_a_key_made_in_the_browser_signs_the_next_approval(keyless_lab: Lab) -> None:

@@ -86,11 +86,27 @@ class ServerProcess:
         raise RuntimeError(f"the server did not start within {STARTUP_S:g} s:\n{tail}")
 
     def kill(self, sig: int = signal.SIGKILL) -> None:
-        """Send ``sig`` to the whole server and wait for it to end."""
+        """Send ``sig`` to the whole server and wait for it to end, its port with it."""
         if self.process is not None and self.process.poll() is None:
             os.killpg(self.process.pid, sig)
             self.process.wait(timeout=STOP_S)
+            self._wait_until_port_is_free()
         self.process = None
+
+    def _wait_until_port_is_free(self) -> None:
+        # The supervisor is reaped first; its workers, killed with it, may still hold the
+        # listening socket a moment longer, and a restart on the same port would then fail
+        # with "Address already in use".
+        deadline = time.monotonic() + STOP_S
+        while time.monotonic() < deadline:
+            with socket.socket() as probe:
+                probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                try:
+                    probe.bind(("127.0.0.1", self.port))
+                except OSError:
+                    time.sleep(0.05)
+                    continue
+                return
 
     def stop(self) -> None:
         """Shut down as an operator would (SIGTERM), or kill a server that will not."""

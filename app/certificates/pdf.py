@@ -137,20 +137,37 @@ def _stylesheets() -> tuple[CSS, ...]:
     )
 
 
+_STREAM_START = b"\nstream\n"
+_STREAM_END = b"\nendstream"
+
+
+def _stream_bytes(stream: pydyf.Stream) -> bytes | None:
+    """The stream's content as pydyf serialises it, uncompressed, through its public
+    ``Stream.data`` (``<</Length n>>``, ``stream``, the content, ``endstream``): a copy
+    without compression or extra entries is serialised and its content cut out. None if
+    the framing is not the one PDF prescribes (a pydyf that wrote it otherwise)."""
+    framed = pydyf.Stream(stream.stream).data
+    head, start, rest = framed.partition(_STREAM_START)
+    if not start or not head.startswith(b"<<") or not rest.endswith(_STREAM_END):
+        return None
+    return rest[: -len(_STREAM_END)]
+
+
 def _compress_streams_once(document: Document, pdf: pydyf.PDF) -> None:
     """Compress every stream now, once, and store it compressed.
 
     pydyf serialises a stream each time its bytes are asked for, and the file identifier
     PDF/A requires is a hash of every object's bytes: so each stream used to be compressed
     twice, at zlib's slowest level. The bytes written are those pydyf would write (its own
-    serialiser makes them), with the stream compressed at :data:`COMPRESSION_LEVEL`."""
-    serialise = getattr(pydyf, "_to_bytes", None)
-    if serialise is None:
-        return  # a pydyf without it: its own (slower) compression still makes the file
+    serialiser makes them, :func:`_stream_bytes`), with the stream compressed at
+    :data:`COMPRESSION_LEVEL`. Only public names of pydyf are used: a stream it cannot
+    serialise that way is left to its own (slower) compression, which still makes the file."""
     for pdf_object in pdf.objects:
         if not isinstance(pdf_object, pydyf.Stream) or not pdf_object.compress:
             continue
-        raw = b"\n".join(serialise(item) for item in pdf_object.stream)
+        raw = _stream_bytes(pdf_object)
+        if raw is None:
+            continue
         pdf_object.stream = [zlib.compress(raw, COMPRESSION_LEVEL)]
         pdf_object.extra = {**pdf_object.extra, "Filter": "/FlateDecode"}
         pdf_object.compress = False

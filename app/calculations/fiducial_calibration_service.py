@@ -97,7 +97,28 @@ def check_request(request: FiducialReductionRequest) -> list[FieldError]:
                 "give one",
             )
         )
+    if request.principal_point_mm is None:
+        for name in ("principal_point_u_mm", "principal_point_source"):
+            if getattr(request, name) is not None:
+                errors.append(
+                    FieldError(
+                        name,
+                        "with_principal_point",
+                        f"{name} describes principal_point_mm: give that too, or neither",
+                    )
+                )
     return errors
+
+
+def principal_point_fields(request: FiducialReductionRequest) -> dict[str, Any]:
+    """What the response says of the principal point beyond its coordinates: whether one
+    was stated (else the offset is from the frame's origin), its uncertainty and source."""
+    stated = request.principal_point_mm is not None
+    return {
+        "principal_point_stated": stated,
+        "principal_point_u_mm": (request.principal_point_u_mm or 0.0) if stated else None,
+        "principal_point_source": request.principal_point_source,
+    }
 
 
 def _field(path: str, request: FiducialReductionRequest) -> str:
@@ -212,7 +233,9 @@ def calibration_fields(result: fc.FiducialCalibrationResult) -> dict[str, Any]:
 
 
 def merge_into_method_c(
-    response: FiducialReductionResponse, result: fc.FiducialCalibrationResult
+    request: FiducialReductionRequest,
+    response: FiducialReductionResponse,
+    result: fc.FiducialCalibrationResult,
 ) -> FiducialReductionResponse:
     """Method C's response with the calibration's fields; the verdict is that of every
     criterion (Method C's alone when the midside limit is the only one)."""
@@ -226,6 +249,7 @@ def merge_into_method_c(
     return response.model_copy(
         update={
             **calibration_fields(result),
+            **principal_point_fields(request),
             "verdict": _worst(verdicts),
             "warnings": response.warnings + [w for w in extra if w.code not in known],
         }
@@ -270,4 +294,5 @@ def calibration_response(
         warnings=[WarningOut(code=w.code, message=w.message) for w in result.warnings],
         algorithm_version=result.algorithm_version,
         **calibration_fields(result),
+        **principal_point_fields(request),
     )

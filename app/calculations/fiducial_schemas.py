@@ -7,6 +7,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, Field
 
 from app.calculations.limits import (
+    MAX_PRINCIPAL_POINT_U_MM,
     ComparatorMm,
     DivisionMm,
     FiducialDistanceMm,
@@ -148,7 +149,19 @@ class FiducialReductionRequest(InputSchema):
     principal_point_mm: Point | None = Field(
         default=None, description="The calibrated principal point; default the frame's origin."
     )
-    principal_point_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    principal_point_u_mm: float | None = Field(
+        default=None,
+        ge=0,
+        lt=MAX_PRINCIPAL_POINT_U_MM,
+        description="Standard uncertainty of each coordinate of the principal point.",
+    )
+    principal_point_source: str | None = Field(
+        default=None,
+        min_length=1,
+        max_length=200,
+        description="Where the principal point comes from (a calibration report), as the "
+        "certificate states it; only with principal_point_mm.",
+    )
     coordinate_u_mm: float | None = Field(
         default=None, ge=0, lt=1, description="Standard uncertainty of each coordinate."
     )
@@ -168,6 +181,7 @@ COMPARATOR_FIELDS = (
     "coordinate_sets",
     "principal_point_mm",
     "principal_point_u_mm",
+    "principal_point_source",
     "coordinate_u_mm",
     "comparator",
     "corner_tolerance_arcsec",
@@ -266,6 +280,13 @@ class FiducialReductionResponse(BaseModel):
     fiducial_centre_mm: tuple[float, float] | None = None
     corner_centre_mm: tuple[float, float] | None = None
     principal_point_mm: tuple[float, float] | None = None
+    principal_point_stated: bool | None = Field(
+        default=None,
+        description="Whether the request stated the principal point; if not, the centre's "
+        "offset is from the frame's origin (0, 0).",
+    )
+    principal_point_u_mm: float | None = None
+    principal_point_source: str | None = None
     centre_offset_um: tuple[float, float] | None = None
     centre_offset_radial_um: float | None = None
     centre_offset_expanded_u_um: float | None = Field(

@@ -210,7 +210,9 @@ def reduce_request(request: FiducialReductionRequest) -> FiducialReductionRespon
         return _reduce_readings(request)
     if calibration.is_method_c(request):
         response = _reduce_readings(request)
-        return calibration.merge_into_method_c(response, calibration.reduce_calibration(request))
+        return calibration.merge_into_method_c(
+            request, response, calibration.reduce_calibration(request)
+        )
     errors = request_errors(request)
     if request.sets:
         errors.append(

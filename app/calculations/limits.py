@@ -34,6 +34,11 @@ ReadingNumber = Annotated[float, Field(ge=-MAX_READING_ABS, le=MAX_READING_ABS)]
 # measured in µm but sent as mm (113 000 "mm") is refused here.
 MAX_COMPARATOR_MM = 1000.0
 ComparatorMm = Annotated[float, Field(ge=-MAX_COMPARATOR_MM, le=MAX_COMPARATOR_MM)]
+# A camera's calibrated principal point, in the frame its comparator coordinates are entered
+# in (the fiducial frame of its calibration report): any point of that stage. Its standard
+# uncertainty per coordinate, like a coordinate's own, below a millimetre.
+PrincipalPointMm = ComparatorMm
+MAX_PRINCIPAL_POINT_U_MM = 1.0
 # Opposite marks of a real plate lie 20 to 500 mm apart (the 23 cm format: 226 mm); a
 # plate that spans more or less is reduced, with a warning that the unit may be wrong.
 PLAUSIBLE_MARK_SPAN_MM = (MIN_FIDUCIAL_DISTANCE_MM, 500.0)

@@ -29,6 +29,12 @@ class CameraBody(Base):
     s_bd_mm: Mapped[float | None] = mapped_column(Float)
     # The maker's mark numbers ("1"–"8") → camcal's names (app/cameras/fiducial_numbering).
     fiducial_numbering: Mapped[dict[str, str] | None] = mapped_column(JSON)
+    # The calibrated principal point in the fiducial frame (mm), its standard uncertainty
+    # per coordinate and where it comes from (a calibration report): all four, or none.
+    principal_point_x_mm: Mapped[float | None] = mapped_column(Float)
+    principal_point_y_mm: Mapped[float | None] = mapped_column(Float)
+    principal_point_u_mm: Mapped[float | None] = mapped_column(Float)
+    principal_point_source: Mapped[str | None] = mapped_column(String(200))
     received_on: Mapped[dt.date | None]
     notes: Mapped[str] = mapped_column(Text, default="")
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)

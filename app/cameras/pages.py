@@ -51,6 +51,10 @@ LABELS = {
     "s_bd_mm": "Diagonal W–E (s_bd)",
     "fiducial_numbering": "The maker's numbers of the marks",
     **{field: f"Mark {number}" for number, field in NUMBER_FIELDS.items()},
+    "principal_point_x_mm": "Principal point x_p",
+    "principal_point_y_mm": "Principal point y_p",
+    "principal_point_u_mm": "Standard uncertainty of x_p and y_p",
+    "principal_point_source": "Source of the principal point",
     "received_on": "Received on",
     "notes": "Notes",
 }

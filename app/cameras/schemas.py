@@ -6,7 +6,12 @@ from typing import Annotated, Self
 
 from pydantic import Field, model_validator
 
-from app.calculations.limits import MIN_FOCAL_LENGTH_MM, FiducialDistanceMm
+from app.calculations.limits import (
+    MAX_PRINCIPAL_POINT_U_MM,
+    MIN_FOCAL_LENGTH_MM,
+    FiducialDistanceMm,
+    PrincipalPointMm,
+)
 from app.cameras.fiducial_numbering import MarkName
 from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
 
@@ -26,8 +31,40 @@ _NUMBERING_HELP = (
     "+x, +y, −x, −y) and NW, SW, SE, NE (corners); every mark of the layout once."
 )
 
+PRINCIPAL_POINT_FIELDS = (
+    "principal_point_x_mm",
+    "principal_point_y_mm",
+    "principal_point_u_mm",
+    "principal_point_source",
+)
+"""Stated together or not at all: a point without its uncertainty or its source cannot be
+put on a certificate."""
+_PP_HELP = (
+    "The calibrated principal point in the camera's fiducial frame (the frame its "
+    "comparator coordinates are entered in), from a calibration report; with "
+    "principal_point_u_mm and principal_point_source, or none of them."
+)
 
-class CameraBodyFields(InputSchema):
+
+class PrincipalPointFields(InputSchema):
+    principal_point_x_mm: PrincipalPointMm | None = Field(default=None, description=_PP_HELP)
+    principal_point_y_mm: PrincipalPointMm | None = Field(default=None, description=_PP_HELP)
+    principal_point_u_mm: float | None = Field(
+        default=None,
+        ge=0,
+        lt=MAX_PRINCIPAL_POINT_U_MM,
+        description="Standard uncertainty (k = 1) of each coordinate of the principal point.",
+    )
+    principal_point_source: str | None = Field(
+        default=None,
+        min_length=1,
+        max_length=200,
+        description="Where the principal point comes from, as the certificate states it "
+        "(e.g. the calibration report's issuer, number and date).",
+    )
+
+
+class CameraBodyFields(PrincipalPointFields):
     make: str = Field(min_length=1, max_length=100)
     model: str = Field(min_length=1, max_length=100)
     serial: str = Field(min_length=1, max_length=100)
@@ -57,7 +94,7 @@ class CameraBodyCreate(CameraBodyFields):
         return self
 
 
-class CameraBodyUpdate(InputSchema):
+class CameraBodyUpdate(PrincipalPointFields):
     make: str | None = Field(default=None, min_length=1, max_length=100)
     model: str | None = Field(default=None, min_length=1, max_length=100)
     serial: str | None = Field(default=None, min_length=1, max_length=100)
@@ -94,6 +131,10 @@ class CameraBodyRead(ReadSchema):
     s_ac_mm: float | None
     s_bd_mm: float | None
     fiducial_numbering: Numbering | None
+    principal_point_x_mm: float | None
+    principal_point_y_mm: float | None
+    principal_point_u_mm: float | None
+    principal_point_source: str | None
     received_on: dt.date | None
     notes: str
     created_at: dt.datetime

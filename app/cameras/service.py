@@ -8,7 +8,7 @@ from sqlalchemy.orm import Session
 from app.auth.principal import Principal
 from app.cameras.fiducial_numbering import numbering_problem
 from app.cameras.models import CameraBody
-from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate
+from app.cameras.schemas import PRINCIPAL_POINT_FIELDS, CameraBodyCreate, CameraBodyUpdate
 from app.customers.models import Customer
 from app.errors import InvalidInput
 from app.records import create_audited, get_or_404, update_audited
@@ -27,6 +27,19 @@ def _stored_numbering(
     return {str(k): by_number[k] for k in sorted(by_number)}
 
 
+def _check_principal_point(values: Mapping[str, object]) -> None:
+    """All four fields of the principal point, or none: the first one missing is named."""
+    given = [values.get(name) is not None for name in PRINCIPAL_POINT_FIELDS]
+    if any(given) and not all(given):
+        missing = PRINCIPAL_POINT_FIELDS[given.index(False)]
+        raise InvalidInput.on(
+            missing,
+            "principal_point_complete",
+            "a principal point is stated with both coordinates, its uncertainty and its "
+            "source, or not at all",
+        )
+
+
 def _check_customer(db: Session, customer_id: int | None) -> None:
     if customer_id is not None and db.get(Customer, customer_id) is None:
         raise InvalidInput.on("customer_id", "exists", f"there is no customer {customer_id}")
@@ -34,6 +47,7 @@ def _check_customer(db: Session, customer_id: int | None) -> None:
 
 def create_camera(db: Session, actor: Principal, data: CameraBodyCreate) -> CameraBody:
     _check_customer(db, data.customer_id)
+    _check_principal_point(data.model_dump(include=set(PRINCIPAL_POINT_FIELDS)))
     fields = data.model_dump()
     fields["fiducial_numbering"] = _stored_numbering(data.fiducial_layout, data.fiducial_numbering)
     return create_audited(
@@ -75,6 +89,9 @@ def update_camera(
             "both_diagonals",
             "give both diagonals s_ac_mm and s_bd_mm, or neither",
         )
+    _check_principal_point(
+        {name: changes.get(name, getattr(camera, name)) for name in PRINCIPAL_POINT_FIELDS}
+    )
     if "fiducial_numbering" in changes or "fiducial_layout" in changes:
         changes["fiducial_numbering"] = _stored_numbering(
             changes.get("fiducial_layout", camera.fiducial_layout),

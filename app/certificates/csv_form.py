@@ -103,11 +103,11 @@ def render_csv(content: CertificateContent) -> bytes:
     for line in results.sets:
         set_row("set", line)
     if content.fiducial is not None:
-        _fiducial_rows(content.fiducial, row)
+        _fiducial_rows(content.fiducial, results.coverage_factor, row)
     return out.getvalue().encode("utf-8")
 
 
-def _fiducial_rows(f: FiducialCalibration, row: Callable[[dict[str, str]], None]) -> None:
+def _fiducial_rows(f: FiducialCalibration, k: float, row: Callable[[dict[str, str]], None]) -> None:
     for mark in f.marks:
         row(
             {
@@ -142,7 +142,24 @@ def _fiducial_rows(f: FiducialCalibration, row: Callable[[dict[str, str]], None]
                 "expanded_uncertainty": repr(p.expanded_uncertainty_arcsec),
             }
         )
-    for axis, value in zip(("x", "y"), f.centre.offset_um, strict=True):
+    centre = f.centre
+    # The point the offset is from: its source as the label ("not stated" for none, then
+    # the origin), the standard uncertainty expanded with the certificate's k.
+    row(
+        {
+            "row": "principal_point",
+            "label": (centre.principal_point_source or "source not recorded")
+            if centre.principal_point_stated
+            else "not stated",
+            "x_mm": repr(centre.principal_point_mm[0]),
+            "y_mm": repr(centre.principal_point_mm[1]),
+            "unit": "mm",
+            "expanded_uncertainty": repr(k * (centre.principal_point_u_mm or 0.0))
+            if centre.principal_point_stated
+            else "",
+        }
+    )
+    for axis, value in zip(("x", "y"), centre.offset_um, strict=True):
         row({"row": "centre_offset", "label": axis, "value": repr(value), "unit": "um"})
     row(
         {

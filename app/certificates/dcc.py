@@ -436,14 +436,22 @@ def _fiducial_results(results: ET.Element, f: FiducialCalibration, k: float) -> 
             k,
             f"theta {p.pair}",
         )
+    centre = f.centre
     data = _result(
         results,
         "fiducial_centre",
         "Offset of the fiducial centre from the principal point",
-        "The intersection of the lines joining opposite marks, minus the principal point.",
+        "The intersection of the lines joining opposite marks, minus the principal point; "
+        f"{centre.principal_point_text}.",
     )
     listing = _el(data, _d("list"))
-    for label, value in zip(("dx", "dy"), f.centre.offset_um, strict=True):
+    if centre.principal_point_stated:
+        u = centre.principal_point_u_mm or 0.0
+        for axis, value in zip(("x_p", "y_p"), centre.principal_point_mm, strict=True):
+            quantity = _el(listing, _d("quantity"), refType="camcal_principal_point")
+            _text(quantity, "name", f"calibrated principal point, {axis}")
+            _real(quantity, value, "\\milli\\metre", label=axis, expanded=k * u, k=k)
+    for label, value in zip(("dx", "dy"), centre.offset_um, strict=True):
         quantity = _el(listing, _d("quantity"))
         _text(quantity, "name", label)
         _real(quantity, value, "\\micro\\metre", label=label)

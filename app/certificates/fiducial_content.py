@@ -50,13 +50,38 @@ class PairTheta(BaseModel):
     expanded_uncertainty_arcsec: float
 
 
+NOT_STATED = "principal point not stated: offset from the fiducial centre to (0, 0)"
+
+
 class CentreOffsetLine(BaseModel):
     principal_point_mm: tuple[float, float]
+    principal_point_stated: bool = False
+    principal_point_u_mm: float | None = None
+    principal_point_source: str | None = None
     fiducial_centre_mm: tuple[float, float] | None
     corner_centre_mm: tuple[float, float] | None
     offset_um: tuple[float, float]
     radial_um: float
     expanded_u_um: float
+
+    @property
+    def principal_point_text(self) -> str:
+        """How the certificate names the point the offset is from, and where it came from;
+        plainly "not stated" when the camera had none (the offset is then to (0, 0))."""
+        if not self.principal_point_stated:
+            return NOT_STATED
+        x, y = self.principal_point_mm
+        u = self.principal_point_u_mm or 0.0
+        source = self.principal_point_source or "source not recorded"
+        return (
+            f"calibrated principal point x_p = {_mm(x)} mm, y_p = {_mm(y)} mm "
+            f"(standard uncertainty {u:.4f} mm per coordinate; from {source})"
+        )
+
+
+def _mm(value: float) -> str:
+    text = f"{value:+.4f}"
+    return "0.0000" if float(text) == 0 else text.replace("-", "−")
 
 
 class CriterionLine(BaseModel):
@@ -151,6 +176,10 @@ def fiducial_from(
         pairs=pairs,
         centre=CentreOffsetLine(
             principal_point_mm=detail.principal_point_mm or (0.0, 0.0),
+            # Results stored before a camera could state one said nothing: not stated.
+            principal_point_stated=bool(detail.principal_point_stated),
+            principal_point_u_mm=detail.principal_point_u_mm,
+            principal_point_source=detail.principal_point_source,
             fiducial_centre_mm=detail.fiducial_centre_mm,
             corner_centre_mm=detail.corner_centre_mm,
             offset_um=detail.centre_offset_um,

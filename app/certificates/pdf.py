@@ -146,7 +146,7 @@ def _stream_bytes(stream: pydyf.Stream) -> bytes | None:
     ``Stream.data`` (``<</Length n>>``, ``stream``, the content, ``endstream``): a copy
     without compression or extra entries is serialised and its content cut out. None if
     the framing is not the one PDF prescribes (a pydyf that wrote it otherwise)."""
-    framed = pydyf.Stream(stream.stream).data
+    framed: bytes = pydyf.Stream(stream.stream).data
     head, start, rest = framed.partition(_STREAM_START)
     if not start or not head.startswith(b"<<") or not rest.endswith(_STREAM_END):
         return None

@@ -73,6 +73,9 @@ class ReadingSet(Base):
     unit: Mapped[str] = mapped_column(String(4))
     # Comparator sets: how far the plate was turned on the comparator (0, 90, 180, 270).
     position_deg: Mapped[int | None]
+    # When the camera was adjusted during the calibration: "as_found" (before) or
+    # "as_left" (after); None for a session of one condition, which is as left.
+    condition: Mapped[str | None] = mapped_column(String(10))
     created_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 

@@ -127,6 +127,7 @@ def _request_from(
     if method == Method.COMPARATOR:
         body["reading_u_mm"] = constants.coordinate_u_mm
         body.update(calibration_constants(constants))
+        body.update(principal_point_of(constants))
         body.update(coordinate_sets_of(sets))
     else:
         body["division_mm"] = constants.division_mm
@@ -154,6 +155,19 @@ def calibration_constants(constants: AnyRow) -> dict[str, Any]:
             "squareness_u_arcsec": constants.squareness_u_arcsec or 0.0,
         }
     return body
+
+
+def principal_point_of(constants: AnyRow) -> dict[str, Any]:
+    """The camera's calibrated principal point, its uncertainty and source, as the session
+    finds them when it is reduced (the result keeps them in its inputs); nothing for a
+    camera without one, whose centre offset is then from the frame's origin."""
+    if constants.principal_point_x_mm is None or constants.principal_point_y_mm is None:
+        return {}
+    return {
+        "principal_point_mm": (constants.principal_point_x_mm, constants.principal_point_y_mm),
+        "principal_point_u_mm": constants.principal_point_u_mm or 0.0,
+        "principal_point_source": constants.principal_point_source,
+    }
 
 
 def coordinate_sets_of(sets: Sequence[Sequence[AnyRow]]) -> dict[str, Any]:

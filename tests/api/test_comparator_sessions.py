@@ -51,7 +51,7 @@ def _csv(positions: tuple[int, ...], *, by_number: bool = True) -> bytes:
 
 
 def _session(
-    lab: Lab, *, calibrated: bool = True, customer_id: int | None = None
+    lab: Lab, *, calibrated: bool = True, customer_id: int | None = None, **camera_fields: Any
 ) -> dict[str, Any]:
     today = dt.date.today()
     comparator = lab.post(
@@ -88,7 +88,10 @@ def _session(
         role=Role.ADMIN,
     ).json()
     camera = lab.camera(
-        fiducial_layout="side_and_corner", fiducial_numbering=NUMBERING, customer_id=customer_id
+        fiducial_layout="side_and_corner",
+        fiducial_numbering=NUMBERING,
+        customer_id=customer_id,
+        **camera_fields,
     )
     return lab.session(
         camera=camera,

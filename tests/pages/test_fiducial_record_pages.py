@@ -73,3 +73,28 @@ def test_the_comparator_form_takes_its_calibration(page_lab: Lab, admin: Browser
     assert created.status_code == 303, created.text
     page = admin.get(created.headers["location"]).text
     assert "Scale error m (ppm)" in page and "12.0" in page and "1.5" in page
+
+
+PRINCIPAL_POINT = {
+    "principal_point_x_mm": "0.002",
+    "principal_point_y_mm": "-0.003",
+    "principal_point_u_mm": "0.001",
+    "principal_point_source": "USGS report OSL/3119",
+}
+
+
+def test_the_camera_form_takes_the_principal_point(page_lab: Lab, technician: Browser) -> None:
+    form = technician.get("/cameras/new").text
+    assert 'name="principal_point_source"' in form and "Calibrated principal point" in form
+    half = {k: v for k, v in PRINCIPAL_POINT.items() if k != "principal_point_u_mm"}
+    refused = technician.post("/cameras", {**CAMERA_FORM, **half})
+    assert refused.status_code == 422
+    assert re.search(r'id="err-principal_point_u_mm">[^<]*or not at all', refused.text)
+    created = technician.post("/cameras", {**CAMERA_FORM, **PRINCIPAL_POINT})
+    assert created.status_code == 303, created.text
+    detail = technician.get(created.headers["location"]).text
+    assert "x_p = 0.0020 mm, y_p = −0.0030 mm, u = 0.0010 mm; from USGS report OSL/3119" in detail
+    camera_id = int(re.findall(r"/cameras/(\d+)", created.headers["location"])[0])
+    cleared = technician.post(f"/cameras/{camera_id}", CAMERA_FORM)
+    assert cleared.status_code == 303
+    assert "not stated" in technician.get(f"/cameras/{camera_id}").text

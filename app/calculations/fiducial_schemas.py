@@ -297,3 +297,10 @@ class FiducialReductionResponse(BaseModel):
     coordinate_sets: list[CoordinateSetOut] | None = None
     criteria: list[CriterionOut] | None = None
     calibration_algorithm_version: str | None = None
+    # A session's result with an adjustment: this response is the as-left reduction, and
+    # the as-found one stands here (app/sessions/conditions). Never set by the endpoint.
+    as_found: FiducialReductionResponse | None = Field(
+        default=None,
+        description="Sessions of a camera adjusted during calibration: the reduction of "
+        "the sets measured as found; this response is the as-left one.",
+    )

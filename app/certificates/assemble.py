@@ -14,6 +14,7 @@ from app.auth.models import User
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.models import CameraBody
+from app.certificates.as_found_content import as_found_from
 from app.certificates.content import (
     FULL_REPRODUCTION,
     METHOD_PROCEDURE,
@@ -249,4 +250,5 @@ def build_content(
         ),
         statements=[ONLY_THIS_ITEM, FULL_REPRODUCTION, TRACEABILITY_STATEMENT],
         fiducial=fiducial_from(detail, camera.fiducial_numbering),
+        as_found=as_found_from(detail, spec.name, spec.description, camera.fiducial_numbering),
     )

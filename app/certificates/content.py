@@ -194,6 +194,16 @@ class Provenance(BaseModel):
     software_version: str
 
 
+class AsFound(BaseModel):
+    """The camera as found, before it was adjusted during the calibration: its own results,
+    verdict and fiducial figures. The certificate's ``results`` and ``conformity`` are then
+    the as-left ones, on which the statement of conformity is made."""
+
+    results: Results
+    conformity: Conformity
+    fiducial: FiducialCalibration | None = None
+
+
 class CertificateContent(BaseModel):
     content_version: int = CONTENT_VERSION
     title: str = TITLE
@@ -230,6 +240,8 @@ class CertificateContent(BaseModel):
     lab_logo: str | None = None
     # The fiducial calibration's figures (comparator sessions); absent before it existed.
     fiducial: FiducialCalibration | None = None
+    # A camera adjusted during the calibration (absent otherwise, and before it existed).
+    as_found: AsFound | None = None
 
     @property
     def is_amendment(self) -> bool:

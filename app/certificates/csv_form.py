@@ -2,7 +2,9 @@
 set and each measuring set it was reduced from; for a fiducial calibration then each mark
 (``mark``), distance, pair of lines (``pair``), the centre offset and each criterion, with
 ``value``, ``unit``, ``expanded_uncertainty`` (k as ``coverage_factor``) and, for a
-criterion, its ``tolerance`` in that unit.
+criterion, its ``tolerance`` in that unit. A camera adjusted during its calibration has
+these rows as left (the statement of conformity's), then the same rows as found, each
+kind prefixed ``as_found_``.
 
 ϑ is given twice: ``theta_arcsec`` as the certificate prints it (0.1″), and ``theta_rad``
 as stored, at full precision (Python's shortest round-trip repr), so a spreadsheet can
@@ -14,7 +16,7 @@ from __future__ import annotations
 import io
 from collections.abc import Callable
 
-from app.certificates.content import CertificateContent, SetLine
+from app.certificates.content import AsFound, CertificateContent, SetLine
 from app.certificates.fiducial_content import FiducialCalibration
 from app.spreadsheet_csv import SpreadsheetWriter
 
@@ -104,7 +106,42 @@ def render_csv(content: CertificateContent) -> bytes:
         set_row("set", line)
     if content.fiducial is not None:
         _fiducial_rows(content.fiducial, results.coverage_factor, row)
+    if content.as_found is not None:
+        _as_found_rows(content.as_found, row, set_row)
     return out.getvalue().encode("utf-8")
+
+
+def _as_found_rows(
+    found: AsFound,
+    row: Callable[[dict[str, str]], None],
+    set_row: Callable[[str, SetLine], None],
+) -> None:
+    """The camera as found, after every as-left row: the same rows, each ``row`` kind
+    prefixed ``as_found_`` (``as_found_result``, ``as_found_set``, ``as_found_mark``, …)."""
+    results = found.results
+
+    def prefixed(values: dict[str, str]) -> None:
+        row({**values, "row": f"as_found_{values['row']}"})
+
+    prefixed(
+        {
+            "row": "result",
+            "label": "theta",
+            "theta_arcsec": _one_decimal(results.theta_arcsec),
+            "theta_rad": repr(results.theta_rad),
+            "first_quadrant_dms": results.first_quadrant_dms,
+            "expanded_uncertainty_arcsec": _one_decimal(results.expanded_uncertainty_arcsec),
+            "tolerance_arcsec": _one_decimal(found.conformity.tolerance_arcsec),
+            "decision_rule": found.conformity.decision_rule,
+            "verdict": found.conformity.verdict,
+        }
+    )
+    for line in results.controls:
+        set_row("as_found_control", line)
+    for line in results.sets:
+        set_row("as_found_set", line)
+    if found.fiducial is not None:
+        _fiducial_rows(found.fiducial, results.coverage_factor, prefixed)
 
 
 def _fiducial_rows(f: FiducialCalibration, k: float, row: Callable[[dict[str, str]], None]) -> None:

@@ -362,7 +362,10 @@ def _set_quantity(parent: ET.Element, line: SetLine, k: float) -> None:
 def _results(parent: ET.Element, content: CertificateContent) -> None:
     r = content.results
     results = _el(parent, _d("results"))
-    data = _result(results, "theta", "ϑ, deviation of the fiducial cross from 90°", SIGN_CONVENTION)
+    as_left = " (as left, after adjustment)" if content.as_found is not None else ""
+    data = _result(
+        results, "theta", f"ϑ, deviation of the fiducial cross from 90°{as_left}", SIGN_CONVENTION
+    )
     quantity = _el(data, _d("quantity"), refType="camcal_theta")
     _angle(quantity, r.theta_rad, r.expanded_uncertainty_rad, r.coverage_factor, "theta")
     meta = _el(quantity, _d("measurementMetaData"))
@@ -403,11 +406,35 @@ def _results(parent: ET.Element, content: CertificateContent) -> None:
         _real(quantity, r.rotation_offset_arcmin, "\\arcminute", label="epsilon")
     if content.fiducial is not None:
         _fiducial_results(results, content.fiducial, r.coverage_factor)
+    _as_found_results(results, content)
 
 
-def _fiducial_results(results: ET.Element, f: FiducialCalibration, k: float) -> None:
+def _as_found_results(results: ET.Element, content: CertificateContent) -> None:
+    """The camera as found, before its adjustment: ϑ with its own verdict, and its
+    fiducial figures, under ids of their own (``as_found_…``)."""
+    found = content.as_found
+    if found is None:
+        return
+    r = found.results
+    data = _result(results, "as_found_theta", "ϑ as found (before adjustment)", SIGN_CONVENTION)
+    quantity = _el(data, _d("quantity"), refType="camcal_theta_as_found")
+    _angle(quantity, r.theta_rad, r.expanded_uncertainty_rad, r.coverage_factor, "theta as found")
+    meta = _el(quantity, _d("measurementMetaData"))
+    conformity = _el(meta, _d("metaData"), refType="basic_conformity")
+    _text(conformity, "declaration", f"As found: {found.conformity.verdict_text}")
+    _el(conformity, _d("conformity"), CONFORMITY[found.conformity.verdict])
+    if found.fiducial is not None:
+        _fiducial_results(results, found.fiducial, r.coverage_factor, as_found=True)
+
+
+def _fiducial_results(
+    results: ET.Element, f: FiducialCalibration, k: float, *, as_found: bool = False
+) -> None:
     """The fiducial calibration's quantities: marks, distances, ϑ per pair, the centre."""
-    data = _result(results, "fiducial_marks", "Coordinates of the fiducial marks", None)
+    prefix, said = ("as_found_", " (as found)") if as_found else ("", "")
+    data = _result(
+        results, f"{prefix}fiducial_marks", f"Coordinates of the fiducial marks{said}", None
+    )
     listing = _el(data, _d("list"))
     for mark in f.marks:
         number = "" if mark.number is None else f" (maker's number {mark.number})"
@@ -418,13 +445,17 @@ def _fiducial_results(results: ET.Element, f: FiducialCalibration, k: float) -> 
             quantity = _el(listing, _d("quantity"))
             _text(quantity, "name", f"Mark {mark.name}{number}, {axis}")
             _real(quantity, value, "\\milli\\metre", label=f"{axis} {mark.name}", expanded=u, k=k)
-    data = _result(results, "fiducial_distances", "Distances between opposite marks", None)
+    data = _result(
+        results, f"{prefix}fiducial_distances", f"Distances between opposite marks{said}", None
+    )
     listing = _el(data, _d("list"))
     for d in f.distances:
         quantity = _el(listing, _d("quantity"))
         _text(quantity, "name", d.name)
         _real(quantity, d.distance_mm, "\\milli\\metre", expanded=d.expanded_u_mm, k=k)
-    data = _result(results, "fiducial_pairs", "ϑ of each pair of lines", SIGN_CONVENTION)
+    data = _result(
+        results, f"{prefix}fiducial_pairs", f"ϑ of each pair of lines{said}", SIGN_CONVENTION
+    )
     listing = _el(data, _d("list"))
     for p in f.pairs:
         quantity = _el(listing, _d("quantity"))
@@ -439,8 +470,8 @@ def _fiducial_results(results: ET.Element, f: FiducialCalibration, k: float) -> 
     centre = f.centre
     data = _result(
         results,
-        "fiducial_centre",
-        "Offset of the fiducial centre from the principal point",
+        f"{prefix}fiducial_centre",
+        f"Offset of the fiducial centre from the principal point{said}",
         "The intersection of the lines joining opposite marks, minus the principal point; "
         f"{centre.principal_point_text}.",
     )

@@ -20,6 +20,7 @@ from app.calculations.fiducial_schemas import (
 from app.calculations.fiducial_service import reduce_request
 from app.errors import InvalidInput
 from app.reductions.fiducial import CONTROL_ORIENTATIONS, Method, Orientation
+from app.sessions.conditions import is_as_found
 from app.sessions.forms import MODE_PAIR, MODE_SINGLE, ParsedSet, form_field_for
 from app.sessions.models import CalibrationSession
 from app.sessions.reduction_inputs import numbered_reduction_request, reduction_request
@@ -56,9 +57,12 @@ def _as_input(parsed: ParsedSet) -> ReadingSetIn:
 def _typed_request(
     db: Session, session: CalibrationSession, parsed: ParsedSet, replaces: int | None
 ) -> tuple[FiducialReductionRequest, int]:
-    """The stored request with the typed set in it, and the typed set's index there."""
-    request, numbers = numbered_reduction_request(db, session)
+    """The stored request with the typed set in it, and the typed set's index there: the
+    request of the typed set's condition (as found or as left), which it is reduced with."""
     assert parsed.data is not None
+    request, numbers = numbered_reduction_request(
+        db, session, as_found=is_as_found(parsed.data.condition)
+    )
     if Method(session.method) == Method.COMPARATOR:
         return _typed_coordinates(request, numbers, parsed, replaces)
     sets = list(request.sets)
@@ -161,11 +165,18 @@ def _sort_errors(preview: Preview, exc: InvalidInput, index: int, parsed: Parsed
         preview.problems.append(exc.detail)
 
 
+def _empty(request: FiducialReductionRequest) -> bool:
+    return not request.sets and request.coordinates_mm is None and request.coordinate_sets is None
+
+
 def preview_stored(db: Session, session: CalibrationSession) -> Preview:
-    """The session's stored sets reduced, as submit would reduce them."""
+    """The session's stored sets reduced, as submit would reduce them: as left, or as found
+    while only sets measured as found are stored (the as-left ones come after them)."""
     preview = Preview()
     try:
         request = reduction_request(db, session)
+        if _empty(request):
+            request = reduction_request(db, session, as_found=True)
     except InvalidInput as exc:
         preview.problems = [f"{e.field}: {e.message}" for e in exc.errors] or [exc.detail]
         return preview

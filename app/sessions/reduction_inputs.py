@@ -20,6 +20,7 @@ from app.calculations.fiducial_schemas import (
 from app.errors import FieldError, InvalidInput, field_path
 from app.reductions import fiducial
 from app.reductions.fiducial import Method
+from app.sessions.conditions import SessionRequests, as_left_needed, split_by_condition
 from app.sessions.statements import (
     INSTRUMENT_ROW,
     READINGS_OF_SESSION,
@@ -46,20 +47,47 @@ class StoredReading(Protocol):
     def y_mm(self) -> float | None: ...
 
 
-def reduction_request(db: Session, session: SessionLike) -> FiducialReductionRequest:
-    """The session's current readings and constants as one reduction request."""
-    return numbered_reduction_request(db, session)[0]
+def reduction_request(
+    db: Session, session: SessionLike, *, as_found: bool = False
+) -> FiducialReductionRequest:
+    """The session's current readings and constants as one reduction request: of the sets
+    as left (all of them, for a session of one condition), or of those as found."""
+    return numbered_reduction_request(db, session, as_found=as_found)[0]
 
 
 def numbered_reduction_request(
-    db: Session, session: SessionLike
+    db: Session, session: SessionLike, *, as_found: bool = False
 ) -> tuple[FiducialReductionRequest, list[int]]:
     """reduction_request(), with the set number of each of its sets, in their order."""
     constants = reduction_constants(db, session)
     master = master_of(db, session)
-    sets = current_readings(db, session)
+    left, found = split_by_condition(current_readings(db, session))
+    sets = found if as_found else left
     request = request_from(Method(session.method), constants, master, sets)
     return request, [readings[0].set_number for readings in sets]
+
+
+def session_requests_of(db: Session, session: SessionLike) -> SessionRequests:
+    """What submit and a correction reduce: as left, and as found if any set was."""
+    constants = reduction_constants(db, session)
+    return session_requests(
+        Method(session.method), constants, master_of(db, session), current_readings(db, session)
+    )
+
+
+def session_requests(
+    method: Method,
+    constants: AnyRow,
+    master: AnyRow | None,
+    sets: Sequence[Sequence[AnyRow]],
+) -> SessionRequests:
+    left, found = split_by_condition(sets)
+    if found and not left:
+        raise as_left_needed()
+    return SessionRequests(
+        as_left=request_from(method, constants, master, left),
+        as_found=request_from(method, constants, master, found) if found else None,
+    )
 
 
 def stored_out_of_range(exc: ValidationError) -> InvalidInput:

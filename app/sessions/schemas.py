@@ -17,6 +17,14 @@ from app.calculations.fiducial_schemas import (
 from app.reductions.conformity import Verdict
 from app.reductions.fiducial import Method, Orientation, ReadingUnit
 from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
+from app.sessions.conditions import Condition
+
+_CONDITION_HELP = (
+    "When the camera was adjusted during the calibration: as_found (measured before the "
+    "adjustment) or as_left (after). Each condition is reduced on its own; the statement "
+    "of conformity is made on the as-left result. Leave it out for a session of one "
+    "condition (as left); a correction keeps the set's condition unless it gives one."
+)
 
 
 class SessionStatus(StrEnum):
@@ -80,6 +88,7 @@ class ReadingSetCreate(InputSchema):
         default=None,
         description="Comparator: how far the plate is turned counterclockwise (default 0).",
     )
+    condition: Condition | None = Field(default=None, description=_CONDITION_HELP)
 
     @model_validator(mode="after")
     def _one_kind(self) -> Self:
@@ -107,6 +116,7 @@ class ReadingSetRead(BaseModel):
     readings: dict[str, float | NearFar] | None
     coordinates_mm: dict[str, tuple[float, float]] | None
     position_deg: int | None = None
+    condition: Condition | None = Field(default=None, description=_CONDITION_HELP)
     current: bool
     created_by_id: int
     created_at: dt.datetime

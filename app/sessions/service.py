@@ -21,11 +21,9 @@ from sqlalchemy.orm import Session
 from app.audit.service import event_row, insert_events, snapshot
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import (
-    FiducialReductionRequest,
     FiducialReductionResponse,
     NearFar,
 )
-from app.calculations.fiducial_service import inputs_digest, reduce_request
 from app.cameras.fiducial_numbering import MARK_NAMES, MARKS_OF_LAYOUT
 from app.cameras.models import CameraBody
 from app.db import utcnow
@@ -36,6 +34,12 @@ from app.records import update_audited
 from app.reductions import fiducial
 from app.reductions.angles import ARCSEC_PER_RAD
 from app.reductions.fiducial import MARKS, Method
+from app.sessions.conditions import (
+    Condition,
+    SessionRequests,
+    conditions_digest,
+    reduce_conditions,
+)
 from app.sessions.models import (
     CalibrationSession,
     ReadingSet,
@@ -46,8 +50,8 @@ from app.sessions.reduction_inputs import (
     current_readings,
     master_of,
     reading_values,
-    reduction_request,
-    request_from,
+    session_requests,
+    session_requests_of,
 )
 from app.sessions.schemas import (
     EDITABLE_STATUSES,
@@ -109,6 +113,7 @@ class WrittenSet:
     orientation: str | None
     unit: str
     position_deg: int | None
+    condition: str | None
     created_by_id: int
     created_at: dt.datetime
     readings: tuple[WrittenReading, ...]
@@ -376,6 +381,7 @@ def _insert_set(
         "orientation": data.orientation.value if data.orientation else None,
         "unit": data.unit.value,
         "position_deg": (data.position_deg or 0) if _is_coordinates(data) else None,
+        "condition": data.condition.value if data.condition else None,
         "created_by_id": actor.user_id,
         "created_at": utcnow(),
     }
@@ -444,6 +450,9 @@ def revise_reading_set(
     latest = next((s for s in current_sets(history) if s.set_number == set_number), None)
     if latest is None:
         raise NotFound(f"{session.reference} has no reading set {set_number}.")
+    if data.condition is None and latest.condition is not None:
+        # A correction of the readings alone must not move a set to the other condition.
+        data = data.model_copy(update={"condition": Condition(latest.condition)})
     # The session row is locked (or SQLite holds the write lock): no concurrent clash.
     revision = _insert_set(
         db,
@@ -468,14 +477,15 @@ def revise_reading_set(
     result = None
     if SessionStatus(session.status) == SessionStatus.SUBMITTED:
         reason = f"correction of set {set_number}: {data.reason}"
-        result, stored = _store_result(db, actor, session, reason, reduction_request(db, session))
+        requests = session_requests_of(db, session)
+        result, stored = _store_result(db, actor, session, reason, requests)
         events.append(stored)
     insert_events(db, events)
     return revision, result
 
 
 def preview(db: Session, session_id: int) -> FiducialReductionResponse:
-    return reduce_request(reduction_request(db, get_session(db, session_id)))
+    return reduce_conditions(session_requests_of(db, get_session(db, session_id)))
 
 
 def _store_result(
@@ -483,12 +493,13 @@ def _store_result(
     actor: Principal,
     session: SessionLike,
     reason: str,
-    request: FiducialReductionRequest,
+    requests: SessionRequests,
 ) -> tuple[Result, dict[str, Any]]:
-    """Reduce and store a result. Its audit event is returned for the caller to insert
-    together with its own, in one statement."""
-    response = reduce_request(request)
-    inputs, digest = inputs_digest(request)
+    """Reduce and store a result (as left, with as found beside it if the session has it).
+    Its audit event is returned for the caller to insert together with its own, in one
+    statement."""
+    response = reduce_conditions(requests)
+    inputs, digest = conditions_digest(requests)
     values = {
         "algorithm_version": response.algorithm_version,
         "inputs_sha256": digest,
@@ -517,9 +528,23 @@ def _store_result(
             "verdict": response.verdict.value,
             "inputs_sha256": digest,
             "reason": reason,
+            **_as_found_event(response),
         },
     )
     return result, event
+
+
+def _as_found_event(response: FiducialReductionResponse) -> dict[str, Any]:
+    found = response.as_found
+    if found is None:
+        return {}
+    return {
+        "as_found": {
+            "theta_arcsec": found.theta_arcsec,
+            "expanded_uncertainty_arcsec": found.expanded_uncertainty_arcsec,
+            "verdict": found.verdict.value,
+        }
+    }
 
 
 def _check_still_in_calibration(
@@ -543,8 +568,8 @@ def submit_session(db: Session, actor: Principal, session_id: int) -> Result:
     master = master_of(db, session)
     # The row holds the instrument's name, serial, certificate and due date too.
     _check_still_in_calibration(session, row, master)
-    request = request_from(Method(session.method), row, master, current_readings(db, session))
-    result, stored = _store_result(db, actor, session, "submitted", request)
+    requests = session_requests(Method(session.method), row, master, current_readings(db, session))
+    result, stored = _store_result(db, actor, session, "submitted", requests)
     _mark_submitted(db, session.id, result.created_at)
     submitted = event_row(
         actor,
@@ -611,6 +636,7 @@ def to_reading_set_read(reading_set: ReadingSet | WrittenSet, *, current: bool) 
         readings=None if comparator else reading_values(readings),
         coordinates_mm=coordinates_of(readings) if comparator else None,
         position_deg=reading_set.position_deg,
+        condition=Condition(reading_set.condition) if reading_set.condition else None,
         current=current,
         created_by_id=reading_set.created_by_id,
         created_at=reading_set.created_at or dt.datetime.now(dt.UTC),

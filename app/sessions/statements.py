@@ -162,6 +162,7 @@ READINGS_OF_SESSION = (
         SET.c.orientation,
         SET.c.unit,
         SET.c.position_deg,
+        SET.c.condition,
         READING.c.mark,
         READING.c.value,
         READING.c.near,

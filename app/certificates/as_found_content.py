@@ -1,0 +1,34 @@
+"""The as-found section of a certificate: the reduction of the sets measured before the
+camera was adjusted, stored beside the as-left result (``detail.as_found``), shaped as the
+as-left one is (results, conformity, fiducial figures). None for a session of one
+condition, whose certificate is as it always was."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from app.calculations.fiducial_schemas import FiducialReductionResponse
+from app.certificates.content import AsFound, conformity_from, results_from
+from app.certificates.fiducial_content import fiducial_from
+from app.reductions.angles import ARCSEC_PER_RAD
+
+
+def as_found_from(
+    detail: FiducialReductionResponse,
+    specification: str,
+    description: str,
+    numbering: Mapping[str, str] | None,
+) -> AsFound | None:
+    found = detail.as_found
+    if found is None:
+        return None
+    return AsFound(
+        # The as-found reduction has no result row of its own: its radians are the detail's.
+        results=results_from(
+            found,
+            theta_rad=found.theta_rad,
+            expanded_uncertainty_rad=found.expanded_uncertainty_arcsec / ARCSEC_PER_RAD,
+        ),
+        conformity=conformity_from(found, specification, description),
+        fiducial=fiducial_from(found, numbering),
+    )

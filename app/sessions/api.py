@@ -11,6 +11,7 @@ from app.deps import Db, read_only, short_read
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
 from app.routing import api_router
 from app.sessions import comparator_csv, coordinate_imports, service
+from app.sessions.conditions import Condition
 from app.sessions.listing import session_summaries
 from app.sessions.models import Result
 from app.sessions.schemas import (
@@ -93,12 +94,18 @@ def import_reading_sets(
         UploadFile, File(description="The comparator's CSV: mark, x, y (mm), optionally position.")
     ],
     position_deg: Annotated[Literal[0, 90, 180, 270], Form()] = 0,
+    condition: Annotated[
+        Condition | None,
+        Form(description="as_found or as_left, for every set of the file; none: one condition."),
+    ] = None,
 ) -> list[ReadingSetRead]:
     """Comparator coordinates from a CSV file (docs/methods/fiducial-calibration.md): one
     set per plate position, the marks by the maker's number or by name. Every problem is
     named by line and column, and nothing of a bad file is stored."""
     content = file.file.read(comparator_csv.MAX_BYTES + 1)
-    written = coordinate_imports.import_coordinates(db, actor, session_id, content, position_deg)
+    written = coordinate_imports.import_coordinates(
+        db, actor, session_id, content, position_deg, condition=condition
+    )
     return [service.to_reading_set_read(s, current=True) for s in written]
 
 

@@ -13,6 +13,7 @@ from app.errors import FieldError, InvalidInput
 from app.reductions.fiducial import Method, ReadingUnit
 from app.sessions import service
 from app.sessions.comparator_csv import ComparatorFileError, parse_comparator_csv
+from app.sessions.conditions import Condition
 from app.sessions.schemas import ReadingSetCreate
 from app.sessions.service import WrittenSet
 
@@ -25,9 +26,16 @@ def _refused(errors: list[FieldError]) -> InvalidInput:
 
 
 def import_coordinates(
-    db: Session, actor: Principal, session_id: int, content: bytes, position_deg: int = 0
+    db: Session,
+    actor: Principal,
+    session_id: int,
+    content: bytes,
+    position_deg: int = 0,
+    *,
+    condition: str | None = None,
 ) -> list[WrittenSet]:
-    """Add the file's plate positions as reading sets, in the file's order."""
+    """Add the file's plate positions as reading sets, in the file's order, each of the
+    given condition (as found or as left; None for a session of one condition)."""
     session = service.lock_session(db, session_id)
     if Method(session.method) != Method.COMPARATOR:
         raise InvalidInput.on(
@@ -46,6 +54,7 @@ def import_coordinates(
             unit=ReadingUnit.MM,
             coordinates_mm=MarkCoordinates.model_validate(plate.coordinates_mm),
             position_deg=plate.position_deg,
+            condition=None if condition is None else Condition(condition),
         )
         try:
             service.check_marks(db, session, data)

@@ -173,6 +173,7 @@ def parse_plate_set(fields: Mapping[str, str], kind: SetKind, *, revision: bool)
     unit = _unit(fields, errors)
     pair = fields.get("mode", MODE_SINGLE) == MODE_PAIR
     reason = _reason(fields, revision, errors)
+    condition = condition_of(fields, errors)
     readings: dict[str, float | NearFar] = {}
     missing: list[str] = []
     for mark in MARKS:
@@ -186,14 +187,33 @@ def parse_plate_set(fields: Mapping[str, str], kind: SetKind, *, revision: bool)
     parsed = ParsedSet(errors=errors, missing=missing, reason=reason, pair=pair)
     if errors or missing or orientation is None:
         return parsed
-    parsed.data = _validated(
-        {"orientation": orientation, "unit": unit, "readings": readings}, parsed
-    )
+    body = {"orientation": orientation, "unit": unit, "readings": readings}
+    parsed.data = _validated(_with_condition(body, condition), parsed)
     return parsed
 
 
 POSITION = "position_deg"
 POSITIONS = ("0", "90", "180", "270")
+CONDITION = "condition"
+CONDITIONS = (
+    ("as_found", "As found — measured before the camera was adjusted"),
+    ("as_left", "As left — measured after the adjustment"),
+)
+"""The form's choices; blank (the default) is a session of one condition, as left."""
+
+
+def condition_of(fields: Mapping[str, str], errors: dict[str, str]) -> str | None:
+    value = fields.get(CONDITION, "")
+    if value == "":
+        return None
+    if value not in {v for v, _ in CONDITIONS}:
+        errors[CONDITION] = "Choose as found, as left, or leave it blank (one condition)."
+        return None
+    return value
+
+
+def _with_condition(body: dict[str, Any], condition: str | None) -> dict[str, Any]:
+    return body if condition is None else {**body, "condition": condition}
 
 
 def _blank_pairs(fields: Mapping[str, str], marks: Sequence[str]) -> set[str]:
@@ -220,6 +240,7 @@ def parse_coordinates(
     coordinates: dict[str, tuple[float, float]] = {}
     missing: list[str] = []
     position = fields.get(POSITION, "") or "0"
+    condition = condition_of(fields, errors)
     if position not in POSITIONS:
         errors[POSITION] = "Choose 0°, 90°, 180° or 270°."
     skipped = _blank_pairs(fields, marks)
@@ -240,7 +261,7 @@ def parse_coordinates(
     if errors or missing:
         return parsed
     body = {"unit": ReadingUnit.MM, "coordinates_mm": coordinates, "position_deg": int(position)}
-    parsed.data = _validated(body, parsed)
+    parsed.data = _validated(_with_condition(body, condition), parsed)
     return parsed
 
 
@@ -255,6 +276,8 @@ def _validated(body: dict[str, Any], parsed: ParsedSet) -> ReadingSetCreate | No
 def form_from_set(reading_set: ReadingSetRead) -> dict[str, str]:
     """A stored set as form fields: what a correction starts from."""
     fields: dict[str, str] = {"unit": reading_set.unit.value}
+    if reading_set.condition is not None:
+        fields[CONDITION] = reading_set.condition.value
     if reading_set.orientation is not None:
         fields["orientation"] = reading_set.orientation.value
     if reading_set.coordinates_mm is not None:

@@ -51,6 +51,7 @@ FIELD_LABELS = {
     **{forms.far_field(m): f"Far edge at {m}" for m in MARKS},
     **{forms.coordinate_field(m, a): f"{m}: {a}" for m in MARK_NAMES for a in "xy"},
     forms.POSITION: "Plate position on the comparator",
+    forms.CONDITION: "Condition of the camera",
     forms.REASON: "Reason",
 }
 CHECK = "check"
@@ -124,6 +125,7 @@ def _set_page(
             "coordinate_marks": coordinate_marks,
             "numbers": numbers,
             "positions": forms.POSITIONS,
+            "conditions": forms.CONDITIONS,
             "oob": is_htmx(request),
             "all_fields": _all_fields(kind, coordinate_marks),
             "labels": FIELD_LABELS,
@@ -144,7 +146,7 @@ def _all_fields(kind: SetKind, coordinate_marks: Sequence[str]) -> list[str]:
             f(m) for m in MARKS for f in (forms.value_field, forms.near_field, forms.far_field)
         ]
         names += ["orientation", "unit"]
-    return [*names, forms.REASON]
+    return [*names, forms.CONDITION, forms.REASON]
 
 
 def _defaults(view: SessionView, kind: SetKind) -> dict[str, str]:
@@ -368,6 +370,7 @@ def _import_page(
             "layout": Markup(fiducial_frame_svg(coordinate_marks, numbers)),
             "numbers": numbers,
             "coordinate_marks": coordinate_marks,
+            "conditions": forms.CONDITIONS,
         },
         principal=actor,
         status_code=status_code,
@@ -395,14 +398,18 @@ def import_file(
     view = session_view(db, session_id)
     _refuse_if_closed(view, None)
     position = fields.get(forms.POSITION, "0")
+    condition_errors: dict[str, str] = {}
+    condition = forms.condition_of(fields, condition_errors)
     try:
+        if condition_errors:
+            raise InvalidInput.on(forms.CONDITION, "condition", condition_errors[forms.CONDITION])
         if file is None or not file.filename:
             raise InvalidInput.on("file", "required", "Choose the comparator's CSV file.")
         if position not in forms.POSITIONS:
             raise InvalidInput.on(forms.POSITION, "position", "Choose 0°, 90°, 180° or 270°.")
         content = file.file.read(comparator_csv.MAX_BYTES + 1)
         written = coordinate_imports.import_coordinates(
-            db, actor, session_id, content, int(position)
+            db, actor, session_id, content, int(position), condition=condition
         )
     except InvalidInput as exc:
         discard_changes(db)

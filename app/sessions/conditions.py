@@ -16,7 +16,7 @@ from typing import Any, TypeVar
 
 from app.calculations.fiducial_schemas import FiducialReductionRequest, FiducialReductionResponse
 from app.calculations.fiducial_service import inputs_digest, reduce_request
-from app.errors import InvalidInput
+from app.errors import FieldError, InvalidInput
 from app.reductions import fiducial
 
 
@@ -69,7 +69,15 @@ def reduce_conditions(requests: SessionRequests) -> FiducialReductionResponse:
     response = reduce_request(requests.as_left)
     if requests.as_found is None:
         return response
-    return response.model_copy(update={"as_found": reduce_request(requests.as_found)})
+    try:
+        found = reduce_request(requests.as_found)
+    except InvalidInput as exc:
+        # The as-found sets are counted among themselves: say which group a field is of.
+        errors = [
+            FieldError(f"as_found.{e.field}", e.rule, f"as found: {e.message}") for e in exc.errors
+        ]
+        raise InvalidInput(f"The sets measured as found: {exc.detail}", errors=errors) from exc
+    return response.model_copy(update={"as_found": found})
 
 
 def conditions_digest(requests: SessionRequests) -> tuple[dict[str, Any], str]:

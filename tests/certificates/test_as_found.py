@@ -172,3 +172,34 @@ def camera_customer(lab: Lab) -> int:
     from tests.certificates.conftest import customer
 
     return int(customer(lab)["id"])
+
+
+def test_as_found_sets_that_cannot_be_reduced_say_so(lab: Lab) -> None:
+    session = _superposition_session(lab)
+    _add(lab, session["id"], PAPER_CONTROL, "as_found")  # no measuring set as found
+    _add(lab, session["id"], PAPER_CONTROL, None)
+    _add(lab, session["id"], PAPER_MEASURING, None)
+    refused = lab.post(f"/api/v1/sessions/{session['id']}/submit", {})
+    assert refused.status_code == 422, refused.text
+    errors = refused.json()["errors"]
+    assert errors and all(e["field"].startswith("as_found.") for e in errors)
+    assert all(e["message"].startswith("as found: ") for e in errors)
+
+
+def test_a_session_of_one_condition_is_as_it_was(lab: Lab, tmp_path: Path) -> None:
+    session = _superposition_session(lab)
+    _add(lab, session["id"], PAPER_CONTROL, None)
+    _add(lab, session["id"], PAPER_MEASURING, None)
+    result = lab.post(f"/api/v1/sessions/{session['id']}/submit", {}).json()
+    assert result["detail"]["as_found"] is None and "as_found" not in result["inputs"]
+    request = FiducialReductionRequest.model_validate(result["inputs"])
+    assert inputs_digest(request)[1] == result["inputs_sha256"]
+    number = approve(lab, session["id"])["number"]
+    text = " ".join(
+        pdf_text(lab.get(f"/api/v1/certificates/{number}/pdf").content, tmp_path).split()
+    )
+    assert "Verdict: Pass" in text and "as found" not in text.lower()
+    assert "as left" not in text.lower()
+    rows = list(csv.DictReader(io.StringIO(lab.get(f"/api/v1/certificates/{number}/csv").text)))
+    assert not any(r["row"].startswith("as_found") for r in rows)
+    assert b"as_found" not in lab.get(f"/api/v1/certificates/{number}/xml").content

@@ -27,6 +27,7 @@ from app.horizon.models import (
     HorizonResult,
     HorizonResultWarning,
 )
+from app.horizon.report_models import HorizonFlightReport, HorizonMountAcceptance
 from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument
 from app.laboratory.models import Laboratory
@@ -50,7 +51,9 @@ __all__ = [
     "HorizonCameraRevision",
     "HorizonExposure",
     "HorizonFlight",
+    "HorizonFlightReport",
     "HorizonImportJob",
+    "HorizonMountAcceptance",
     "HorizonMountCalibration",
     "HorizonMountExposure",
     "HorizonMountPoint",

@@ -189,3 +189,25 @@ def render_pdf(content: CertificateContent, embedded: list[EmbeddedFile]) -> Ren
     )
     assert isinstance(data, bytes)
     return RenderedPdf(data=data, page_count=len(document.pages))
+
+
+@functools.cache
+def _document_stylesheets(names: tuple[str, ...]) -> tuple[CSS, ...]:
+    return tuple(
+        CSS(string=templates.env.get_template(name).render(), url_fetcher=_no_fetching())
+        for name in names
+    )
+
+
+def render_lab_document(html: str, stylesheets: tuple[str, ...]) -> RenderedPdf:
+    """Another of the lab's documents (a flight report) as PDF/A-3b, through the
+    certificate's machinery: the same fonts, nothing fetched, streams compressed once.
+    ``stylesheets`` are template names, parsed once per process."""
+    document = HTML(string=_compact(html), url_fetcher=_no_fetching()).render(
+        font_config=_font_config(),
+        stylesheets=list(_document_stylesheets(stylesheets)),
+        pdf_variant=PDF_VARIANT,
+    )
+    data = document.write_pdf(pdf_variant=PDF_VARIANT, finisher=_compress_streams_once)
+    assert isinstance(data, bytes)
+    return RenderedPdf(data=data, page_count=len(document.pages))

@@ -1,5 +1,6 @@
 """Mount calibration: solve a horizon camera's mount from exposures of known vertical,
-store it with its residuals, and make it the camera's mount."""
+store it with its residuals; a second person's acceptance makes it the camera's mount
+(app.horizon.mount_reviews)."""
 
 from __future__ import annotations
 
@@ -23,13 +24,14 @@ from app.horizon.models import (
     HorizonMountExposure,
     HorizonMountPoint,
 )
+from app.horizon.report_models import HorizonMountAcceptance
 from app.horizon.schemas import (
     MountCalibrationCreate,
     MountCalibrationRead,
     MountExposureOut,
     MountOut,
 )
-from app.horizon.service import get_horizon_camera, revise_horizon_camera
+from app.horizon.service import get_horizon_camera
 from app.reductions import horizon
 
 FloatArray = NDArray[np.float64]
@@ -150,8 +152,8 @@ def create_mount_calibration(
     horizon_camera_id: int,
     data: MountCalibrationCreate,
 ) -> HorizonMountCalibration:
-    """Solve the mount, store the calibration with every exposure, and make it the
-    camera's mount (both audited)."""
+    """Solve the mount and store the calibration with every exposure (audited). It
+    becomes the camera's mount when a second person accepts it (app.horizon.mount_reviews)."""
     camera = get_horizon_camera(db, camera_id, horizon_camera_id, for_update=True)
     if camera.retired_at is not None:
         raise Conflict(f"Horizon camera {camera.label!r} is retired: it takes no calibration.")
@@ -211,22 +213,6 @@ def create_mount_calibration(
         record.id,
         after={**snapshot(record), "exposure_count": len(data.exposures)},
     )
-    revise_horizon_camera(
-        db,
-        actor,
-        camera,
-        {
-            "mount_azimuth_deg": fit.azimuth_deg,
-            "mount_elevation_deg": fit.elevation_deg,
-            "mount_roll_deg": fit.roll_deg,
-            "mount_azimuth_u_arcsec": record.azimuth_u_arcsec,
-            "mount_elevation_u_arcsec": record.elevation_u_arcsec,
-            "mount_roll_u_arcsec": record.roll_u_arcsec,
-            "mount_determined_on": data.calibrated_on,
-            "mount_calibration_id": record.id,
-        },
-        f"mount calibration {record.id} ({data.method}, {data.calibrated_on.isoformat()})",
-    )
     return record
 
 
@@ -260,7 +246,9 @@ def get_mount_calibration(
 
 
 def read_mount_calibration(
-    record: HorizonMountCalibration, current_id: int | None
+    record: HorizonMountCalibration,
+    current_id: int | None,
+    acceptance: HorizonMountAcceptance | None = None,
 ) -> MountCalibrationRead:
     return MountCalibrationRead(
         id=record.id,
@@ -286,6 +274,9 @@ def read_mount_calibration(
         created_by_id=record.created_by_id,
         created_at=record.created_at,
         current=record.id == current_id,
+        accepted=acceptance is not None,
+        accepted_by_id=None if acceptance is None else acceptance.accepted_by_id,
+        accepted_at=None if acceptance is None else acceptance.created_at,
         exposures=[
             MountExposureOut(
                 id=e.frame_id,

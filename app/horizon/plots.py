@@ -12,12 +12,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from html import escape
 
+from app.svg import nice_ticks
+
 WIDTH = 760
 HEIGHT = 260
 LEFT, RIGHT, TOP, BOTTOM = 58, 14, 30, 34
 # Points kept per trace: about two per horizontal pixel of the plot area.
 MAX_POINTS = 2 * (WIDTH - LEFT - RIGHT)
 MINUS = "\u2212"
+
+__all__ = ["Trace", "attitude_svg", "disagreement_svg", "line_plot", "nice_ticks"]
 
 
 @dataclass(frozen=True)
@@ -26,17 +30,6 @@ class Trace:
     colour: str
     values: Sequence[float | None]
     dash: str = ""
-
-
-def nice_ticks(low: float, high: float, count: int = 5) -> list[float]:
-    """Round tick values covering [low, high] (1, 2 or 5 times a power of ten apart)."""
-    if not (math.isfinite(low) and math.isfinite(high)) or high <= low:
-        return [low]
-    raw = (high - low) / max(count - 1, 1)
-    power = 10 ** math.floor(math.log10(raw))
-    step = next(m * power for m in (1, 2, 5, 10) if m * power >= raw)
-    first, last = math.floor(low / step), math.ceil(high / step)
-    return [round(k * step, 12) for k in range(first, last + 1)]
 
 
 def _label(value: float) -> str:

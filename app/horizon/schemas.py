@@ -199,6 +199,12 @@ class MountCalibrationRead(BaseModel):
     created_by_id: int
     created_at: dt.datetime
     current: bool = Field(description="Whether the camera's mount is this calibration's.")
+    accepted: bool = Field(
+        default=False,
+        description="Whether a second person accepted it; only then can it be current.",
+    )
+    accepted_by_id: int | None = None
+    accepted_at: dt.datetime | None = None
     exposures: list[MountExposureOut]
 
 

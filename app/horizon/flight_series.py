@@ -1,0 +1,197 @@
+"""A result set along the flight, as arrays, and its summary: what the plot draws and the
+report states, from one read so the two cannot disagree.
+
+Read as plain columns (a flight is tens of thousands of exposures), in flight order.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from app.horizon.flights import CameraDisagreement, disagreement
+from app.horizon.models import (
+    HorizonCameraResult,
+    HorizonExposure,
+    HorizonReduction,
+    HorizonResult,
+    HorizonResultWarning,
+)
+
+FloatArray = NDArray[np.float64]
+
+# A vertical photograph's tilt is commonly specified not to exceed 3° (aerial survey
+# contracts, e.g. ASPRS guidelines for vertical photography); a report or plot may state
+# its own.
+DEFAULT_TILT_TOLERANCE_DEG = 3.0
+# The coverage factor of every expanded uncertainty the lab states (about 95 %).
+COVERAGE_K = 2.0
+
+
+@dataclass(frozen=True)
+class FlightSeries:
+    """Per exposure in flight order; NaN where the set has no figure."""
+
+    sequence: NDArray[np.int64]
+    frames: list[str]
+    tilt_deg: FloatArray
+    roll_deg: FloatArray
+    pitch_deg: FloatArray
+    disagreement_deg: FloatArray
+    roll_u_arcsec: FloatArray
+    pitch_u_arcsec: FloatArray
+    warned: NDArray[np.bool_]
+    # Seconds from the first exposure, when the flight's file gave times; else None and
+    # the plot runs along the frames.
+    time_s: FloatArray | None = None
+    per_camera: dict[str, tuple[FloatArray, FloatArray]] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+
+def _floats(values: list[float | None]) -> FloatArray:
+    return np.asarray([math.nan if v is None else v for v in values], dtype=np.float64)
+
+
+def load_series(
+    db: Session,
+    reduction: HorizonReduction,
+    *,
+    per_camera: bool = False,
+    time_s: FloatArray | None = None,
+) -> FlightSeries:
+    """The set's figures along the flight; each camera's own roll and pitch on request."""
+    rows = db.execute(
+        select(
+            HorizonExposure.sequence,
+            HorizonExposure.frame_id,
+            HorizonResult.id,
+            HorizonResult.tilt_deg,
+            HorizonResult.roll_deg,
+            HorizonResult.pitch_deg,
+            HorizonResult.disagreement_deg,
+            HorizonResult.roll_u_arcsec,
+            HorizonResult.pitch_u_arcsec,
+        )
+        .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
+        .where(HorizonResult.reduction_id == reduction.id)
+        .order_by(HorizonExposure.sequence)
+    ).all()
+    columns = list(zip(*rows, strict=True)) if rows else [()] * 9
+    result_ids = list(columns[2])
+    warned_ids = set(
+        db.scalars(
+            select(HorizonResultWarning.result_id)
+            .join(HorizonResult, HorizonResult.id == HorizonResultWarning.result_id)
+            .where(HorizonResult.reduction_id == reduction.id)
+            .distinct()
+        )
+    )
+    cameras: dict[str, tuple[FloatArray, FloatArray]] = {}
+    if per_camera:
+        position = {rid: k for k, rid in enumerate(result_ids)}
+        for camera in reduction.cameras:
+            roll = np.full(len(rows), np.nan)
+            pitch = np.full(len(rows), np.nan)
+            for rid, r, p in db.execute(
+                select(
+                    HorizonCameraResult.result_id,
+                    HorizonCameraResult.roll_deg,
+                    HorizonCameraResult.pitch_deg,
+                ).where(HorizonCameraResult.reduction_camera_id == camera.id)
+            ):
+                k = position.get(rid)
+                if k is not None:
+                    roll[k] = math.nan if r is None else r
+                    pitch[k] = math.nan if p is None else p
+            cameras[camera.label] = (roll, pitch)
+    return FlightSeries(
+        sequence=np.asarray(columns[0], dtype=np.int64),
+        frames=[str(f) for f in columns[1]],
+        tilt_deg=_floats(list(columns[3])),
+        roll_deg=_floats(list(columns[4])),
+        pitch_deg=_floats(list(columns[5])),
+        disagreement_deg=_floats(list(columns[6])),
+        roll_u_arcsec=_floats(list(columns[7])),
+        pitch_u_arcsec=_floats(list(columns[8])),
+        warned=np.asarray([rid in warned_ids for rid in result_ids], dtype=np.bool_),
+        time_s=time_s,
+        per_camera=cameras,
+    )
+
+
+@dataclass(frozen=True)
+class FlightSummary:
+    exposures: int
+    computed: int
+    tolerance_deg: float
+    largest_tilt_deg: float | None
+    largest_tilt_frame: str | None
+    over_tolerance: int
+    warned: int
+    roll_min_deg: float | None
+    roll_max_deg: float | None
+    pitch_min_deg: float | None
+    pitch_max_deg: float | None
+    disagreement: CameraDisagreement
+    roll_u_median_arcsec: float | None
+    roll_u_max_arcsec: float | None
+    pitch_u_median_arcsec: float | None
+    pitch_u_max_arcsec: float | None
+    k: float = COVERAGE_K
+
+    @property
+    def share_over(self) -> float | None:
+        """The share of computed exposures whose tilt exceeds the tolerance (0 … 1)."""
+        return None if self.computed == 0 else self.over_tolerance / self.computed
+
+
+def _stat(values: FloatArray, how: str) -> float | None:
+    known = values[np.isfinite(values)]
+    if known.size == 0:
+        return None
+    if how == "min":
+        return float(np.min(known))
+    if how == "max":
+        return float(np.max(known))
+    return float(np.median(known))
+
+
+def over_tolerance(series: FlightSeries, tolerance_deg: float) -> NDArray[np.bool_]:
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(series.tilt_deg) & (series.tilt_deg > tolerance_deg)
+
+
+def summarise(series: FlightSeries, tolerance_deg: float) -> FlightSummary:
+    computed = np.isfinite(series.tilt_deg)
+    largest: float | None = None
+    frame: str | None = None
+    if computed.any():
+        k = int(np.nanargmax(np.where(computed, series.tilt_deg, -np.inf)))
+        largest, frame = float(series.tilt_deg[k]), series.frames[k]
+    return FlightSummary(
+        exposures=len(series),
+        computed=int(computed.sum()),
+        tolerance_deg=tolerance_deg,
+        largest_tilt_deg=largest,
+        largest_tilt_frame=frame,
+        over_tolerance=int(over_tolerance(series, tolerance_deg).sum()),
+        warned=int(series.warned.sum()),
+        roll_min_deg=_stat(series.roll_deg, "min"),
+        roll_max_deg=_stat(series.roll_deg, "max"),
+        pitch_min_deg=_stat(series.pitch_deg, "min"),
+        pitch_max_deg=_stat(series.pitch_deg, "max"),
+        disagreement=disagreement(
+            [None if math.isnan(v) else float(v) for v in series.disagreement_deg]
+        ),
+        roll_u_median_arcsec=_stat(series.roll_u_arcsec, "median"),
+        roll_u_max_arcsec=_stat(series.roll_u_arcsec, "max"),
+        pitch_u_median_arcsec=_stat(series.pitch_u_arcsec, "median"),
+        pitch_u_max_arcsec=_stat(series.pitch_u_arcsec, "max"),
+    )

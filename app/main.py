@@ -40,6 +40,8 @@ from app.deps import Db
 from app.horizon.api import router as horizon_router
 from app.horizon.pages import router as horizon_pages
 from app.horizon.reductions_api import router as horizon_reductions_router
+from app.horizon.review_api import router as horizon_review_router
+from app.horizon.review_pages import router as horizon_review_pages
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
@@ -165,6 +167,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         reductions_router,
         horizon_reductions_router,
         horizon_router,
+        horizon_review_router,
         reviews_router,
         certificates_router,
         verify_router,
@@ -180,6 +183,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         session_pages,
         set_pages,
         certificate_pages,
+        horizon_review_pages,
         horizon_pages,
         api_docs_pages,
         laboratory_pages,

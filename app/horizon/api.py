@@ -14,7 +14,16 @@ from app.body_limits import accepts_upload
 from app.deps import Db
 from app.errors import InvalidInput
 from app.forms import validate
-from app.horizon import export, flights, importer, jobs, mounts, result_sets, service
+from app.horizon import (
+    export,
+    flights,
+    importer,
+    jobs,
+    mount_reviews,
+    mounts,
+    result_sets,
+    service,
+)
 from app.horizon.schemas import (
     FlightPage,
     FlightRead,
@@ -125,12 +134,14 @@ def create_mount_calibration(
     db: Db,
     actor: Admin,
 ) -> MountCalibrationRead:
-    """Solve the mount from exposures of known vertical and make it the camera's mount.
+    """Solve the mount from exposures of known vertical. It becomes the camera's mount
+    when a second person accepts it (…/mount-calibrations/{id}/accept).
 
     Admin only: like an instrument's calibration, a mount feeds every later reduction.
     """
+    camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
     record = mounts.create_mount_calibration(db, actor, camera_id, horizon_camera_id, data)
-    return mounts.read_mount_calibration(record, record.id)
+    return mounts.read_mount_calibration(record, camera.mount_calibration_id)
 
 
 @router.get("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/mount-calibrations")
@@ -139,8 +150,12 @@ def list_mount_calibrations(
 ) -> MountCalibrationList:
     camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
     records = mounts.list_mount_calibrations(db, camera_id, horizon_camera_id)
+    accepted = mount_reviews.acceptances(db, [r.id for r in records])
     return MountCalibrationList(
-        items=[mounts.read_mount_calibration(r, camera.mount_calibration_id) for r in records]
+        items=[
+            mounts.read_mount_calibration(r, camera.mount_calibration_id, accepted.get(r.id))
+            for r in records
+        ]
     )
 
 
@@ -152,7 +167,8 @@ def get_mount_calibration(
 ) -> MountCalibrationRead:
     camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
     record = mounts.get_mount_calibration(db, camera_id, horizon_camera_id, calibration_id)
-    return mounts.read_mount_calibration(record, camera.mount_calibration_id)
+    acceptance = mount_reviews.acceptance_of(db, record.id)
+    return mounts.read_mount_calibration(record, camera.mount_calibration_id, acceptance)
 
 
 def read_upload(file: UploadFile) -> tuple[bytes, str]:

@@ -13,6 +13,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
+from app.auth.models import User
 from app.auth.principal import Principal
 from app.errors import Conflict, PermissionDenied
 from app.horizon.models import HorizonCamera, HorizonMountCalibration
@@ -136,3 +137,12 @@ def reinstate_mount_calibration(
         after={"current_calibration_id": record.id, "reason": reason},
     )
     return camera
+
+
+def people(db: Session, user_ids: set[int | None]) -> dict[int, str]:
+    """The names of the people who made or accepted calibrations, for the pages."""
+    ids = [i for i in user_ids if i is not None]
+    if not ids:
+        return {}
+    rows = db.execute(select(User.id, User.name).where(User.id.in_(ids))).all()
+    return {int(user_id): str(name) for user_id, name in rows}

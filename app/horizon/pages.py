@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Annotated, Any
 
 from fastapi import File, Query, Request, UploadFile
@@ -22,12 +23,27 @@ from app.db import utcnow
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, checkbox, discard_changes, errors_by_field, validate
-from app.horizon import flights, forms, importer, jobs, mounts, plots, result_sets, service
+from app.horizon import (
+    exposure_views,
+    flight_plot,
+    flight_series,
+    flights,
+    forms,
+    importer,
+    jobs,
+    mount_reviews,
+    mounts,
+    plots,
+    reports,
+    result_sets,
+    service,
+)
 from app.horizon.models import HorizonCamera
 from app.horizon.schemas import HorizonCameraRetire, ReductionCreate
 from app.pagination import Offset, PathId
 from app.reductions.horizon import FilmOrientation
 from app.routing import api_router
+from app.schemas import IdentifierText
 from app.web import render
 
 router = api_router(include_in_schema=False)
@@ -39,6 +55,7 @@ def _cameras_context(db: Db, camera_id: int) -> dict[str, Any]:
     camera = service.camera_body(db, camera_id)
     cameras = service.list_horizon_cameras(db, camera_id, include_retired=True)
     calibrations = {c.id: mounts.list_mount_calibrations(db, camera_id, c.id) for c in cameras}
+    accepted = mount_reviews.acceptances(db, [k.id for cs in calibrations.values() for k in cs])
     now = utcnow()
     imports = [jobs.read_job(j, now) for j in jobs.list_jobs(db, camera_id, limit=10)]
     return {
@@ -48,10 +65,12 @@ def _cameras_context(db: Db, camera_id: int) -> dict[str, Any]:
         "flights": flights.list_flights(db, camera_id, limit=50, offset=0),
         "imports": imports,
         "labels": forms.CAMERA_LABELS,
+        "accepted": accepted,
+        "people": mount_reviews.people(db, {a.accepted_by_id for a in accepted.values()}),
     }
 
 
-def _cameras_page(
+def cameras_page(
     request: Request,
     db: Db,
     actor: Principal,
@@ -61,6 +80,7 @@ def _cameras_page(
     errors: Mapping[str, str] | None = None,
     saved: bool = False,
     calibration: Mapping[str, Any] | None = None,
+    review_errors: Mapping[int, str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     context = _cameras_context(db, camera_id)
@@ -73,6 +93,7 @@ def _cameras_page(
             "errors": errors or {},
             "saved": saved,
             "calibration": calibration or {},
+            "review_errors": review_errors or {},
             "methods": forms.METHODS,
             "orientations": forms.ORIENTATIONS,
         },
@@ -85,7 +106,7 @@ def _cameras_page(
 def horizon_cameras(
     request: Request, db: Db, actor: Viewer, camera_id: PathId, saved: bool = False
 ) -> HTMLResponse:
-    return _cameras_page(request, db, actor, camera_id, saved=saved)
+    return cameras_page(request, db, actor, camera_id, saved=saved)
 
 
 @router.post("/cameras/{camera_id}/horizon/cameras")
@@ -97,7 +118,7 @@ def create_horizon_camera(
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
         errors = errors_by_field(exc, unplaced="label")
-        return _cameras_page(
+        return cameras_page(
             request, db, actor, camera_id, values=fields, errors=errors, status_code=422
         )
     return RedirectResponse(f"/cameras/{camera_id}/horizon?saved=1", status_code=303)
@@ -131,9 +152,7 @@ def calibrate_mount(
             "errors": refusal.fields,
             "problems": refusal.problems,
         }
-        return _cameras_page(
-            request, db, actor, camera_id, calibration=calibration, status_code=422
-        )
+        return cameras_page(request, db, actor, camera_id, calibration=calibration, status_code=422)
     return RedirectResponse(
         f"/cameras/{camera_id}/horizon?saved=1#calibration-{record.id}", status_code=303
     )
@@ -332,22 +351,43 @@ def retire_horizon_camera(
     )
 
 
-def _flight_page(
+@dataclass(frozen=True)
+class FlightView:
+    """What the flight page was asked to show: the plot's range, cameras and tolerance,
+    and the exposures' filter."""
+
+    offset: int = 0
+    set_: int | None = None
+    first: int | None = None
+    last: int | None = None
+    cameras: bool = False
+    tolerance_deg: float = flight_series.DEFAULT_TILT_TOLERANCE_DEG
+    warning: str | None = None
+    frame: str | None = None
+
+
+def flight_page_with(
     request: Request,
     db: Db,
     actor: Principal,
     flight_id: int,
     *,
-    offset: int = 0,
-    set_: int | None = None,
+    view: FlightView | None = None,
     reduced: bool = False,
     reduce_error: str | None = None,
+    report_error: str | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
+    view = view or FlightView()
     flight = flights.get_flight(db, flight_id)
-    reduction = result_sets.get_result_set(db, flight_id, set_)
-    offset = max(0, min(offset, max(flight.exposure_count - 1, 0)))
+    reduction = result_sets.get_result_set(db, flight_id, view.set_)
     newest = result_sets.newest_sequence(db, flight_id)
+    report_list = [reports.read_report(db, r) for r in reports.list_reports(db, flight_id)]
+    report_people: set[int | None] = {r.created_by_id for r in report_list}
+    report_people |= {r.approved_by_id for r in report_list}
+    listing = exposure_views.listing(
+        db, flight, reduction, view.offset, RESULTS_PER_PAGE, view.warning, view.frame
+    )
     context: dict[str, Any] = {
         "flight": flight,
         "camera": service.camera_body(db, flight.camera_id),
@@ -359,18 +399,32 @@ def _flight_page(
         else f"&set={reduction.sequence}",
         "reduced": reduced,
         "reduce_error": reduce_error,
-        "offset": offset,
+        "report_error": report_error,
+        "view": view,
+        "listing": listing,
+        "offset": listing.offset,
         "per_page": RESULTS_PER_PAGE,
         "advice": forms.WARNING_ADVICE,
-        "rows": flights.exposures(db, flight, reduction, offset + 1, offset + RESULTS_PER_PAGE),
+        "rows": listing.rows,
+        "reports": report_list,
+        "people": mount_reviews.people(db, report_people),
     }
     if reduction is not None:
         s = flights.series(db, reduction)
+        series = flight_series.load_series(db, reduction, per_camera=view.cameras)
         context |= {
             "changed_since": result_sets.changed_since(db, reduction),
-            "attitude_plot": Markup(
-                plots.attitude_svg(s.sequence, s.frames, s.roll_deg, s.pitch_deg)
+            "flight_plot": Markup(
+                flight_plot.flight_plot_svg(
+                    series,
+                    view.tolerance_deg,
+                    first=view.first,
+                    last=view.last,
+                    cameras=view.cameras,
+                    title=f"{flight.reference}: attitude",
+                )
             ),
+            "summary": flight_series.summarise(series, view.tolerance_deg),
             "disagreement_plot": Markup(
                 plots.disagreement_svg(s.sequence, s.frames, s.disagreement_deg)
             ),
@@ -398,9 +452,20 @@ def flight_page(
     offset: Offset = 0,
     set_: Annotated[int | None, Query(alias="set", ge=1)] = None,
     reduced: bool = False,
+    first: Annotated[int | None, Query(ge=1)] = None,
+    last: Annotated[int | None, Query(ge=1)] = None,
+    cameras: bool = False,
+    tolerance_deg: Annotated[float, Query(gt=0, le=45)] = flight_series.DEFAULT_TILT_TOLERANCE_DEG,
+    warning: Annotated[IdentifierText | None, Query(max_length=40)] = None,
+    frame: Annotated[IdentifierText | None, Query(max_length=40)] = None,
 ) -> HTMLResponse:
-    """The flight with one result set: the newest, or set N with ``?set=N``."""
-    return _flight_page(request, db, actor, flight_id, offset=offset, set_=set_, reduced=reduced)
+    """The flight with one result set: the newest, or set N with ``?set=N``; the plot of
+    exposures ``first`` … ``last``, with each camera's own traces with ``cameras``; the
+    exposures with one ``warning``, or the page holding ``frame``."""
+    view = FlightView(
+        offset, set_, first, last, cameras, tolerance_deg, warning or None, frame or None
+    )
+    return flight_page_with(request, db, actor, flight_id, view=view, reduced=reduced)
 
 
 @router.post("/horizon/flights/{flight_id}/reductions")
@@ -419,5 +484,7 @@ def reduce_flight_again(
             if isinstance(exc, InvalidInput) and exc.errors and exc.errors[0].field == "reason"
             else exc.detail
         )
-        return _flight_page(request, db, actor, flight_id, reduce_error=message, status_code=422)
+        return flight_page_with(
+            request, db, actor, flight_id, reduce_error=message, status_code=422
+        )
     return RedirectResponse(f"/horizon/flights/{flight_id}?reduced=1", status_code=303)

@@ -152,3 +152,13 @@ def stand(
         }
         for i in range(k)
     ]
+
+
+def accept_calibration(lab: Lab, base: str, calibration_id: int) -> dict[str, Any]:
+    """A second person (the reviewer) accepts a calibration: it becomes current."""
+    response = lab.post(
+        f"{base}/mount-calibrations/{calibration_id}/accept", {}, role=Role.REVIEWER
+    )
+    assert response.status_code == 200, response.text
+    accepted: dict[str, Any] = response.json()
+    return accepted

@@ -10,7 +10,7 @@ from sqlalchemy import select, text
 from app.audit.models import AuditEvent
 from app.auth.roles import Role
 from tests.api.conftest import Lab
-from tests.horizon.conftest import ARCSEC, FORWARD_AFT, register, stand
+from tests.horizon.conftest import ARCSEC, FORWARD_AFT, accept_calibration, register, stand
 from tests.reductions.horizon_simulation import SimCamera, c_to_level
 
 
@@ -69,7 +69,8 @@ def test_mount_calibration_recovers_a_simulated_mount(lab: Lab) -> None:
     assert lab.post(f"{base}/mount-calibrations", body).status_code == 403
     response = lab.post(f"{base}/mount-calibrations", body, role=Role.ADMIN)
     assert response.status_code == 201, response.text
-    calibration = response.json()
+    assert response.json()["current"] is False
+    calibration = accept_calibration(lab, base, response.json()["id"])
     mount = calibration["mount_deg"]
     errors = np.array(
         [

@@ -7,7 +7,14 @@ import numpy as np
 
 from app.auth.roles import Role
 from tests.api.conftest import Lab
-from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register, stand
+from tests.horizon.conftest import (
+    FORWARD_AFT,
+    accept_calibration,
+    flight_csv,
+    import_flight,
+    register,
+    stand,
+)
 from tests.pages.conftest import Browser
 from tests.reductions.horizon_simulation import simulate_flight
 
@@ -81,6 +88,7 @@ def test_reduce_a_flight_again_from_its_page(
         "exposures": stand(FORWARD_AFT[0], 8, rng),
     }
     calibration = page_lab.post(f"{base}/mount-calibrations", body, role=Role.ADMIN).json()
+    accept_calibration(page_lab, base, calibration["id"])
     page = technician.get(path)
     assert f"forward: mount calibration {calibration['id']} is newer" in page.text
     refused = technician.post(f"{path}/reductions", {"reason": ""})

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tests.api.conftest import Lab
-from tests.horizon.conftest import FORWARD_AFT, flight_csv, register, stand
+from tests.horizon.conftest import FORWARD_AFT, accept_calibration, flight_csv, register, stand
 from tests.pages.conftest import Browser
 from tests.reductions.horizon_simulation import SimCamera, simulate_flight
 
@@ -107,7 +107,9 @@ def test_import_with_progress_then_the_flight_page(page_lab: Lab, technician: Br
     assert len(svgs) == 2
     for svg in svgs:
         ET.fromstring(svg)
-    assert "Roll and pitch along the flight" in svgs[0] and "<polyline" in svgs[0]
+    assert (
+        ": attitude</title>" in svgs[0] and "tolerance-band" in svgs[0] and "<polyline" in svgs[0]
+    )
     assert "No warnings" in page.text
     assert "Exposures 1–100 of 150" in page.text and "?offset=100" in page.text
     more = technician.client.get(f"{flight_link[1]}?offset=100", headers={"HX-Request": "true"})
@@ -189,7 +191,19 @@ def test_calibrate_a_mount_from_a_stand_file(
     assert _calibrate(technician, camera["id"], made["id"], content).status_code == 403
     done = _calibrate(admin, camera["id"], made["id"], content)
     assert done.status_code == 303, done.text
-    mount = page_lab.get(f"/api/v1/cameras/{camera['id']}/horizon-cameras/{made['id']}").json()
+    api = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{made['id']}"
+    assert page_lab.get(api).json()["mount_calibration_id"] is None
+    calibration_id = page_lab.get(f"{api}/mount-calibrations").json()["items"][0]["id"]
+    page = admin.get(f"/cameras/{camera['id']}/horizon").text
+    assert "awaiting acceptance" in page and f"Accept calibration {calibration_id}" in page
+    accept = (
+        f"/cameras/{camera['id']}/horizon/cameras/{made['id']}/calibrations/{calibration_id}/accept"
+    )
+    assert technician.post(accept, {}).status_code == 403
+    own = admin.post(accept, {})
+    assert own.status_code == 403 and "a second person must accept it" in own.text
+    accept_calibration(page_lab, api, calibration_id)
+    mount = page_lab.get(api).json()
     assert mount["mount_deg"]["azimuth"] == pytest.approx(truth.azimuth_deg, abs=1e-9)
     assert mount["mount_calibration_id"] is not None
     page = admin.get(f"/cameras/{camera['id']}/horizon").text

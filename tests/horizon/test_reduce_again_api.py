@@ -11,7 +11,14 @@ import pytest
 
 from app.auth.roles import Role
 from tests.api.conftest import Lab
-from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register, stand
+from tests.horizon.conftest import (
+    FORWARD_AFT,
+    accept_calibration,
+    flight_csv,
+    import_flight,
+    register,
+    stand,
+)
 from tests.reductions.horizon_simulation import SimCamera, simulate_flight
 
 # The forward camera entered with a rough nominal mount; the flight flown with the true one.
@@ -88,6 +95,9 @@ def test_reduced_again_after_a_mount_calibration(lab: Lab) -> None:
         },
         role=Role.ADMIN,
     ).json()
+    # Not current until a second person accepts it: the set is not stale yet.
+    assert _all_results(lab, flight_id)["changed_since"] == []
+    accept_calibration(lab, base, calibration["id"])
     stale = _all_results(lab, flight_id)
     assert len(stale["changed_since"]) == 1
     assert f"mount calibration {calibration['id']} is newer" in stale["changed_since"][0]

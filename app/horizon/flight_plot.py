@@ -343,6 +343,8 @@ def flight_plot_svg(
         parts.append(f'<g class="panel panel-{panel.name.split()[0]}">')
         parts += _panel_frame(axes, panel.name, "°", panel.band)
         for j, label in enumerate(labels):
+            if label not in panel.cameras:
+                continue
             colour = CAMERA_COLOURS[j % len(CAMERA_COLOURS)]
             parts += trace(axes, x, panel.cameras[label], colour, f"camera-trace camera-{j}")
         parts += trace(axes, x, panel.values, COMBINED, "combined-trace")

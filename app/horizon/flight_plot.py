@@ -35,6 +35,7 @@ SUMMARY_H = 58
 MAX_PER_COLUMN = 2
 COMBINED = "#1f2933"
 BAND = "#dcefe0"
+LIMIT = "#2f7d46"
 WARNING = "#c4320a"
 CAMERA_COLOURS = ("#0b5cad", "#b54708", "#6941c6", "#067647", "#c11574", "#475467")
 GRID = "#e1e5ea"
@@ -105,7 +106,7 @@ def trace(axes: Axes, x: FloatArray, y: FloatArray, colour: str, css: str) -> li
                     "polygon",
                     points=" ".join(upper + lower),
                     fill=colour,
-                    fill_opacity="0.5",
+                    fill_opacity="0.35",
                     stroke=colour,
                     stroke_width="0.7",
                     class_=f"envelope {css}",
@@ -185,6 +186,30 @@ def _panel_frame(axes: Axes, name: str, unit: str, band: tuple[float, float]) ->
     parts.append(
         svg.text(LEFT, axes.top - 6, name, font_size="12", font_weight="bold", fill=COMBINED)
     )
+    return parts
+
+
+def _limits(axes: Axes, band: tuple[float, float]) -> list[str]:
+    """The tolerance's edges as dashed lines over the traces: a dense envelope hides the
+    band's fill, never its limits."""
+    parts = []
+    for edge in band:
+        if edge == 0.0 or not axes.y_low <= edge <= axes.y_high:
+            continue
+        y = axes.py(edge)
+        parts.append(
+            svg.tag(
+                "line",
+                x1=float(LEFT),
+                y1=y,
+                x2=float(LEFT + PLOT_W),
+                y2=y,
+                stroke=LIMIT,
+                stroke_width="1.2",
+                stroke_dasharray="6 3",
+                class_="tolerance-limit",
+            )
+        )
     return parts
 
 
@@ -348,6 +373,7 @@ def flight_plot_svg(
             colour = CAMERA_COLOURS[j % len(CAMERA_COLOURS)]
             parts += trace(axes, x, panel.cameras[label], colour, f"camera-trace camera-{j}")
         parts += trace(axes, x, panel.values, COMBINED, "combined-trace")
+        parts += _limits(axes, panel.band)
         parts += _warning_marks(axes, x, warned, top + PANEL_H)
         parts.append(
             svg.tag(

@@ -118,9 +118,7 @@ def upgrade() -> None:
             "flight_id", "sequence", name=op.f("uq_horizon_flight_report_flight_id_sequence")
         ),
     )
-    op.create_index(
-        op.f("ix_horizon_flight_report_status"), REPORT_TABLE, ["status"], unique=False
-    )
+    op.create_index(op.f("ix_horizon_flight_report_status"), REPORT_TABLE, ["status"], unique=False)
 
 
 def downgrade() -> None:

@@ -12,6 +12,7 @@ import httpx
 import numpy as np
 import pytest
 
+from app.auth.roles import Role
 from tests.browser.conftest import Server, Shots, new_page, sign_in
 from tests.horizon.conftest import FORWARD_AFT, flight_csv, stand
 from tests.reductions.horizon_simulation import simulate_flight
@@ -90,15 +91,24 @@ def test_correct_a_camera_and_reduce_a_flight_again(
     shot(page, "camera-history")
 
     # A mount calibration after the import: the flight page says its set is older.
-    server.api(
+    base = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{forward['id']}/mount-calibrations"
+    made = server.api(
         "POST",
-        f"/api/v1/cameras/{camera['id']}/horizon-cameras/{forward['id']}/mount-calibrations",
+        base,
         {
             "calibrated_on": "2026-06-01",
             "method": "stand",
             "exposures": stand(FORWARD_AFT[0], 8, rng),
         },
     )
+    # A second person accepts it: only then is it the camera's mount.
+    accepted = httpx.post(
+        f"{server.url}{base}/{made['id']}/accept",
+        json={},
+        headers={"Authorization": f"Bearer {server.tokens[Role.REVIEWER]}"},
+        timeout=10,
+    )
+    assert accepted.status_code == 200, accepted.text
     page.goto(f"{server.url}/horizon/flights/{flight_id}")
     page.get_by_role("heading", name="Result set 1 of 1").wait_for()
     notice = page.locator("#changed-since")

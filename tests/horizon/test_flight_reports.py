@@ -16,8 +16,16 @@ from sqlalchemy import text
 from app.auth.roles import Role
 from app.horizon.flight_plot import fmt
 from tests.api.conftest import Lab
-from tests.horizon.conftest import FORWARD_AFT, flight_csv, register, stand, upload, wait_for
-from tests.reductions.horizon_simulation import simulate_flight
+from tests.horizon.conftest import (
+    FORWARD_AFT,
+    accept_calibration,
+    flight_csv,
+    register,
+    stand,
+    upload,
+    wait_for,
+)
+from tests.reductions.horizon_simulation import SimCamera, simulate_flight
 
 TOLERANCE_DEG = 2.5
 
@@ -210,3 +218,72 @@ def test_a_mount_calibration_is_current_only_once_a_second_person_accepts_it(lab
             .all()
         )
     assert sorted(kinds) == ["accept", "accept", "create", "create", "reinstate"]
+
+
+def test_a_report_of_a_set_reduced_again_after_an_accepted_calibration(lab: Lab) -> None:
+    """Imported with a nominal mount, calibrated, accepted, reduced again, reported: the
+    report states the stateless reduction's figures with the calibrated mount."""
+    rng = np.random.default_rng(33)
+    flight = simulate_flight(rng, 50, FORWARD_AFT, points=(2, 3), noise_mm=0.002)
+    camera = lab.camera()
+    forward_nominal = SimCamera("forward", 100.0, 90.0, 0.0, 0.0)
+    forward, _aft = register(lab, camera["id"], [forward_nominal, FORWARD_AFT[1]])
+    response = upload(lab, camera["id"], flight_csv(flight, FORWARD_AFT, unit="m"))
+    job = wait_for(lab, response.headers["location"])
+    flight_id = job["flight_id"]
+    base = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{forward['id']}"
+    made = lab.post(
+        f"{base}/mount-calibrations",
+        {
+            "calibrated_on": "2026-06-01",
+            "method": "stand",
+            "exposures": stand(FORWARD_AFT[0], 10, rng),
+        },
+        role=Role.ADMIN,
+    ).json()
+    calibrated = accept_calibration(lab, base, made["id"])["mount_deg"]
+    again = lab.post(f"/api/v1/horizon-flights/{flight_id}/reductions", {"reason": "calibrated"})
+    assert again.status_code == 201, again.text
+    items = lab.get(f"/api/v1/horizon-flights/{flight_id}/results?limit=100").json()["items"]
+
+    request = {
+        "horizon_cameras": [
+            {"label": "forward", "focal_length_mm": 100.0, "mount_deg": calibrated},
+            {
+                "label": "aft",
+                "focal_length_mm": FORWARD_AFT[1].focal_length_mm,
+                "mount_deg": {
+                    "azimuth": FORWARD_AFT[1].azimuth_deg,
+                    "elevation": FORWARD_AFT[1].elevation_deg,
+                    "roll": FORWARD_AFT[1].roll_deg,
+                },
+            },
+        ],
+        "exposures": [
+            {
+                "id": e["id"],
+                "altitude_m": e["altitude_m"],
+                "heading_deg": e["heading_deg"],
+                "points_mm": e["points_mm"],
+            }
+            for e in items
+        ],
+    }
+    stateless = lab.post("/api/v1/reductions/horizon", request).json()["exposures"]
+    tilts = [r["tilt_deg"] for r in stateless if r["tilt_deg"] is not None]
+
+    reports_path = f"/api/v1/horizon-flights/{flight_id}/reports"
+    report = lab.post(
+        reports_path, {"tilt_tolerance_deg": TOLERANCE_DEG}, role=Role.REVIEWER
+    ).json()
+    assert report["set"] == 2
+    assert (
+        lab.post(f"{reports_path}/{report['sequence']}/approve", {}, role=Role.ADMIN).status_code
+        == 200
+    )
+    text_ = _pdf_text(lab.client.get(report["pdf"], headers=lab.auth(Role.VIEWER)).content)
+    assert fmt(max(tilts), 3) in text_
+    assert f"{sum(1 for t in tilts if t > TOLERANCE_DEG)} of {len(tilts)}" in text_
+    assert f"calibration {made['id']}, stand, 2026-06-01" in text_
+    assert "accepted by Reviewer Person" in text_
+    assert "reduced again: calibrated" in text_

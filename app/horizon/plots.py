@@ -1,5 +1,5 @@
-"""SVG plots of a flight: roll and pitch along the flight, and how far the horizon
-cameras disagree. Pure functions: numbers in, an SVG string out.
+"""SVG line plots of a flight: how far the horizon cameras disagree (the attitude has a
+plot of its own, app.horizon.flight_plot). Pure functions: numbers in, an SVG string out.
 
 A flight has thousands of exposures; beyond a few per pixel a line is drawn through each
 column's lowest and highest value, which keeps every spike a reader must see.
@@ -21,7 +21,7 @@ LEFT, RIGHT, TOP, BOTTOM = 58, 14, 30, 34
 MAX_POINTS = 2 * (WIDTH - LEFT - RIGHT)
 MINUS = "\u2212"
 
-__all__ = ["Trace", "attitude_svg", "disagreement_svg", "line_plot", "nice_ticks"]
+__all__ = ["Trace", "disagreement_svg", "line_plot", "nice_ticks"]
 
 
 @dataclass(frozen=True)
@@ -165,27 +165,6 @@ def line_plot(
         f'class="drawing {escape(ident)}" role="img" aria-labelledby="{ident}-t {ident}-d">'
         f'<title id="{ident}-t">{escape(title)}</title>'
         f'<desc id="{ident}-d">{escape(description)}</desc>' + "".join(parts) + "</svg>"
-    )
-
-
-def attitude_svg(
-    sequence: Sequence[int],
-    frames: Sequence[str],
-    roll_deg: Sequence[float | None],
-    pitch_deg: Sequence[float | None],
-) -> str:
-    """Roll (right wing down +) and pitch (nose up +) in degrees along the flight."""
-    known = sum(1 for v in roll_deg if v is not None)
-    return line_plot(
-        "Roll and pitch along the flight",
-        f"Roll (right wing down positive) and pitch (nose up positive) in degrees for "
-        f"{known} of {len(sequence)} exposures, in flight order; gaps are exposures "
-        "without a result.",
-        "attitude-plot",
-        sequence,
-        [Trace("roll", "#0b5cad", roll_deg), Trace("pitch", "#b54708", pitch_deg, "5 3")],
-        "°",
-        x_labels=frames,
     )
 
 

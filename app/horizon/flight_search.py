@@ -12,6 +12,8 @@ from sqlalchemy.orm import Session
 from app.cameras.models import CameraBody
 from app.customers.models import Customer
 from app.horizon.models import HorizonFlight
+from app.horizon.report_models import HorizonFlightReport
+from app.horizon.reports import DRAFT
 
 LIMIT = 200
 
@@ -22,6 +24,8 @@ class FlightQuery:
     customer: str = ""
     flown_from: dt.date | None = None
     flown_to: dt.date | None = None
+    # Only flights with a report awaiting a second person's approval.
+    draft_report: bool = False
 
 
 @dataclass(frozen=True)
@@ -29,6 +33,8 @@ class FoundFlight:
     flight: HorizonFlight
     camera: CameraBody
     customer: str | None
+    # The newest report's status (draft, approved), None without a report.
+    report_status: str | None = None
 
 
 def _date(value: str | None, field: str, errors: dict[str, str]) -> dt.date | None:
@@ -42,7 +48,11 @@ def _date(value: str | None, field: str, errors: dict[str, str]) -> dt.date | No
 
 
 def parse(
-    camera: str | None, customer: str | None, flown_from: str | None, flown_to: str | None
+    camera: str | None,
+    customer: str | None,
+    flown_from: str | None,
+    flown_to: str | None,
+    draft_report: bool = False,
 ) -> tuple[FlightQuery, dict[str, str]]:
     """The query, and the fields it could not read (by field name)."""
     errors: dict[str, str] = {}
@@ -50,7 +60,7 @@ def parse(
     end = _date(flown_to, "flown_to", errors)
     if start and end and end < start:
         errors["flown_to"] = "must not be before the first date"
-    query = FlightQuery((camera or "").strip(), (customer or "").strip(), start, end)
+    query = FlightQuery((camera or "").strip(), (customer or "").strip(), start, end, draft_report)
     return query, errors
 
 
@@ -80,6 +90,29 @@ def search(db: Session, query: FlightQuery) -> list[FoundFlight]:
         statement = statement.where(HorizonFlight.flown_on >= query.flown_from)
     if query.flown_to:
         statement = statement.where(HorizonFlight.flown_on <= query.flown_to)
+    if query.draft_report:
+        statement = statement.where(
+            select(HorizonFlightReport.id)
+            .where(
+                HorizonFlightReport.flight_id == HorizonFlight.id,
+                HorizonFlightReport.status == DRAFT,
+            )
+            .exists()
+        )
     statement = statement.order_by(HorizonFlight.flown_on.desc(), HorizonFlight.id.desc())
     rows = db.execute(statement.limit(LIMIT)).all()
-    return [FoundFlight(f, c, name) for f, c, name in rows]
+    status = _newest_report_status(db, [f.id for f, _, _ in rows])
+    return [FoundFlight(f, c, name, status.get(f.id)) for f, c, name in rows]
+
+
+def _newest_report_status(db: Session, flight_ids: list[int]) -> dict[int, str]:
+    if not flight_ids:
+        return {}
+    out: dict[int, str] = {}
+    for flight_id, status in db.execute(
+        select(HorizonFlightReport.flight_id, HorizonFlightReport.status)
+        .where(HorizonFlightReport.flight_id.in_(flight_ids))
+        .order_by(HorizonFlightReport.flight_id, HorizonFlightReport.sequence)
+    ):
+        out[int(flight_id)] = str(status)
+    return out

@@ -180,9 +180,11 @@ def flights_search(
     customer: Annotated[Text | None, Query(max_length=200)] = None,
     flown_from: Annotated[str | None, Query(max_length=10)] = None,
     flown_to: Annotated[str | None, Query(max_length=10)] = None,
+    draft_report: bool = False,
 ) -> HTMLResponse:
-    """Flights of every camera, newest first, found by camera, customer and date."""
-    query, errors = flight_search.parse(camera, customer, flown_from, flown_to)
+    """Flights of every camera, newest first, found by camera, customer and date; with
+    ``draft_report`` only those with a report awaiting approval."""
+    query, errors = flight_search.parse(camera, customer, flown_from, flown_to, draft_report)
     found = [] if errors else flight_search.search(db, query)
     return render(
         request,

@@ -55,6 +55,7 @@ def test_flights_are_in_the_top_bar_and_found_by_camera_customer_and_date(
     assert found("flown_from=2026-05-01") == {second}
     assert found("flown_from=2026-04-01&flown_to=2026-04-30") == {first}
     assert found("camera=%25") == set()  # a wildcard is a character
+    assert found("draft_report=true") == set()
     refused = viewer.get("/horizon/flights?flown_from=2026-13-01")
     assert refused.status_code == 422 and "give a date as YYYY-MM-DD" in refused.text
     backwards = viewer.get("/horizon/flights?flown_from=2026-05-01&flown_to=2026-04-01")
@@ -117,6 +118,9 @@ def test_a_report_prepared_on_the_page_is_approved_by_a_second_person(
     assert "approved</span> by Reviewer Person" in page
     assert f"/api/v1/horizon-flights/{flight_id}/reports/1/pdf" in page
     assert reviewer.post(approve, {}).status_code == 409
+    # Report 2 still awaits approval: the flight is found among those with a draft.
+    awaiting = viewer.get("/horizon/flights?draft_report=true").text
+    assert f'href="/horizon/flights/{flight_id}#reports" class="badge status-draft"' in awaiting
     pdf = viewer.get(f"/api/v1/horizon-flights/{flight_id}/reports/1/pdf")
     assert pdf.status_code == 200 and pdf.content.startswith(b"%PDF")
     without_csrf = reviewer.client.post(

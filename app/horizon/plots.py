@@ -1,5 +1,5 @@
-"""SVG plots of a flight: roll and pitch along the flight, and how far the horizon
-cameras disagree. Pure functions: numbers in, an SVG string out.
+"""SVG line plots of a flight: how far the horizon cameras disagree (the attitude has a
+plot of its own, app.horizon.flight_plot). Pure functions: numbers in, an SVG string out.
 
 A flight has thousands of exposures; beyond a few per pixel a line is drawn through each
 column's lowest and highest value, which keeps every spike a reader must see.
@@ -12,12 +12,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from html import escape
 
+from app.svg import nice_ticks
+
 WIDTH = 760
 HEIGHT = 260
 LEFT, RIGHT, TOP, BOTTOM = 58, 14, 30, 34
 # Points kept per trace: about two per horizontal pixel of the plot area.
 MAX_POINTS = 2 * (WIDTH - LEFT - RIGHT)
 MINUS = "\u2212"
+
+__all__ = ["Trace", "disagreement_svg", "line_plot", "nice_ticks"]
 
 
 @dataclass(frozen=True)
@@ -26,17 +30,6 @@ class Trace:
     colour: str
     values: Sequence[float | None]
     dash: str = ""
-
-
-def nice_ticks(low: float, high: float, count: int = 5) -> list[float]:
-    """Round tick values covering [low, high] (1, 2 or 5 times a power of ten apart)."""
-    if not (math.isfinite(low) and math.isfinite(high)) or high <= low:
-        return [low]
-    raw = (high - low) / max(count - 1, 1)
-    power = 10 ** math.floor(math.log10(raw))
-    step = next(m * power for m in (1, 2, 5, 10) if m * power >= raw)
-    first, last = math.floor(low / step), math.ceil(high / step)
-    return [round(k * step, 12) for k in range(first, last + 1)]
 
 
 def _label(value: float) -> str:
@@ -172,27 +165,6 @@ def line_plot(
         f'class="drawing {escape(ident)}" role="img" aria-labelledby="{ident}-t {ident}-d">'
         f'<title id="{ident}-t">{escape(title)}</title>'
         f'<desc id="{ident}-d">{escape(description)}</desc>' + "".join(parts) + "</svg>"
-    )
-
-
-def attitude_svg(
-    sequence: Sequence[int],
-    frames: Sequence[str],
-    roll_deg: Sequence[float | None],
-    pitch_deg: Sequence[float | None],
-) -> str:
-    """Roll (right wing down +) and pitch (nose up +) in degrees along the flight."""
-    known = sum(1 for v in roll_deg if v is not None)
-    return line_plot(
-        "Roll and pitch along the flight",
-        f"Roll (right wing down positive) and pitch (nose up positive) in degrees for "
-        f"{known} of {len(sequence)} exposures, in flight order; gaps are exposures "
-        "without a result.",
-        "attitude-plot",
-        sequence,
-        [Trace("roll", "#0b5cad", roll_deg), Trace("pitch", "#b54708", pitch_deg, "5 3")],
-        "°",
-        x_labels=frames,
     )
 
 

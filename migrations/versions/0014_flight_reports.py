@@ -6,8 +6,8 @@ draft until a reviewer who took no part in the flight approves it. An acceptance
 append-only row of its own (calibrations are append-only). The calibrations made before
 acceptance existed were made current at once: each gets an acceptance by nobody.
 
-Revision ID: 0013_flight_reports
-Revises: 0012_verification_code
+Revision ID: 0014_flight_reports
+Revises: 0013_principal_point_condition
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0013_flight_reports"
-down_revision: str | None = "0012_verification_code"
+revision: str = "0014_flight_reports"
+down_revision: str | None = "0013_principal_point_condition"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 

@@ -47,6 +47,8 @@ from app.laboratory.api import router as laboratory_router
 from app.laboratory.pages import router as laboratory_pages
 from app.openapi import install_openapi
 from app.problems import install_error_handlers, unexpected_error_response
+from app.recalls.api import router as recalls_router
+from app.recalls.pages import router as recall_pages
 from app.request_ids import RequestIdMiddleware
 from app.route_facts import ACCESS_KEY
 from app.routing import api_router
@@ -169,6 +171,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         certificates_router,
         verify_router,
         laboratory_router,
+        recalls_router,
         auth_pages,
         people_pages,
         password_link_pages,
@@ -185,6 +188,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         laboratory_pages,
         setup_pages,
         signing_key_pages,
+        recall_pages,
     ):
         access_rules += declare_access(router)
         app.include_router(router)

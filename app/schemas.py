@@ -89,6 +89,9 @@ Email = Annotated[
 # would overflow SQLite's integer binding before it could be looked up.
 MAX_ID = 2**31 - 1
 RecordId = Annotated[int, Field(ge=1, le=MAX_ID)]
+# Months between calibrations: ten years is longer than any lab would let a camera run.
+MAX_INTERVAL_MONTHS = 120
+IntervalMonths = Annotated[int, Field(ge=1, le=MAX_INTERVAL_MONTHS)]
 
 # Text from a path or a query string, for route parameters (the same rules as bodies).
 Text = Annotated[str, AfterValidator(clean_text)]

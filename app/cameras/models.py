@@ -30,6 +30,9 @@ class CameraBody(Base):
     # The maker's mark numbers ("1"–"8") → camcal's names (app/cameras/fiducial_numbering).
     fiducial_numbering: Mapped[dict[str, str] | None] = mapped_column(JSON)
     received_on: Mapped[dt.date | None]
+    # Months between calibrations as the customer's contract sets them; without one the
+    # specification's default applies (app/recalls/).
+    calibration_interval_months: Mapped[int | None]
     notes: Mapped[str] = mapped_column(Text, default="")
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[dt.datetime] = mapped_column(default=utcnow, onupdate=utcnow)

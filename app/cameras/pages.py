@@ -21,7 +21,9 @@ from app.customers.service import find_customer, list_customers
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
+from app.instruments.service import today
 from app.pagination import PathId
+from app.recalls.service import INTERVAL_SOURCE_TEXT, recall_of
 from app.routing import api_router
 from app.schemas import IdentifierText
 from app.sessions.drawings import HistoryPoint, history_svg
@@ -52,6 +54,7 @@ LABELS = {
     "fiducial_numbering": "The maker's numbers of the marks",
     **{field: f"Mark {number}" for number, field in NUMBER_FIELDS.items()},
     "received_on": "Received on",
+    "calibration_interval_months": "Calibration interval (months)",
     "notes": "Notes",
 }
 
@@ -166,6 +169,8 @@ def camera_detail(
             "labels": LABELS,
             "numbers": number_of(camera.fiducial_numbering),
             "trail": trail_of(db, "camera_body", camera.id),
+            "recall": recall_of(db, camera.id, today()),
+            "source_text": INTERVAL_SOURCE_TEXT,
         },
         principal=actor,
     )

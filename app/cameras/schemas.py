@@ -8,7 +8,7 @@ from pydantic import Field, model_validator
 
 from app.calculations.limits import MIN_FOCAL_LENGTH_MM, FiducialDistanceMm
 from app.cameras.fiducial_numbering import MarkName
-from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
+from app.schemas import InputSchema, IntervalMonths, PageMeta, ReadSchema, RecordId
 
 
 class FiducialLayout(StrEnum):
@@ -24,6 +24,11 @@ Numbering = dict[MakerNumber, MarkName]
 _NUMBERING_HELP = (
     "The maker's mark numbers (1–8) and the names they stand for: N, W, S, E (midside, "
     "+x, +y, −x, −y) and NW, SW, SE, NE (corners); every mark of the layout once."
+)
+
+_INTERVAL_HELP = (
+    "Months between calibrations as the customer's contract sets them (1–120); without "
+    "it the certificate's agreed interval, else the specification's default, applies."
 )
 
 
@@ -46,6 +51,9 @@ class CameraBodyFields(InputSchema):
     s_bd_mm: FiducialDistanceMm | None = Field(default=None, description="W–E diagonal.")
     fiducial_numbering: Numbering | None = Field(default=None, description=_NUMBERING_HELP)
     received_on: dt.date | None = None
+    calibration_interval_months: IntervalMonths | None = Field(
+        default=None, description=_INTERVAL_HELP
+    )
     notes: str = Field(default="", max_length=5000)
 
 
@@ -74,6 +82,9 @@ class CameraBodyUpdate(InputSchema):
     s_bd_mm: FiducialDistanceMm | None = None
     fiducial_numbering: Numbering | None = Field(default=None, description=_NUMBERING_HELP)
     received_on: dt.date | None = None
+    calibration_interval_months: IntervalMonths | None = Field(
+        default=None, description=_INTERVAL_HELP
+    )
     notes: str | None = Field(default=None, max_length=5000)
 
 
@@ -95,6 +106,7 @@ class CameraBodyRead(ReadSchema):
     s_bd_mm: float | None
     fiducial_numbering: Numbering | None
     received_on: dt.date | None
+    calibration_interval_months: int | None
     notes: str
     created_at: dt.datetime
     updated_at: dt.datetime

@@ -15,21 +15,27 @@ from app.dashboard import service
 from app.deps import Db
 from app.instruments.service import today
 from app.laboratory.service import effective_laboratory
+from app.recalls.service import DEFAULT_WITHIN_DAYS, all_recalls, due_by
 from app.routing import api_router
 from app.sessions.queries import user_names
 from app.signing.queries import signing_alerts
 from app.web import render
 
 router = api_router(include_in_schema=False)
+# The card shows the first few; the recall list has them all.
+RECALLS_SHOWN = 5
 
 
 @router.get("/")
 def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
+    on = today()
     mine = service.open_sessions_of(db, actor.user_id)
     waiting = service.sessions_awaiting_review(db)
     instruments = service.instruments_needing_attention(
-        db, today(), request.app.state.settings.instrument_due_soon_days
+        db, on, request.app.state.settings.instrument_due_soon_days
     )
+    every_recall = all_recalls(db, on)
+    recalls = due_by(every_recall, on, DEFAULT_WITHIN_DAYS)
     names = user_names(db, (line.session.performed_by_id for line in waiting))
     lab_missing = (
         effective_laboratory(db, request.app.state.settings).missing_for_issuing
@@ -56,6 +62,10 @@ def dashboard(request: Request, db: Db, actor: Viewer) -> HTMLResponse:
             "waiting": waiting,
             "instruments": instruments,
             "any_instruments": bool(instruments) or service.has_instruments(db),
+            "recalls": recalls[:RECALLS_SHOWN],
+            "recall_count": len(recalls),
+            "recall_days": DEFAULT_WITHIN_DAYS,
+            "any_due_dates": bool(every_recall),
             "names": names,
             "lab_missing": lab_missing,
             "signing_alerts": alerts,

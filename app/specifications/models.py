@@ -22,6 +22,9 @@ class Specification(Base):
     centre_tolerance_um: Mapped[float | None] = mapped_column(Float)
     decision_rule: Mapped[str] = mapped_column(String(20))
     description: Mapped[str] = mapped_column(Text, default="")
+    # Months to the next calibration of a camera certified against this specification,
+    # when neither the camera's contract nor the certificate states an interval.
+    default_interval_months: Mapped[int | None]
     active: Mapped[bool] = mapped_column(Boolean, default=True)
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[dt.datetime] = mapped_column(default=utcnow, onupdate=utcnow)

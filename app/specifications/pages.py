@@ -29,6 +29,7 @@ FIELDS = (
     "corner_tolerance_arcsec",
     "centre_tolerance_um",
     "decision_rule",
+    "default_interval_months",
     "description",
 )
 LABELS = {
@@ -37,6 +38,7 @@ LABELS = {
     "corner_tolerance_arcsec": "Tolerance on |ϑ| of the corner marks (seconds of arc)",
     "centre_tolerance_um": "Largest offset of the fiducial centre from the principal point (µm)",
     "decision_rule": "Decision rule",
+    "default_interval_months": "Default calibration interval (months)",
     "description": "Description (source, scope)",
     "active": "Offered for new sessions",
 }

@@ -5,7 +5,7 @@ import datetime as dt
 from pydantic import Field
 
 from app.reductions.conformity import DecisionRule
-from app.schemas import InputSchema, PageMeta, ReadSchema
+from app.schemas import InputSchema, IntervalMonths, PageMeta, ReadSchema
 
 
 class SpecificationCreate(InputSchema):
@@ -21,6 +21,10 @@ class SpecificationCreate(InputSchema):
         description="Largest radial offset of the fiducial centre from the principal point.",
     )
     decision_rule: DecisionRule = DecisionRule.SIMPLE
+    default_interval_months: IntervalMonths | None = Field(
+        default=None,
+        description="Months to a camera's next calibration when its contract states none.",
+    )
     description: str = Field(default="", max_length=5000)
 
 
@@ -30,6 +34,7 @@ class SpecificationUpdate(InputSchema):
     corner_tolerance_arcsec: float | None = Field(default=None, gt=0, le=3600)
     centre_tolerance_um: float | None = Field(default=None, gt=0, lt=10_000)
     decision_rule: DecisionRule | None = None
+    default_interval_months: IntervalMonths | None = None
     description: str | None = Field(default=None, max_length=5000)
     active: bool | None = None
 
@@ -41,6 +46,7 @@ class SpecificationRead(ReadSchema):
     corner_tolerance_arcsec: float | None
     centre_tolerance_um: float | None
     decision_rule: DecisionRule
+    default_interval_months: int | None
     description: str
     active: bool
     created_at: dt.datetime

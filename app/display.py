@@ -11,6 +11,7 @@ import math
 
 from app.auth.principal import Principal
 from app.auth.roles import Role
+from app.methods.help import METHOD_TOPIC, help_link
 from app.reductions.angles import MINUS, format_arcsec
 from app.web import templates
 
@@ -123,6 +124,8 @@ def may(principal: Principal | None, role: str) -> bool:
 
 
 templates.env.globals["may"] = may
+templates.env.globals["help_link"] = help_link
+templates.env.globals["method_topic"] = METHOD_TOPIC
 for _name, _filter in {
     "arcsec": arcsec,
     "arcsec_unsigned": arcsec_unsigned,

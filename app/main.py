@@ -45,6 +45,7 @@ from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
 from app.laboratory.api import router as laboratory_router
 from app.laboratory.pages import router as laboratory_pages
+from app.methods.pages import router as method_pages
 from app.openapi import install_openapi
 from app.problems import install_error_handlers, unexpected_error_response
 from app.recalls.api import router as recalls_router
@@ -189,6 +190,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         setup_pages,
         signing_key_pages,
         recall_pages,
+        method_pages,
     ):
         access_rules += declare_access(router)
         app.include_router(router)

@@ -68,11 +68,13 @@ def test_the_wheel_carries_every_run_time_file_and_no_warning_of_ours(wheel: Pat
     names = set(zipfile.ZipFile(wheel).namelist())
     missing = [name for name in RUN_TIME_FILES if name not in names]
     assert not missing, missing
-    # Every migration of the tree, and every template and static file, made it in.
+    # Every migration of the tree, every template and static file, and every method
+    # document (camcal serves them as pages) made it in.
     for folder, packaged in (
         ("migrations/versions", "app/migrations/versions"),
         ("templates", "app/templates"),
         ("static", "app/static"),
+        ("docs/methods", "app/docs/methods"),
     ):
         for path in (ROOT / folder).rglob("*"):
             if path.is_file() and "__pycache__" not in path.parts:

@@ -14,6 +14,9 @@ from pydantic import BaseModel
 from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from app.auth.dependencies import KNOWN_PRINCIPAL, authenticate_on_loop
+from app.auth.principal import Principal
+from app.deps import SESSION_COOKIE
 from app.errors import (
     Conflict,
     DomainError,
@@ -85,13 +88,37 @@ def _wants_html(request: Request) -> bool:
     return "text/html" in request.headers.get("accept", "")
 
 
+def _known_principal(request: Request) -> Principal | None:
+    """The principal the request was already authenticated as, if any."""
+    known = request.scope.get("state", {}).get(KNOWN_PRINCIPAL)
+    return known if isinstance(known, Principal) else None
+
+
+async def _chrome_principal(request: Request) -> Principal | None:
+    """Who the error page's bar is for. A path no route matched was never authenticated:
+    a browser with a session cookie is looked up (one indexed read, as for any page);
+    anything wrong with it leaves the page as a stranger sees it."""
+    known = _known_principal(request)
+    if known is not None:
+        return known
+    if request.cookies.get(SESSION_COOKIE) is None or "authorization" in request.headers:
+        return None
+    try:
+        return await authenticate_on_loop(request)
+    except Exception:  # the error page must render whatever the credential lookup meets
+        return None
+
+
 def install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(DomainError)
     async def _domain(request: Request, exc: DomainError) -> Response:
         if _wants_html(request):
             if isinstance(exc, NotAuthenticated):
                 return RedirectResponse(f"/login?next={request.url.path}", status_code=303)
-            return render_error_page(request, exc.status, exc.title, exc.detail, exc.errors)
+            principal = await _chrome_principal(request)
+            return render_error_page(
+                request, exc.status, exc.title, exc.detail, exc.errors, principal
+            )
         return problem(
             exc.status,
             exc.title,
@@ -118,7 +145,8 @@ def install_error_handlers(app: FastAPI) -> None:
         ]
         detail = "; ".join(f"{e.field}: {e.message}" for e in errors[:5])
         if _wants_html(request):
-            return render_error_page(request, 422, InvalidInput.title, detail, errors)
+            principal = await _chrome_principal(request)
+            return render_error_page(request, 422, InvalidInput.title, detail, errors, principal)
         return problem(
             422,
             InvalidInput.title,
@@ -159,12 +187,20 @@ def install_error_handlers(app: FastAPI) -> None:
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
         status = exc.status_code
         title = HTTP_TITLES.get(status, "The request cannot be answered")
-        return _error(request, status, title, str(exc.detail), f"http-{status}")
+        principal = await _chrome_principal(request) if _wants_html(request) else None
+        return _error(request, status, title, str(exc.detail), f"http-{status}", principal)
 
 
-def _error(request: Request, status: int, title: str, detail: str, slug: str) -> Response:
+def _error(
+    request: Request,
+    status: int,
+    title: str,
+    detail: str,
+    slug: str,
+    principal: Principal | None = None,
+) -> Response:
     if _wants_html(request):
-        return render_error_page(request, status, title, detail, ())
+        return render_error_page(request, status, title, detail, (), principal)
     return problem(status, title, detail, slug=slug, request_id=request_id_of(request))
 
 
@@ -179,7 +215,16 @@ def unexpected_error_response(request: Request) -> Response:
     """The answer to an exception nothing handled (app.request_ids logs it)."""
     if _wants_html(request):
         try:
-            return _error(request, 500, UNEXPECTED_TITLE, UNEXPECTED_DETAIL, "internal-error")
+            # Only a principal already known: after an unexpected failure the database
+            # is not asked again.
+            return _error(
+                request,
+                500,
+                UNEXPECTED_TITLE,
+                UNEXPECTED_DETAIL,
+                "internal-error",
+                _known_principal(request),
+            )
         except Exception:  # the error page itself failed: the problem body still informs
             pass
     return problem(

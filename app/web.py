@@ -87,8 +87,15 @@ def new_login_csrf() -> str:
 
 
 def render_error_page(
-    request: Request, status_code: int, title: str, detail: str, errors: Sequence[FieldError]
+    request: Request,
+    status_code: int,
+    title: str,
+    detail: str,
+    errors: Sequence[FieldError],
+    principal: Principal | None = None,
 ) -> Response:
+    """The error page; with ``principal``, inside the signed-in person's bar, so that a
+    404 or a refusal is not a dead end."""
     return render(
         request,
         "error.html",
@@ -99,5 +106,6 @@ def render_error_page(
             "errors": errors,
             "request_id": request_id_of(request),
         },
+        principal=principal,
         status_code=status_code,
     )

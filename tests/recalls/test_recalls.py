@@ -267,3 +267,35 @@ def test_empty_states_say_what_is_true(sqlite_lab: Lab) -> None:
     assert "No camera has a due date yet" in page
     dashboard = _page(sqlite_lab, "/").text
     assert "No camera has a due date yet" in dashboard
+
+
+def test_an_amendment_keeps_the_due_date_and_a_revocation_withdraws_it(sqlite_lab: Lab) -> None:
+    lab = sqlite_lab
+    today = _today()
+    camera = lab.camera(
+        serial="RC8-AMEND",
+        customer_id=_customer(lab, "Amend Co")["id"],
+        calibration_interval_months=12,
+    )
+    calibrated_on = today - dt.timedelta(days=30)
+    number = _certified(lab, camera, calibrated_on)
+    due = _months_later(calibrated_on, 12).isoformat()
+
+    def listed() -> dict[str, Any]:
+        items = lab.get("/api/v1/recalls", params={"within_days": MAX_WITHIN_DAYS}).json()
+        return {r["camera_serial"]: r for r in items["items"]}
+
+    amended = lab.post(
+        f"/api/v1/certificates/{number}/amend", {"reason": "Customer's address"}, Role.REVIEWER
+    )
+    assert amended.status_code == 201, amended.text
+    amendment = amended.json()["number"]
+    entry = listed()["RC8-AMEND"]
+    # Issued again later, for the same calibration: the due date does not move.
+    assert (entry["certificate_number"], entry["due_on"]) == (amendment, due)
+
+    revoked = lab.post(
+        f"/api/v1/certificates/{amendment}/revoke", {"reason": "Issued in error"}, Role.REVIEWER
+    )
+    assert revoked.status_code == 200, revoked.text
+    assert "RC8-AMEND" not in listed()

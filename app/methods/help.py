@@ -74,6 +74,18 @@ TOPICS = {
         "conformity-iso-iec-17025-2017-7-8-6-ilac-g8-2019",
         "How the fiducial calibration is judged",
     ),
+    "horizon_frames": Topic(
+        "horizon", "frames-and-sign-conventions", "The frames and sign conventions of the mount"
+    ),
+    "horizon_film": Topic(
+        "horizon",
+        "film-coordinates-and-film-orientation",
+        "Film coordinates and how the film lies",
+    ),
+    "horizon_checks": Topic(
+        "horizon", "input-checks-and-warnings", "What camcal checks in a flight, and its warnings"
+    ),
+    "horizon_mount_calibration": Topic("horizon", "calibrating-the-mount", "Calibrating the mount"),
 }
 """Every topic a page links to; the method a session uses is ``method_<method>``."""
 

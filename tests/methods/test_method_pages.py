@@ -82,6 +82,8 @@ def test_every_help_link_of_the_wizard_result_and_certificate_resolves(sqlite_la
         f"/sessions/{certified['id']}",
         f"/sessions/{certified['id']}/result",
         f"/certificates/{number}",
+        f"/cameras/{camera}/horizon",
+        f"/cameras/{camera}/horizon/import",
     ]
     walked: set[tuple[str, str | None]] = set()
     for path in pages:

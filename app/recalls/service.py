@@ -19,7 +19,7 @@ import datetime as dt
 from dataclasses import dataclass
 from enum import StrEnum
 
-from sqlalchemy import select
+from sqlalchemy import and_, func, select
 from sqlalchemy.orm import Session
 
 from app.cameras.models import CameraBody
@@ -101,7 +101,19 @@ def interval_of(
 
 
 def _recalls(db: Session, on: dt.date, camera_id: int | None = None) -> list[Recall]:
-    # Columns, not records: the list reads every valid certificate of every camera once.
+    valid = CertificateStatusChange.id.is_(None)
+    # Each camera's latest calibration date among its valid certificates: one row per
+    # camera (two certificates of one day are told apart below, by issue).
+    latest = (
+        select(Certificate.camera_id, func.max(Certificate.calibrated_on).label("calibrated_on"))
+        .outerjoin(
+            CertificateStatusChange, CertificateStatusChange.certificate_id == Certificate.id
+        )
+        .where(valid)
+        .group_by(Certificate.camera_id)
+        .subquery()
+    )
+    # Columns, not records: the dashboard draws this list on every visit.
     query = (
         select(
             CameraBody.id,
@@ -121,13 +133,20 @@ def _recalls(db: Session, on: dt.date, camera_id: int | None = None) -> list[Rec
             Specification.default_interval_months,
         )
         .join(Certificate, Certificate.camera_id == CameraBody.id)
+        .join(
+            latest,
+            and_(
+                latest.c.camera_id == Certificate.camera_id,
+                latest.c.calibrated_on == Certificate.calibrated_on,
+            ),
+        )
         .join(CalibrationSession, CalibrationSession.id == Certificate.session_id)
         .join(Specification, Specification.id == CalibrationSession.specification_id)
         .outerjoin(Customer, Customer.id == CameraBody.customer_id)
         .outerjoin(
             CertificateStatusChange, CertificateStatusChange.certificate_id == Certificate.id
         )
-        .where(CertificateStatusChange.id.is_(None))
+        .where(valid)
         .order_by(CameraBody.id, Certificate.calibrated_on.desc(), Certificate.issued_at.desc())
     )
     if camera_id is not None:

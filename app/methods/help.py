@@ -98,8 +98,13 @@ METHOD_TOPIC = {
 
 def help_link(topic: str, text: str | None = None) -> Markup:
     """A link to the topic's section, marked as help (a template's unknown topic fails
-    loudly: KeyError while rendering, caught by the tests)."""
+    loudly: KeyError while rendering, caught by the tests).
+
+    It opens in a new tab, and says so: the links sit beside half-filled forms, and
+    following one in the same tab would leave the readings typed so far behind.
+    """
     found = TOPICS[topic]
-    return Markup('<a class="help-link" href="{}">{}</a>').format(
-        found.href, escape(text or found.text)
-    )
+    return Markup(
+        '<a class="help-link" href="{}" target="_blank" rel="noopener">{}'
+        '<span class="visually-hidden"> (opens in a new tab)</span></a>'
+    ).format(found.href, escape(text or found.text))

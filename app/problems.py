@@ -187,8 +187,14 @@ def install_error_handlers(app: FastAPI) -> None:
     async def _http(request: Request, exc: StarletteHTTPException) -> Response:
         status = exc.status_code
         title = HTTP_TITLES.get(status, "The request cannot be answered")
-        principal = await _chrome_principal(request) if _wants_html(request) else None
-        return _error(request, status, title, str(exc.detail), f"http-{status}", principal)
+        detail = str(exc.detail)
+        principal = None
+        if _wants_html(request):
+            principal = await _chrome_principal(request)
+            if status == 404 and detail == "Not Found":
+                # Starlette's own words for a path no route matched: say which.
+                detail = f"There is no page at {request.url.path}."
+        return _error(request, status, title, detail, f"http-{status}", principal)
 
 
 def _error(

@@ -28,7 +28,7 @@ def test_a_404_and_a_refusal_keep_the_bar_of_the_person_signed_in(
 def test_a_stranger_gets_the_404_without_the_bar(page_lab: Lab) -> None:
     page = page_lab.client.get("/no-such-page", headers={"Accept": "text/html"})
     assert page.status_code == 404
-    assert BAR not in page.text and "Not found" in page.text
+    assert BAR not in page.text and "There is no page at /no-such-page." in page.text
     # A cookie that names no session is a stranger's too.
     page_lab.client.cookies.set("camcal_session", "forged.value")
     forged = page_lab.client.get("/no-such-page", headers={"Accept": "text/html"})

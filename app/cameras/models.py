@@ -36,6 +36,9 @@ class CameraBody(Base):
     principal_point_u_mm: Mapped[float | None] = mapped_column(Float)
     principal_point_source: Mapped[str | None] = mapped_column(String(200))
     received_on: Mapped[dt.date | None]
+    # Months between calibrations as the customer's contract sets them; without one the
+    # specification's default applies (app/recalls/).
+    calibration_interval_months: Mapped[int | None]
     notes: Mapped[str] = mapped_column(Text, default="")
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[dt.datetime] = mapped_column(default=utcnow, onupdate=utcnow)

@@ -13,7 +13,7 @@ from app.calculations.limits import (
     PrincipalPointMm,
 )
 from app.cameras.fiducial_numbering import MarkName
-from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
+from app.schemas import InputSchema, IntervalMonths, PageMeta, ReadSchema, RecordId
 
 
 class FiducialLayout(StrEnum):
@@ -43,6 +43,10 @@ _PP_HELP = (
     "The calibrated principal point in the camera's fiducial frame (the frame its "
     "comparator coordinates are entered in), from a calibration report; with "
     "principal_point_u_mm and principal_point_source, or none of them."
+)
+_INTERVAL_HELP = (
+    "Months between calibrations as the customer's contract sets them (1–120); without "
+    "it the certificate's agreed interval, else the specification's default, applies."
 )
 
 
@@ -83,6 +87,9 @@ class CameraBodyFields(PrincipalPointFields):
     s_bd_mm: FiducialDistanceMm | None = Field(default=None, description="W–E diagonal.")
     fiducial_numbering: Numbering | None = Field(default=None, description=_NUMBERING_HELP)
     received_on: dt.date | None = None
+    calibration_interval_months: IntervalMonths | None = Field(
+        default=None, description=_INTERVAL_HELP
+    )
     notes: str = Field(default="", max_length=5000)
 
 
@@ -111,6 +118,9 @@ class CameraBodyUpdate(PrincipalPointFields):
     s_bd_mm: FiducialDistanceMm | None = None
     fiducial_numbering: Numbering | None = Field(default=None, description=_NUMBERING_HELP)
     received_on: dt.date | None = None
+    calibration_interval_months: IntervalMonths | None = Field(
+        default=None, description=_INTERVAL_HELP
+    )
     notes: str | None = Field(default=None, max_length=5000)
 
 
@@ -136,6 +146,7 @@ class CameraBodyRead(ReadSchema):
     principal_point_u_mm: float | None
     principal_point_source: str | None
     received_on: dt.date | None
+    calibration_interval_months: int | None
     notes: str
     created_at: dt.datetime
     updated_at: dt.datetime

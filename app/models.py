@@ -28,7 +28,7 @@ from app.horizon.models import (
     HorizonResultWarning,
 )
 from app.idempotency.models import IdempotencyRecord
-from app.instruments.models import Instrument
+from app.instruments.models import Instrument, InstrumentCalibration, InstrumentCalibrationFile
 from app.laboratory.models import Laboratory
 from app.sessions.models import CalibrationSession, Reading, ReadingSet, Result
 from app.setup.models import SetupToken
@@ -62,6 +62,8 @@ __all__ = [
     "IdempotencyRecord",
     "InstanceSecret",
     "Instrument",
+    "InstrumentCalibration",
+    "InstrumentCalibrationFile",
     "Laboratory",
     "LoginAttempt",
     "Reading",

@@ -15,6 +15,7 @@ from app.auth.schemas import TokenCreate
 from app.auth.service import create_token
 from app.cameras.models import CameraBody
 from app.db import Database
+from app.instruments.calibrations import first_calibration
 from app.instruments.models import Instrument
 from app.models import Base  # noqa: F401  (every model mapped before the first flush)
 from app.specifications.models import Specification
@@ -63,6 +64,7 @@ def seed_lab(database_url: str, password_hash: str, *, serial: str = "RC10-LOAD"
             )
             db.add_all([user, camera, microscope])
             db.flush()
+            db.add(first_calibration(microscope))
             owner = Principal(user.id, user.email, user.name, Role.TECHNICIAN, "cli")
             _, raw = create_token(db, owner, TokenCreate(name="load"))
             spec_id = db.scalar(select(Specification.id).order_by(Specification.id))

@@ -35,7 +35,7 @@ from app.certificates.content import (
 from app.certificates.fiducial_content import fiducial_from
 from app.customers.models import Customer
 from app.errors import Conflict
-from app.instruments.models import Instrument
+from app.instruments.models import Instrument, InstrumentCalibration
 from app.laboratory.service import logo_of
 from app.sessions.models import CalibrationSession, Result
 from app.specifications.models import Specification
@@ -81,27 +81,30 @@ def _mm(value: float) -> str:
     return f"{value:.7f}".rstrip("0").rstrip(".")
 
 
-def _constant(instrument: Instrument) -> str | None:
-    if instrument.kind == "microscope" and instrument.division_mm is not None:
-        u = f", u(k) = {_mm(instrument.division_u_mm)} mm" if instrument.division_u_mm else ""
-        return f"k = {_mm(instrument.division_mm)} mm per division{u}"
-    if instrument.kind == "comparator" and instrument.coordinate_u_mm is not None:
-        return f"u = {_mm(instrument.coordinate_u_mm)} mm per coordinate"
-    if instrument.kind == "right_angle_master" and instrument.deviation_arcsec is not None:
-        u_master = instrument.deviation_u_arcsec or 0.0
-        return f"certified deviation {instrument.deviation_arcsec:+.1f}″, u = {u_master:.1f}″"
+def _constant(kind: str, calibration: InstrumentCalibration) -> str | None:
+    if kind == "microscope" and calibration.division_mm is not None:
+        u = f", u(k) = {_mm(calibration.division_u_mm)} mm" if calibration.division_u_mm else ""
+        return f"k = {_mm(calibration.division_mm)} mm per division{u}"
+    if kind == "comparator" and calibration.coordinate_u_mm is not None:
+        return f"u = {_mm(calibration.coordinate_u_mm)} mm per coordinate"
+    if kind == "right_angle_master" and calibration.deviation_arcsec is not None:
+        u_master = calibration.deviation_u_arcsec or 0.0
+        return f"certified deviation {calibration.deviation_arcsec:+.1f}″, u = {u_master:.1f}″"
     return None
 
 
-def _used(instrument: Instrument, performed_on: dt.date) -> InstrumentUsed:
-    # The record holds the instrument's latest calibration. If that calibration is newer
-    # than the measurement, the certificate would name a calibration the measurement did
-    # not rely on: refuse rather than state the wrong traceability.
-    if not instrument.calibrated_on <= performed_on <= instrument.due_on:
+def _used(
+    instrument: Instrument, calibration: InstrumentCalibration, performed_on: dt.date
+) -> InstrumentUsed:
+    # The session names the calibration in force when it was performed, so a later
+    # recalibration changes nothing here. A session migrated from before the history
+    # began names the calibration the instrument then had: if that does not cover the
+    # measurement, the certificate would state the wrong traceability, so it refuses.
+    if not calibration.calibrated_on <= performed_on <= calibration.due_on:
         raise Conflict(
             f"{instrument.name} (serial {instrument.serial}) is recorded as calibrated on "
-            f"{instrument.calibrated_on.isoformat()} under {instrument.certificate_number}, "
-            f"due {instrument.due_on.isoformat()}; that calibration does not cover the "
+            f"{calibration.calibrated_on.isoformat()} under {calibration.certificate_number}, "
+            f"due {calibration.due_on.isoformat()}; that calibration does not cover the "
             f"measurement of {performed_on.isoformat()}, so the certificate cannot state "
             "its traceability."
         )
@@ -110,20 +113,24 @@ def _used(instrument: Instrument, performed_on: dt.date) -> InstrumentUsed:
         name=instrument.name,
         manufacturer=instrument.manufacturer,
         serial=instrument.serial,
-        certificate_number=instrument.certificate_number,
-        calibrated_on=instrument.calibrated_on,
-        due_on=instrument.due_on,
-        constant=_constant(instrument),
+        certificate_number=calibration.certificate_number,
+        calibrated_on=calibration.calibrated_on,
+        due_on=calibration.due_on,
+        constant=_constant(instrument.kind, calibration),
     )
 
 
 def instruments_used(db: Session, session: CalibrationSession) -> list[InstrumentUsed]:
-    ids = [session.instrument_id] + ([session.master_id] if session.master_id else [])
+    """The instruments of the session with the calibrations it names."""
+    pairs = [(session.instrument_id, session.instrument_calibration_id)]
+    if session.master_id is not None and session.master_calibration_id is not None:
+        pairs.append((session.master_id, session.master_calibration_id))
     used = []
-    for instrument_id in ids:
+    for instrument_id, calibration_id in pairs:
         instrument = db.get(Instrument, instrument_id)
-        assert instrument is not None, "a session's instruments are foreign keys"
-        used.append(_used(instrument, session.performed_on))
+        calibration = db.get(InstrumentCalibration, calibration_id)
+        assert instrument is not None and calibration is not None, "foreign keys"
+        used.append(_used(instrument, calibration, session.performed_on))
     return used
 
 

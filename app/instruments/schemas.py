@@ -5,7 +5,7 @@ from collections.abc import Mapping
 from enum import StrEnum
 from typing import Self
 
-from pydantic import Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
 from app.calculations.limits import DivisionMm
 from app.schemas import InputSchema, PageMeta, ReadSchema
@@ -15,6 +15,13 @@ class InstrumentKind(StrEnum):
     MICROSCOPE = "microscope"
     COMPARATOR = "comparator"
     RIGHT_ANGLE_MASTER = "right_angle_master"
+
+
+class ImageOrientation(StrEnum):
+    """How a microscope's eyepiece shows the plate: as it lies, or turned through 180°."""
+
+    ERECT = "erect"
+    INVERTED = "inverted"
 
 
 class CalibrationStatus(StrEnum):
@@ -46,6 +53,24 @@ def unpaired_uncertainties(values: Mapping[str, object]) -> list[str]:
         for v, u in COMPARATOR_CALIBRATION.items()
         if values.get(v) is not None and values.get(u) is None
     ]
+
+
+CONSTANTS_BY_KIND: dict[InstrumentKind, tuple[str, ...]] = {
+    InstrumentKind.MICROSCOPE: ("division_mm", "division_u_mm", "reading_u_div"),
+    InstrumentKind.COMPARATOR: (
+        "coordinate_u_mm",
+        "scale_error_ppm",
+        "scale_error_u_ppm",
+        "squareness_arcsec",
+        "squareness_u_arcsec",
+    ),
+    InstrumentKind.RIGHT_ANGLE_MASTER: ("deviation_arcsec", "deviation_u_arcsec"),
+}
+"""What a calibration of each kind states, beyond its certificate and dates."""
+
+CALIBRATION_CONSTANTS = tuple(c for names in CONSTANTS_BY_KIND.values() for c in names)
+CALIBRATION_FIELDS = ("certificate_number", "calibrated_on", "due_on", *CALIBRATION_CONSTANTS)
+"""The instrument's columns that mirror its current calibration."""
 
 
 class InstrumentFields(InputSchema):
@@ -81,6 +106,13 @@ class InstrumentFields(InputSchema):
 
 class InstrumentCreate(InstrumentFields):
     kind: InstrumentKind
+    issuer: str | None = Field(
+        default=None, max_length=200, description="Who issued the calibration certificate."
+    )
+    image_orientation: ImageOrientation = Field(
+        default=ImageOrientation.ERECT,
+        description="Microscope: how its eyepiece shows the plate (erect unless stated).",
+    )
 
     @model_validator(mode="after")
     def _complete_for_kind(self) -> Self:
@@ -111,6 +143,7 @@ class InstrumentUpdate(InputSchema):
     squareness_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
     deviation_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
     deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
+    image_orientation: ImageOrientation | None = None
     active: bool | None = None
 
 
@@ -133,6 +166,7 @@ class InstrumentRead(ReadSchema):
     squareness_u_arcsec: float | None
     deviation_arcsec: float | None
     deviation_u_arcsec: float | None
+    image_orientation: ImageOrientation
     active: bool
     calibration_status: CalibrationStatus
     created_at: dt.datetime
@@ -141,3 +175,64 @@ class InstrumentRead(ReadSchema):
 
 class InstrumentPage(PageMeta):
     items: list[InstrumentRead]
+
+
+class CalibrationCreate(InputSchema):
+    """A calibration of an instrument as its certificate states it: the dates, and the
+    constants its kind needs (those of other kinds are refused)."""
+
+    certificate_number: str = Field(min_length=1, max_length=100)
+    issuer: str | None = Field(
+        default=None, max_length=200, description="Who issued the calibration certificate."
+    )
+    calibrated_on: dt.date
+    due_on: dt.date
+    division_mm: DivisionMm | None = None
+    division_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    reading_u_div: float | None = Field(default=None, ge=0, lt=100)
+    coordinate_u_mm: float | None = Field(default=None, ge=0, lt=1)
+    scale_error_ppm: float | None = Field(default=None, gt=-10_000, lt=10_000)
+    scale_error_u_ppm: float | None = Field(default=None, ge=0, lt=10_000)
+    squareness_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
+    squareness_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
+    deviation_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
+    deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
+    reason: str = Field(default="", max_length=2000)
+
+
+class CalibrationFileRead(ReadSchema):
+    file_name: str
+    media_type: str
+    size_bytes: int
+    sha256: str
+    uploaded_at: dt.datetime
+
+
+class CalibrationRead(ReadSchema):
+    id: int
+    instrument_id: int
+    replaces_id: int | None
+    replaced: bool = Field(description="A later record corrects this one.")
+    current: bool = Field(description="The instrument's calibration for new sessions.")
+    certificate_number: str
+    issuer: str | None
+    calibrated_on: dt.date
+    due_on: dt.date
+    division_mm: float | None
+    division_u_mm: float | None
+    reading_u_div: float | None
+    coordinate_u_mm: float | None
+    scale_error_ppm: float | None
+    scale_error_u_ppm: float | None
+    squareness_arcsec: float | None
+    squareness_u_arcsec: float | None
+    deviation_arcsec: float | None
+    deviation_u_arcsec: float | None
+    reason: str
+    created_by_id: int | None
+    created_at: dt.datetime
+    file: CalibrationFileRead | None
+
+
+class CalibrationList(BaseModel):
+    items: list[CalibrationRead]

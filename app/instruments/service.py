@@ -7,6 +7,7 @@ from sqlalchemy.orm import Session
 
 from app.auth.principal import Principal
 from app.errors import InvalidInput
+from app.instruments import calibrations
 from app.instruments.models import Instrument
 from app.instruments.schemas import (
     COMPARATOR_CALIBRATION,
@@ -52,13 +53,17 @@ def to_read(instrument: Instrument, due_soon_days: int) -> InstrumentRead:
 
 
 def create_instrument(db: Session, actor: Principal, data: InstrumentCreate) -> Instrument:
-    return create_audited(
+    """The instrument and its first calibration record, in one audited write."""
+    instrument = create_audited(
         db,
         actor,
-        Instrument(**data.model_dump()),
+        Instrument(**data.model_dump(exclude={"issuer"})),
         "instrument",
         conflict=f"A {data.kind.value} with serial {data.serial!r} is already registered.",
     )
+    db.add(calibrations.first_calibration(instrument, data.issuer))
+    db.flush()
+    return instrument
 
 
 def get_instrument(db: Session, instrument_id: int) -> Instrument:
@@ -102,6 +107,9 @@ def update_instrument(
     due_on = changes.get("due_on", instrument.due_on)
     if due_on < calibrated_on:
         raise InvalidInput.on("due_on", "after_calibration", "must not be before calibrated_on")
+    # The calibration fields are the current calibration's: a change is its correction,
+    # a record of its own, and the sessions that used the old values keep them.
+    calibrations.correct_current(db, actor, instrument, changes)
     return update_audited(
         db, actor, instrument, changes, "instrument", conflict="Another instrument clashes."
     )

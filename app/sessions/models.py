@@ -23,6 +23,15 @@ class CalibrationSession(Base):
     method: Mapped[str] = mapped_column(String(30))
     instrument_id: Mapped[int] = mapped_column(ForeignKey("instrument.id"))
     master_id: Mapped[int | None] = mapped_column(ForeignKey("instrument.id"))
+    # The calibrations of the instrument and the master in force on performed_on, fixed
+    # when the session is made (or its date or instrument changes while a draft): the
+    # reduction and the certificate use them, whatever recalibration comes later.
+    instrument_calibration_id: Mapped[int] = mapped_column(
+        ForeignKey("instrument_calibration.id")
+    )
+    master_calibration_id: Mapped[int | None] = mapped_column(
+        ForeignKey("instrument_calibration.id")
+    )
     specification_id: Mapped[int] = mapped_column(ForeignKey("specification.id"))
     negative_plate_id: Mapped[str | None] = mapped_column(String(100))
     positive_plate_id: Mapped[str | None] = mapped_column(String(100))

@@ -21,7 +21,7 @@ from app.errors import FieldError, InvalidInput, field_path
 from app.reductions import fiducial
 from app.reductions.fiducial import Method
 from app.sessions.statements import (
-    INSTRUMENT_ROW,
+    MASTER_CALIBRATION_ROW,
     READINGS_OF_SESSION,
     REDUCTION_CONSTANTS,
     AnyRow,
@@ -78,14 +78,16 @@ def stored_out_of_range(exc: ValidationError) -> InvalidInput:
 
 
 def reduction_constants(db: Session, session: SessionLike) -> AnyRow:
-    """The camera's, the specification's and the instrument's constants, in one query."""
+    """The camera's and the specification's constants and those of the instrument's
+    calibration the session names, in one query."""
     return db.execute(REDUCTION_CONSTANTS, {"session_id": session.id}).one()
 
 
 def master_of(db: Session, session: SessionLike) -> AnyRow | None:
-    if session.master_id is None:
+    """The right-angle master's calibration the session names, if it uses one."""
+    if session.master_calibration_id is None:
         return None
-    return db.execute(INSTRUMENT_ROW, {"id": session.master_id}).one()
+    return db.execute(MASTER_CALIBRATION_ROW, {"id": session.master_calibration_id}).one()
 
 
 def current_readings(db: Session, session: SessionLike) -> list[list[AnyRow]]:

@@ -59,6 +59,7 @@ from app.sessions.schemas import (
     SessionUpdate,
 )
 from app.sessions.statements import (
+    CALIBRATION_IN_FORCE,
     CAMERA_AND_SPECIFICATION,
     INSERT_NEXT_SET,
     INSERT_READINGS,
@@ -127,9 +128,25 @@ class InCalibration(Protocol):
     def due_on(self) -> dt.date: ...
 
 
+@dataclass(frozen=True)
+class CurrentCalibration:
+    """An instrument's current calibration, read from the columns a row labels current_."""
+
+    name: str
+    serial: str
+    certificate_number: str
+    due_on: dt.date
+
+    @classmethod
+    def of(cls, row: AnyRow) -> CurrentCalibration:
+        return cls(row.name, row.serial, row.current_certificate_number, row.current_due_on)
+
+
 def _usable_instrument(
     db: Session, field: str, instrument_id: int, kind: InstrumentKind, on: dt.date
-) -> None:
+) -> int:
+    """The id of the instrument's calibration in force on ``on``, if it may be chosen for
+    a new session: of the kind the method needs, in use, and not overdue today."""
     instrument = db.execute(INSTRUMENT_ROW, {"id": instrument_id}).first()
     if instrument is None:
         raise InvalidInput.on(field, "exists", f"there is no instrument {instrument_id}")
@@ -142,6 +159,17 @@ def _usable_instrument(
     if not instrument.active:
         raise InvalidInput.on(field, "active", f"{instrument.name} is withdrawn from use")
     check_in_calibration(instrument, field, on)
+    check_in_calibration(instrument, field, today())
+    in_force = db.execute(CALIBRATION_IN_FORCE, {"instrument_id": instrument_id, "on": on})
+    calibration_id = in_force.scalar()
+    if calibration_id is None:
+        raise InvalidInput.on(
+            field,
+            "calibration_in_force",
+            f"no calibration of {instrument.name} (serial {instrument.serial}) was in force "
+            f"on {on.isoformat()}: enter the certificate that covered that day first",
+        )
+    return int(calibration_id)
 
 
 def check_in_calibration(instrument: InCalibration, field: str, on: dt.date) -> None:
@@ -155,6 +183,12 @@ def check_in_calibration(instrument: InCalibration, field: str, on: dt.date) -> 
         )
 
 
+@dataclass(frozen=True)
+class CalibrationsUsed:
+    instrument_calibration_id: int
+    master_calibration_id: int | None
+
+
 def _check_references(
     db: Session,
     *,
@@ -164,9 +198,10 @@ def _check_references(
     master_id: int | None,
     specification_id: int,
     performed_on: dt.date,
-) -> None:
-    """Check what a session names, in the order the form shows it. ``camera_id`` is None
-    when the camera cannot change."""
+) -> CalibrationsUsed:
+    """Check what a session names, in the order the form shows it, and find the
+    calibrations in force on ``performed_on``. ``camera_id`` is None when the camera
+    cannot change."""
     found = db.execute(
         CAMERA_AND_SPECIFICATION, {"camera_id": camera_id, "specification_id": specification_id}
     ).one()
@@ -174,13 +209,14 @@ def _check_references(
         raise InvalidInput.on("camera_id", "exists", f"there is no camera body {camera_id}")
     if performed_on > today():
         raise InvalidInput.on("performed_on", "not_future", "cannot be in the future")
-    _usable_instrument(
+    used = _usable_instrument(
         db, "instrument_id", instrument_id, INSTRUMENT_KIND_FOR_METHOD[method], performed_on
     )
+    master_used = None
     if method == Method.RIGHT_ANGLE_MASTER:
         if master_id is None:
             raise InvalidInput.on("master_id", "required", "this method needs a right-angle master")
-        _usable_instrument(
+        master_used = _usable_instrument(
             db, "master_id", master_id, InstrumentKind.RIGHT_ANGLE_MASTER, performed_on
         )
     elif master_id is not None:
@@ -191,11 +227,12 @@ def _check_references(
         raise InvalidInput.on(
             "specification_id", "exists", f"there is no active specification {specification_id}"
         )
+    return CalibrationsUsed(used, master_used)
 
 
 def create_session(db: Session, actor: Principal, data: SessionCreate) -> CalibrationSession:
     performed_on = data.performed_on or today()
-    _check_references(
+    used = _check_references(
         db,
         camera_id=data.camera_id,
         method=data.method,
@@ -209,6 +246,8 @@ def create_session(db: Session, actor: Principal, data: SessionCreate) -> Calibr
     values = {
         **data.model_dump(exclude={"performed_on"}),
         "performed_on": performed_on,
+        "instrument_calibration_id": used.instrument_calibration_id,
+        "master_calibration_id": used.master_calibration_id,
         "status": SessionStatus.DRAFT.value,
         "performed_by_id": actor.user_id,
         "created_at": now,
@@ -261,7 +300,7 @@ def update_session(
     session = get_session(db, session_id, for_update=True)
     _require_editable(session, "editing it")
     changes = data.model_dump(exclude_unset=True)
-    _check_references(
+    used = _check_references(
         db,
         camera_id=None,
         method=Method(session.method),
@@ -270,6 +309,9 @@ def update_session(
         specification_id=changes.get("specification_id") or session.specification_id,
         performed_on=changes.get("performed_on") or session.performed_on,
     )
+    # While a draft, the calibrations follow its date and instruments.
+    changes["instrument_calibration_id"] = used.instrument_calibration_id
+    changes["master_calibration_id"] = used.master_calibration_id
     return update_audited(
         db, actor, session, changes, "calibration_session", conflict="The session changed."
     )
@@ -523,15 +565,17 @@ def _store_result(
 
 
 def _check_still_in_calibration(
-    session: LockedSession, instrument: InCalibration, master: InCalibration | None
+    session: LockedSession, instrument: AnyRow, master: AnyRow | None
 ) -> None:
-    """Re-checked at submit: an instrument may have fallen due since the draft was made."""
+    """Re-checked at submit: the calibrations the session names cover its day, and no
+    instrument has fallen due since the draft was made (a recalibration entered since
+    counts: the check of today reads each instrument's current calibration)."""
     used = [("instrument_id", instrument)]
     if master is not None:
         used.append(("master_id", master))
     for field, checked in used:
         check_in_calibration(checked, field, session.performed_on)
-        check_in_calibration(checked, field, today())
+        check_in_calibration(CurrentCalibration.of(checked), field, today())
 
 
 def submit_session(db: Session, actor: Principal, session_id: int) -> Result:

@@ -16,7 +16,7 @@ from sqlalchemy import Row, Table, bindparam, exists, func, insert, select, upda
 
 from app.cameras.models import CameraBody
 from app.db import Base
-from app.instruments.models import Instrument
+from app.instruments.models import Instrument, InstrumentCalibration
 from app.sessions.models import (
     CalibrationSession,
     Reading,
@@ -39,6 +39,8 @@ class LockedSession:
     instrument_id: int
     master_id: int | None
     specification_id: int
+    instrument_calibration_id: int
+    master_calibration_id: int | None
 
     @property
     def reference(self) -> str:
@@ -63,6 +65,7 @@ SET = table_of(ReadingSet)
 READING = table_of(Reading)
 RESULT = table_of(Result)
 INSTRUMENT = table_of(Instrument)
+CALIBRATION = table_of(InstrumentCalibration)
 CAMERA = table_of(CameraBody)
 SPECIFICATION = table_of(Specification)
 
@@ -117,6 +120,8 @@ INSERT_NEXT_SET = INSERT_SET.values(
 # Readings' ids are not read back (nothing uses them), so SQLite takes the four rows in
 # one executemany instead of one INSERT ... RETURNING each.
 INSERT_READINGS = insert(READING)
+# The constants are those of the calibration the session names, never the instrument's
+# newest; the instrument's own due date is read too, for the check of today.
 REDUCTION_CONSTANTS = (
     select(
         CAMERA.c.fiducial_distance_mm,
@@ -128,22 +133,53 @@ REDUCTION_CONSTANTS = (
         SPECIFICATION.c.decision_rule,
         INSTRUMENT.c.name,
         INSTRUMENT.c.serial,
-        INSTRUMENT.c.certificate_number,
-        INSTRUMENT.c.due_on,
-        INSTRUMENT.c.division_mm,
-        INSTRUMENT.c.division_u_mm,
-        INSTRUMENT.c.reading_u_div,
-        INSTRUMENT.c.coordinate_u_mm,
-        INSTRUMENT.c.scale_error_ppm,
-        INSTRUMENT.c.scale_error_u_ppm,
-        INSTRUMENT.c.squareness_arcsec,
-        INSTRUMENT.c.squareness_u_arcsec,
+        INSTRUMENT.c.certificate_number.label("current_certificate_number"),
+        INSTRUMENT.c.due_on.label("current_due_on"),
+        CALIBRATION.c.certificate_number,
+        CALIBRATION.c.due_on,
+        CALIBRATION.c.division_mm,
+        CALIBRATION.c.division_u_mm,
+        CALIBRATION.c.reading_u_div,
+        CALIBRATION.c.coordinate_u_mm,
+        CALIBRATION.c.scale_error_ppm,
+        CALIBRATION.c.scale_error_u_ppm,
+        CALIBRATION.c.squareness_arcsec,
+        CALIBRATION.c.squareness_u_arcsec,
     )
     .select_from(SESSION)
     .join(CAMERA, CAMERA.c.id == SESSION.c.camera_id)
     .join(SPECIFICATION, SPECIFICATION.c.id == SESSION.c.specification_id)
     .join(INSTRUMENT, INSTRUMENT.c.id == SESSION.c.instrument_id)
+    .join(CALIBRATION, CALIBRATION.c.id == SESSION.c.instrument_calibration_id)
     .where(SESSION.c.id == bindparam("session_id"))
+)
+# The master's calibration as the session names it, and its own current due date.
+MASTER_CALIBRATION_ROW = (
+    select(
+        INSTRUMENT.c.name,
+        INSTRUMENT.c.serial,
+        INSTRUMENT.c.certificate_number.label("current_certificate_number"),
+        INSTRUMENT.c.due_on.label("current_due_on"),
+        CALIBRATION.c.certificate_number,
+        CALIBRATION.c.due_on,
+        CALIBRATION.c.deviation_arcsec,
+        CALIBRATION.c.deviation_u_arcsec,
+    )
+    .join_from(CALIBRATION, INSTRUMENT, INSTRUMENT.c.id == CALIBRATION.c.instrument_id)
+    .where(CALIBRATION.c.id == bindparam("id"))
+)
+_LATER = CALIBRATION.alias("later")
+# The calibration valid on a day (the latest if certificates overlap), not corrected.
+CALIBRATION_IN_FORCE = (
+    select(CALIBRATION.c.id)
+    .where(
+        CALIBRATION.c.instrument_id == bindparam("instrument_id"),
+        CALIBRATION.c.calibrated_on <= bindparam("on"),
+        CALIBRATION.c.due_on >= bindparam("on"),
+        ~exists().where(_LATER.c.replaces_id == CALIBRATION.c.id),
+    )
+    .order_by(CALIBRATION.c.calibrated_on.desc(), CALIBRATION.c.id.desc())
+    .limit(1)
 )
 # Submit locks the session and reads its constants in one statement. Only the session
 # row is locked (OF): other sessions share the camera, specification and instrument,

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from sqlalchemy.orm import Session
 
 from app.cameras.models import CameraBody
-from app.instruments.models import Instrument
+from app.instruments.models import Instrument, InstrumentCalibration
 from app.reductions.fiducial import Method
 from app.sessions import service
 from app.sessions.forms import SetKind, kind_of, kinds_for
@@ -37,6 +37,9 @@ class SessionView:
     camera: CameraBody
     instrument: Instrument
     master: Instrument | None
+    # The calibrations the session names: its constants, whatever came after.
+    calibration: InstrumentCalibration
+    master_calibration: InstrumentCalibration | None
     specification: Specification
     sets: list[SetHistory]
     names: dict[int, str]
@@ -80,6 +83,13 @@ def session_view(db: Session, session_id: int, *, with_history: bool = True) -> 
     specification = db.get(Specification, session.specification_id)
     assert camera is not None and instrument is not None and specification is not None
     master = db.get(Instrument, session.master_id) if session.master_id else None
+    calibration = db.get(InstrumentCalibration, session.instrument_calibration_id)
+    assert calibration is not None
+    master_calibration = (
+        db.get(InstrumentCalibration, session.master_calibration_id)
+        if session.master_calibration_id
+        else None
+    )
     people = {session.performed_by_id, *(r.created_by_id for r in history)}
     return SessionView(
         session=session,
@@ -88,6 +98,8 @@ def session_view(db: Session, session_id: int, *, with_history: bool = True) -> 
         camera=camera,
         instrument=instrument,
         master=master,
+        calibration=calibration,
+        master_calibration=master_calibration,
         specification=specification,
         sets=sets,
         names=user_names(db, people) if with_history else {},

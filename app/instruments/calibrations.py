@@ -18,7 +18,6 @@ from app.audit.service import record_event, snapshot
 from app.auth.principal import Principal
 from app.errors import Conflict, FieldError, InvalidInput, NotFound
 from app.instruments.models import Instrument, InstrumentCalibration, InstrumentCalibrationFile
-from app.records import update_audited
 from app.instruments.schemas import (
     CALIBRATION_CONSTANTS,
     CALIBRATION_FIELDS,
@@ -31,6 +30,7 @@ from app.instruments.schemas import (
     InstrumentKind,
     unpaired_uncertainties,
 )
+from app.records import update_audited
 
 MAX_FILE_BYTES = 20 * 1024 * 1024
 """A calibration certificate as a file: a scanned PDF of a few pages, a DCC."""
@@ -50,10 +50,8 @@ def _not_replaced() -> Any:
     return ~exists().where(later.replaces_id == InstrumentCalibration.id)
 
 
-def _of_instrument(instrument_id: int) -> Select[tuple[InstrumentCalibration]]:
-    return select(InstrumentCalibration).where(
-        InstrumentCalibration.instrument_id == instrument_id
-    )
+def _of_instrument(instrument_id: int) -> Select[InstrumentCalibration]:
+    return select(InstrumentCalibration).where(InstrumentCalibration.instrument_id == instrument_id)
 
 
 def current_calibration(db: Session, instrument_id: int) -> InstrumentCalibration | None:
@@ -98,9 +96,7 @@ def history(db: Session, instrument_id: int) -> list[InstrumentCalibration]:
 def get_calibration(db: Session, instrument_id: int, calibration_id: int) -> InstrumentCalibration:
     calibration = db.get(InstrumentCalibration, calibration_id)
     if calibration is None or calibration.instrument_id != instrument_id:
-        raise NotFound(
-            f"Instrument {instrument_id} has no calibration with id {calibration_id}."
-        )
+        raise NotFound(f"Instrument {instrument_id} has no calibration with id {calibration_id}.")
     return calibration
 
 

@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import datetime as dt
 from collections.abc import Mapping
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import Request
+from fastapi import File, Request, UploadFile
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
 from app import display  # noqa: F401  (registers the template filters)
 from app.audit.service import trail_of
 from app.auth.dependencies import Admin, Viewer
 from app.auth.principal import Principal
+from app.body_limits import accepts_upload
 from app.deps import Db
 from app.errors import Conflict, FieldError, InvalidInput
 from app.forms import (
@@ -24,10 +25,14 @@ from app.forms import (
     filled,
     validate,
 )
-from app.instruments import service
+from app.instruments import calibrations, service
+from app.instruments.api import file_response
 from app.instruments.schemas import (
     COMPARATOR_CALIBRATION,
+    CONSTANTS_BY_KIND,
     REQUIRED_BY_KIND,
+    CalibrationCreate,
+    ImageOrientation,
     InstrumentCreate,
     InstrumentKind,
     InstrumentUpdate,
@@ -41,7 +46,12 @@ router = api_router(prefix="/instruments", include_in_schema=False)
 
 COMMON = ("name", "manufacturer", "serial", "certificate_number", "calibrated_on", "due_on")
 BY_KIND: dict[InstrumentKind, tuple[str, ...]] = {
-    InstrumentKind.MICROSCOPE: ("division_mm", "division_u_mm", "reading_u_div"),
+    InstrumentKind.MICROSCOPE: (
+        "division_mm",
+        "division_u_mm",
+        "reading_u_div",
+        "image_orientation",
+    ),
     InstrumentKind.COMPARATOR: (
         "coordinate_u_mm",
         "scale_error_ppm",
@@ -70,7 +80,15 @@ LABELS = {
     "deviation_arcsec": "Certified deviation ϑ_m of the cross (″)",
     "deviation_u_arcsec": "Standard uncertainty of ϑ_m (″)",
     "active": "In use",
+    "issuer": "Issued by (calibration laboratory)",
+    "image_orientation": "Image in the eyepiece",
+    "reason": "Note",
+    "file": "The certificate as a file (PDF, PNG, JPEG or XML)",
 }
+ORIENTATIONS = [
+    (ImageOrientation.ERECT.value, "Erect: the plate as it lies"),
+    (ImageOrientation.INVERTED.value, "Inverted: turned through 180° (as in Barth's figure)"),
+]
 KIND_TEXT = {
     InstrumentKind.MICROSCOPE: "Measuring microscope",
     InstrumentKind.COMPARATOR: "Coordinate comparator",
@@ -114,6 +132,7 @@ def _form_page(
             "instrument_id": instrument_id,
             "kinds": [(k.value, text) for k, text in KIND_TEXT.items()],
             "kind_text": KIND_TEXT,
+            "orientations": ORIENTATIONS,
         },
         principal=actor,
         status_code=status_code,
@@ -150,7 +169,7 @@ def _parse(fields: Mapping[str, str], kind: InstrumentKind) -> InstrumentCreate:
         )
         for name in unpaired_uncertainties({k: fields.get(k) or None for k in fields})
     ]
-    data = {**filled(fields, COMMON + BY_KIND[kind]), "kind": kind.value}
+    data = {**filled(fields, (*COMMON, "issuer", *BY_KIND[kind])), "kind": kind.value}
     try:
         created = validate(InstrumentCreate, data)
     except InvalidInput as exc:
@@ -180,7 +199,30 @@ def create_instrument(request: Request, db: Db, actor: Admin, fields: FormFields
 def instrument_detail(
     request: Request, db: Db, actor: Viewer, instrument_id: PathId, saved: bool = False
 ) -> HTMLResponse:
+    return _detail_page(request, db, actor, instrument_id, saved=saved)
+
+
+def _detail_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    instrument_id: int,
+    *,
+    saved: bool = False,
+    values: Mapping[str, Any] | None = None,
+    errors: Mapping[str, str] | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
     instrument = service.to_read(service.get_instrument(db, instrument_id), _due_soon_days(request))
+    kind = InstrumentKind(instrument.kind)
+    history = calibrations.to_reads(db, calibrations.history(db, instrument_id))
+    if values is None:
+        # The form starts from the current calibration's constants: a recalibration
+        # usually changes the dates, the certificate and a digit or two.
+        values = {
+            n: "" if getattr(instrument, n) is None else str(getattr(instrument, n))
+            for n in CONSTANTS_BY_KIND[kind]
+        }
     return render(
         request,
         "instruments/detail.html",
@@ -190,10 +232,87 @@ def instrument_detail(
             "kinds": KIND_TEXT,
             "saved": saved,
             "shown": COMMON + BY_KIND[instrument.kind],
+            "history": history,
+            "constants": CONSTANTS_BY_KIND[kind],
+            "values": values,
+            "errors": errors or {},
+            # The attach forms' errors are shown in their rows, not in the summary.
+            "form_errors": {k: v for k, v in (errors or {}).items() if not k.startswith("file-")},
+            "max_file_mib": calibrations.MAX_FILE_BYTES // (1024 * 1024),
             "trail": trail_of(db, "instrument", instrument.id),
         },
         principal=actor,
+        status_code=status_code,
     )
+
+
+@router.post("/{instrument_id}/calibrations")
+@accepts_upload(calibrations.MAX_FILE_BYTES)
+def add_calibration(
+    request: Request,
+    db: Db,
+    actor: Admin,
+    instrument_id: PathId,
+    fields: FormFields,
+    file: Annotated[UploadFile | None, File()] = None,
+) -> Response:
+    instrument = service.get_instrument(db, instrument_id)
+    names: tuple[str, ...] = ("certificate_number", "issuer", "calibrated_on", "due_on", "reason")
+    names += CONSTANTS_BY_KIND[InstrumentKind(instrument.kind)]
+    try:
+        data = validate(CalibrationCreate, filled(fields, names))
+        calibration = calibrations.record_calibration(db, actor, instrument, data)
+        upload = _upload(file)
+        if upload is not None:
+            calibrations.attach_file(db, actor, calibration, *upload)
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        errors = errors_by_field(exc) if isinstance(exc, InvalidInput) else {"file": exc.detail}
+        return _detail_page(
+            request, db, actor, instrument_id, values=fields, errors=errors, status_code=422
+        )
+    return RedirectResponse(f"/instruments/{instrument_id}?saved=1#history", status_code=303)
+
+
+@router.post("/{instrument_id}/calibrations/{calibration_id}/file")
+@accepts_upload(calibrations.MAX_FILE_BYTES)
+def attach_calibration_file(
+    request: Request,
+    db: Db,
+    actor: Admin,
+    instrument_id: PathId,
+    calibration_id: PathId,
+    file: Annotated[UploadFile | None, File()] = None,
+) -> Response:
+    calibration = calibrations.get_calibration(db, instrument_id, calibration_id)
+    try:
+        upload = _upload(file)
+        if upload is None:
+            raise InvalidInput.on("file", "required", "Choose the certificate file to keep.")
+        calibrations.attach_file(db, actor, calibration, *upload)
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        message = exc.detail if isinstance(exc, Conflict) else errors_by_field(exc)["file"]
+        errors = {f"file-{calibration_id}": message}
+        return _detail_page(request, db, actor, instrument_id, errors=errors, status_code=422)
+    return RedirectResponse(f"/instruments/{instrument_id}?saved=1#history", status_code=303)
+
+
+@router.get("/{instrument_id}/calibrations/{calibration_id}/file")
+def calibration_file(db: Db, _: Viewer, instrument_id: PathId, calibration_id: PathId) -> Response:
+    calibration = calibrations.get_calibration(db, instrument_id, calibration_id)
+    return file_response(db, calibration.id)
+
+
+def _upload(file: UploadFile | None) -> tuple[str, bytes] | None:
+    """The uploaded file's name and bytes, None when none was chosen; refused beyond the
+    size limit without reading further."""
+    if file is None or not file.filename:
+        return None
+    data = file.file.read(calibrations.MAX_FILE_BYTES + 1)
+    if len(data) > calibrations.MAX_FILE_BYTES:
+        raise InvalidInput.on("file", "max_size", "The file is too large for a certificate.")
+    return file.filename, data
 
 
 @router.get("/{instrument_id}/edit")
@@ -218,6 +337,8 @@ def update_instrument(
     try:
         complete = _parse(posted, kind)
         changes = complete.model_dump(include=set(COMMON + BY_KIND[kind]) - {"serial"})
+        if kind is not InstrumentKind.MICROSCOPE:
+            changes.pop("image_orientation", None)
         service.update_instrument(
             db,
             actor,

@@ -188,11 +188,15 @@ def _dot_label(
     body.append(_text(x, y + 12, lines[1], class_=f"small {css}", text_anchor=anchor))
 
 
-def _microscope_field(mark: str, body: list[str]) -> None:
+def _microscope_field(mark: str, body: list[str], inverted: bool = False) -> None:
     """The view at this mark: negative image centred, the positive image a little
-    counterclockwise (reading +), and the clockwise side (reading −) drawn faintly."""
+    counterclockwise (reading +), and the clockwise side (reading −) drawn faintly.
+    An inverted microscope shows the plate turned through 180°, so the field is drawn so:
+    what lies counterclockwise on the plate appears on the other side of the eyepiece."""
     o, r, offset = (318.0, 112.0), 88.0, 50.0
     ccw = ccw_direction(mark)
+    if inverted:
+        ccw = (-ccw[0], -ccw[1])
     q = reading_name(mark)
     vertical = ccw[0] == 0
 
@@ -239,22 +243,30 @@ def _microscope_field(mark: str, body: list[str]) -> None:
             )
 
 
-def mark_guide_svg(mark: str) -> str:
+def mark_guide_svg(mark: str, inverted: bool = False) -> str:
     """Where to look and which way to read at negative ``mark``.
 
     Left: the frame with the four marks, this one ringed, and the counterclockwise sense.
     Right: the microscope field at this mark: the negative image at the centre, the
     positive image a little counterclockwise of it, the reading direction (+), and, drawn
     faintly, the clockwise side where a reading counts negative (the page shows that image
-    instead when the technician says the image was found there).
+    instead when the technician says the image was found there). With ``inverted`` the
+    field is drawn as an inverting microscope shows it, turned through 180° (Barth's own
+    figure is drawn so); the frame on the left is the plate itself and does not turn.
     """
     body: list[str] = []
     _frame_overview(mark, body)
-    _microscope_field(mark, body)
+    _microscope_field(mark, body, inverted)
     q, ccw = reading_name(mark), ccw_direction(mark)
     direction = {(0.0, 1.0): "+y", (-1.0, 0.0): "−x", (0.0, -1.0): "−y", (1.0, 0.0): "+x"}[
         (ccw[0] + 0.0, ccw[1] + 0.0)
     ]
+    seen = (
+        " This microscope's image is inverted: in the eyepiece the field is turned through "
+        "180°, so the positive image appears on the opposite side to the plate's sense."
+        if inverted
+        else ""
+    )
     return _document(
         420,
         232,
@@ -262,9 +274,10 @@ def mark_guide_svg(mark: str) -> str:
         f"At negative {mark} the positive image should lie a little counterclockwise, "
         f"towards {towards(mark)} ({direction}). Read the distance from the centre of the "
         f"negative image to the positive image along that direction; an image found towards "
-        f"{clockwise_neighbour(mark)} is on the clockwise side and its reading counts negative.",
+        f"{clockwise_neighbour(mark)} is on the clockwise side and its reading counts "
+        f"negative.{seen}",
         body,
-        f"guide guide-{mark}",
+        f"guide guide-{mark}" + (" guide-inverted" if inverted else ""),
     )
 
 

@@ -26,9 +26,7 @@ class CalibrationSession(Base):
     # The calibrations of the instrument and the master in force on performed_on, fixed
     # when the session is made (or its date or instrument changes while a draft): the
     # reduction and the certificate use them, whatever recalibration comes later.
-    instrument_calibration_id: Mapped[int] = mapped_column(
-        ForeignKey("instrument_calibration.id")
-    )
+    instrument_calibration_id: Mapped[int] = mapped_column(ForeignKey("instrument_calibration.id"))
     master_calibration_id: Mapped[int | None] = mapped_column(
         ForeignKey("instrument_calibration.id")
     )

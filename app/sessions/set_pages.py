@@ -21,6 +21,7 @@ from app.cameras.fiducial_numbering import MARK_NAMES, MARKS_OF_LAYOUT, number_o
 from app.deps import Db, short_read
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, query_fields
+from app.instruments.schemas import ImageOrientation
 from app.pagination import PathId
 from app.reductions.fiducial import MARKS
 from app.routing import api_router
@@ -41,8 +42,12 @@ from app.web import is_htmx, render
 
 router = api_router(prefix="/sessions/{session_id}/sets", include_in_schema=False)
 
-# The guides depend only on the mark, so they are drawn once.
-GUIDES = {mark: Markup(mark_guide_svg(mark)) for mark in MARKS}
+# The guides depend only on the mark and on whether the microscope inverts its image, so
+# they are drawn once.
+GUIDES = {
+    inverted: {mark: Markup(mark_guide_svg(mark, inverted)) for mark in MARKS}
+    for inverted in (False, True)
+}
 FIELD_LABELS = {
     "orientation": "Which positive mark lies over negative N",
     "unit": "Readings in",
@@ -119,7 +124,8 @@ def _set_page(
             "orientations": ORIENTATIONS[kind],
             "marks": MARKS,
             "mark_text": _mark_text(kind),
-            "guides": GUIDES,
+            "guides": GUIDES[view.instrument.image_orientation == ImageOrientation.INVERTED],
+            "inverted": view.instrument.image_orientation == ImageOrientation.INVERTED,
             "layout": Markup(fiducial_frame_svg(coordinate_marks, numbers)),
             "coordinate_marks": coordinate_marks,
             "numbers": numbers,

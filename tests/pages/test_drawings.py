@@ -57,8 +57,8 @@ def test_mark_guide_is_valid_svg_with_its_reading(mark: str) -> None:
     assert f"− towards {drawings.clockwise_neighbour(mark)}" in texts
 
 
-def _positive_circle(mark: str) -> tuple[float, float]:
-    root = ET.fromstring(drawings.mark_guide_svg(mark))
+def _positive_circle(mark: str, inverted: bool = False) -> tuple[float, float]:
+    root = ET.fromstring(drawings.mark_guide_svg(mark, inverted))
     circles = [c for c in root.iter(SVG + "circle") if "pos-ccw" in (c.get("class") or "")]
     negative = next(c for c in root.iter(SVG + "circle") if c.get("class") == "negative")
     (positive,) = circles
@@ -73,6 +73,28 @@ def test_positive_image_is_drawn_counterclockwise_of_the_negative(mark: str) -> 
     ex, ey = drawings.ccw_direction(mark)
     assert dx * ex + dy * ey > 0
     assert abs(dx * ey - dy * ex) < 1e-6
+
+
+@pytest.mark.parametrize("mark", list("NWSE"))
+def test_an_inverted_microscope_shows_the_field_turned_through_180_degrees(mark: str) -> None:
+    # In the eyepiece of an inverting microscope the plate's counterclockwise side
+    # appears opposite: the sketch draws what the technician sees.
+    dx, dy = _positive_circle(mark, inverted=True)
+    ex, ey = drawings.ccw_direction(mark)
+    assert dx * ex + dy * ey < 0
+    assert abs(dx * ey - dy * ex) < 1e-6
+    svg = drawings.mark_guide_svg(mark, inverted=True)
+    root = ET.fromstring(svg)
+    desc = root.find(SVG + "desc")
+    assert desc is not None and "inverted" in (desc.text or "")
+    texts = " ".join(t.text or "" for t in root.iter(SVG + "text"))
+    assert f"+ towards {drawings.towards(mark)}" in texts
+    # The frame overview is the plate itself: the ringed mark does not move.
+    plain = ET.fromstring(drawings.mark_guide_svg(mark))
+    ring = [c.attrib for c in plain.iter(SVG + "circle") if "field" not in (c.get("class") or "")]
+    assert ring[0] == next(
+        c.attrib for c in root.iter(SVG + "circle") if "field" not in (c.get("class") or "")
+    )
 
 
 def test_cross_leans_the_right_way() -> None:

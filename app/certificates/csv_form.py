@@ -2,7 +2,8 @@
 set and each measuring set it was reduced from; for a fiducial calibration then each mark
 (``mark``), distance, pair of lines (``pair``), the centre offset and each criterion, with
 ``value``, ``unit``, ``expanded_uncertainty`` (k as ``coverage_factor``) and, for a
-criterion, its ``tolerance`` in that unit.
+criterion, its ``tolerance`` in that unit; last, one ``instrument`` row per instrument
+used, with the calibration the measurement relied on (certificate, dates, constant).
 
 ϑ is given twice: ``theta_arcsec`` as the certificate prints it (0.1″), and ``theta_rad``
 as stored, at full precision (Python's shortest round-trip repr), so a spreadsheet can
@@ -44,6 +45,11 @@ COLUMNS = (
     "unit",
     "expanded_uncertainty",
     "tolerance",
+    "instrument_serial",
+    "instrument_certificate_number",
+    "instrument_calibrated_on",
+    "instrument_due_on",
+    "instrument_constant",
 )
 
 
@@ -104,6 +110,19 @@ def render_csv(content: CertificateContent) -> bytes:
         set_row("set", line)
     if content.fiducial is not None:
         _fiducial_rows(content.fiducial, row)
+    for used in content.instruments:
+        # The calibration the measurement relied on, as the certificate prints it.
+        row(
+            {
+                "row": "instrument",
+                "label": f"{used.role}: {used.name}",
+                "instrument_serial": used.serial,
+                "instrument_certificate_number": used.certificate_number,
+                "instrument_calibrated_on": used.calibrated_on.isoformat(),
+                "instrument_due_on": used.due_on.isoformat(),
+                "instrument_constant": used.constant or "",
+            }
+        )
     return out.getvalue().encode("utf-8")
 
 

@@ -136,6 +136,10 @@ class SessionRead(ReadSchema):
     method: Method
     instrument_id: RecordId
     master_id: int | None
+    instrument_calibration_id: int = Field(
+        description="The instrument's calibration in force on performed_on, used for good."
+    )
+    master_calibration_id: int | None
     specification_id: RecordId
     negative_plate_id: str | None
     positive_plate_id: str | None

@@ -116,7 +116,11 @@ def test_the_csv_has_one_row_per_result_agreeing_with_the_content() -> None:
     results = content.results
     assert [r["row"] for r in rows] == ["result"] + ["control"] * len(results.controls) + [
         "set"
-    ] * len(results.sets)
+    ] * len(results.sets) + ["instrument"] * len(content.instruments)
+    microscope = rows[-len(content.instruments)]
+    used = content.instruments[0]
+    assert microscope["instrument_certificate_number"] == used.certificate_number
+    assert microscope["instrument_due_on"] == used.due_on.isoformat()
     first = rows[0]
     assert first["certificate_number"] == content.number
     assert float(first["theta_rad"]) == results.theta_rad

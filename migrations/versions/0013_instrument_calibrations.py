@@ -158,7 +158,9 @@ def upgrade() -> None:
         batch_op.add_column(sa.Column("master_calibration_id", sa.Integer(), nullable=True))
     op.execute(SESSIONS_USED)
     with op.batch_alter_table("calibration_session", schema=None) as batch_op:
-        batch_op.alter_column("instrument_calibration_id", existing_type=sa.Integer(), nullable=False)
+        batch_op.alter_column(
+            "instrument_calibration_id", existing_type=sa.Integer(), nullable=False
+        )
         batch_op.create_foreign_key(
             batch_op.f("fk_calibration_session_instrument_calibration_id_instrument_calibration"),
             CALIBRATION,

@@ -149,7 +149,9 @@ def test_the_certificate_file_is_kept_once_and_shown_to_the_signed_in(lab: Lab) 
     assert "attachment" in served.headers["content-disposition"]
     assert "sandbox" in served.headers["content-security-policy"]
     assert lab.client.get(path).status_code == 401, "never to a stranger"
-    assert _calibrations(lab, microscope["id"])[0]["file"]["sha256"] == kept.json()["file"]["sha256"]
+    assert (
+        _calibrations(lab, microscope["id"])[0]["file"]["sha256"] == kept.json()["file"]["sha256"]
+    )
     other = lab.microscope(serial="M2")
     wrong = f"/api/v1/instruments/{other['id']}/calibrations/{calibration['id']}/file"
     assert lab.get(wrong).status_code == 404, "a calibration belongs to its instrument"

@@ -73,6 +73,18 @@ def number(value: float | None, decimals: int = 2) -> str:
     return text.replace("-", MINUS)
 
 
+def plain(value: object) -> str:
+    """A stated constant as it was entered, in plain decimals (``0.00005``, never
+    ``5e-05``: people read it, and a form takes it back as it is); anything else as
+    text, nothing as a dash."""
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        text = f"{value:.10f}".rstrip("0").rstrip(".")
+        return "0" if text in ("", "-0") else text
+    return str(value)
+
+
 def signed(value: float | None, decimals: int = 2) -> str:
     if value is None:
         return "—"
@@ -128,6 +140,7 @@ for _name, _filter in {
     "arcsec_unsigned": arcsec_unsigned,
     "arcmin": arcmin,
     "number": number,
+    "plain": plain,
     "signed": signed,
     "when": when,
     "day": day,

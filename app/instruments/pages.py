@@ -16,6 +16,7 @@ from app.auth.dependencies import Admin, Viewer
 from app.auth.principal import Principal
 from app.body_limits import accepts_upload
 from app.deps import Db
+from app.display import plain
 from app.errors import Conflict, FieldError, InvalidInput
 from app.forms import (
     FormFields,
@@ -220,7 +221,7 @@ def _detail_page(
         # The form starts from the current calibration's constants: a recalibration
         # usually changes the dates, the certificate and a digit or two.
         values = {
-            n: "" if getattr(instrument, n) is None else str(getattr(instrument, n))
+            n: "" if getattr(instrument, n) is None else plain(getattr(instrument, n))
             for n in CONSTANTS_BY_KIND[kind]
         }
     return render(

@@ -203,3 +203,40 @@ def test_the_parser_reads_names_numbers_and_positions() -> None:
         assert words in str(caught.value), (content, str(caught.value))
     with pytest.raises(ComparatorFileError, match="does not number its marks"):
         parse_comparator_csv(b"mark,x,y\n1,1,0\n", {})
+
+
+def test_a_comparator_recalibrated_after_the_measurement_keeps_its_calibration(
+    lab: Lab,
+) -> None:
+    # The comparator's own calibration has its history like a microscope's constant: a
+    # session measured before a recalibration is corrected with the scale error and
+    # squareness it was measured under, and its truth comes out unchanged.
+    session = _session(lab)
+    for turn in (0, 90, 180, 270):
+        added = lab.post(
+            f"/api/v1/sessions/{session['id']}/reading-sets",
+            {"unit": "mm", "coordinates_mm": _readings(turn), "position_deg": turn},
+        )
+        assert added.status_code == 201, added.text
+    today = dt.date.today()
+    recalibrated = lab.post(
+        f"/api/v1/instruments/{session['instrument_id']}/calibrations",
+        {
+            "certificate_number": "CAL-K1-2",
+            "calibrated_on": today.isoformat(),
+            "due_on": (today + dt.timedelta(days=365)).isoformat(),
+            "coordinate_u_mm": 0.0005,
+            "scale_error_ppm": -4.0,
+            "scale_error_u_ppm": 0.4,
+            "squareness_arcsec": -1.0,
+            "squareness_u_arcsec": 0.1,
+        },
+        role=Role.ADMIN,
+    )
+    assert recalibrated.status_code == 201, recalibrated.text
+    result = lab.post(f"/api/v1/sessions/{session['id']}/submit", {})
+    assert result.status_code == 200, result.text
+    inputs = result.json()["inputs"]
+    assert inputs["comparator"]["scale_error_ppm"] == SCALE_PPM
+    assert inputs["comparator"]["squareness_arcsec"] == SQUARENESS_ARCSEC
+    _assert_truth(result.json()["detail"])

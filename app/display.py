@@ -80,8 +80,9 @@ def plain(value: object) -> str:
     if value is None:
         return "—"
     if isinstance(value, float):
-        text = f"{value:.10f}".rstrip("0").rstrip(".")
-        return "0" if text in ("", "-0") else text
+        text = f"{value:.10f}".rstrip("0")
+        text = text + "0" if text.endswith(".") else text
+        return "0.0" if text == "-0.0" else text
     return str(value)
 
 

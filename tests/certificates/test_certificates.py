@@ -72,9 +72,11 @@ def test_three_forms_agree_with_each_other_and_with_the_stored_result(
     assert float(rows[0]["theta_rad"]) == stored["theta_rad"]
     assert rows[0]["theta_arcsec"] == f"{stored['detail']['theta_arcsec']:.1f}" == "6.2"
     assert rows[0]["verdict"] == stored["verdict"] == "pass"
-    assert [float(r["theta_rad"]) for r in rows[1:]] == [
+    assert [float(r["theta_rad"]) for r in rows[1:] if r["row"] != "instrument"] == [
         s["theta_rad"] for s in stored["detail"]["controls"] + stored["detail"]["sets"]
     ]
+    (microscope,) = [r for r in rows if r["row"] == "instrument"]
+    assert microscope["instrument_constant"].startswith("k = 0.0454 mm per division")
     dcc_schema().validate(xml.decode())
     root = ET.fromstring(xml)
     radian = root.find(".//dcc:result[@id='theta']//si:real[si:unit='\\radian']", NS)

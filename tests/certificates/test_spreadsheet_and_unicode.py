@@ -33,7 +33,9 @@ def test_a_formula_serial_reaches_the_csv_as_text_and_numbers_stay_numbers(lab: 
     text = lab.get(f"/api/v1/certificates/{number}/csv").text
     rows = list(csv.DictReader(io.StringIO(text)))
     assert {r["camera_serial"] for r in rows} == {"'=1+1"}
-    assert "=1+1" not in text.replace("'=1+1", "")
+    # The microscope's serial M-=1+1 (named after the camera) is no formula: it starts M.
+    assert "=1+1" not in text.replace("'=1+1", "").replace("M-=1+1", "")
     # The control set's ϑ is negative and stays a plain number.
     assert rows[1]["theta_arcsec"] == "-1.0"
-    assert all(float(r["theta_rad"]) == float(r["theta_rad"]) for r in rows)
+    results = [r for r in rows if r["row"] != "instrument"]
+    assert all(float(r["theta_rad"]) == float(r["theta_rad"]) for r in results)

@@ -74,6 +74,19 @@ def number(value: float | None, decimals: int = 2) -> str:
     return text.replace("-", MINUS)
 
 
+def plain(value: object) -> str:
+    """A stated constant as it was entered, in plain decimals (``0.00005``, never
+    ``5e-05``: people read it, and a form takes it back as it is); anything else as
+    text, nothing as a dash."""
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        text = f"{value:.10f}".rstrip("0")
+        text = text + "0" if text.endswith(".") else text
+        return "0.0" if text == "-0.0" else text
+    return str(value)
+
+
 def signed(value: float | None, decimals: int = 2) -> str:
     if value is None:
         return "—"
@@ -131,6 +144,7 @@ for _name, _filter in {
     "arcsec_unsigned": arcsec_unsigned,
     "arcmin": arcmin,
     "number": number,
+    "plain": plain,
     "signed": signed,
     "when": when,
     "day": day,

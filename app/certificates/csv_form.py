@@ -4,7 +4,8 @@ set and each measuring set it was reduced from; for a fiducial calibration then 
 ``value``, ``unit``, ``expanded_uncertainty`` (k as ``coverage_factor``) and, for a
 criterion, its ``tolerance`` in that unit. A camera adjusted during its calibration has
 these rows as left (the statement of conformity's), then the same rows as found, each
-kind prefixed ``as_found_``.
+kind prefixed ``as_found_``. Last, one ``instrument`` row per instrument used, with the
+calibration the measurement relied on (certificate, dates, constant).
 
 ϑ is given twice: ``theta_arcsec`` as the certificate prints it (0.1″), and ``theta_rad``
 as stored, at full precision (Python's shortest round-trip repr), so a spreadsheet can
@@ -46,6 +47,11 @@ COLUMNS = (
     "unit",
     "expanded_uncertainty",
     "tolerance",
+    "instrument_serial",
+    "instrument_certificate_number",
+    "instrument_calibrated_on",
+    "instrument_due_on",
+    "instrument_constant",
 )
 
 
@@ -108,6 +114,19 @@ def render_csv(content: CertificateContent) -> bytes:
         _fiducial_rows(content.fiducial, results.coverage_factor, row)
     if content.as_found is not None:
         _as_found_rows(content.as_found, row, set_row)
+    for used in content.instruments:
+        # The calibration the measurement relied on, as the certificate prints it.
+        row(
+            {
+                "row": "instrument",
+                "label": f"{used.role}: {used.name}",
+                "instrument_serial": used.serial,
+                "instrument_certificate_number": used.certificate_number,
+                "instrument_calibrated_on": used.calibrated_on.isoformat(),
+                "instrument_due_on": used.due_on.isoformat(),
+                "instrument_constant": used.constant or "",
+            }
+        )
     return out.getvalue().encode("utf-8")
 
 

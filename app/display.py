@@ -34,6 +34,7 @@ STATUS_TEXT = {
     "draft": "Draft",
     "returned": "Returned for correction",
     "submitted": "Submitted, waiting for review",
+    "changed": "Changed after submission, back with the technician",
     "approved": "Approved",
     "valid": "In calibration",
     "due_soon": "Calibration due soon",

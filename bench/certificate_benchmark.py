@@ -77,9 +77,11 @@ def issue_one(server: Server, seeded: Seeded) -> tuple[str, str]:
             client.post(
                 f"/api/v1/sessions/{session['id']}/reading-sets", json=reading_set, headers=tech
             ).raise_for_status()
-        client.post(f"/api/v1/sessions/{session['id']}/submit", headers=tech).raise_for_status()
+        submitted = client.post(f"/api/v1/sessions/{session['id']}/submit", headers=tech)
+        submitted.raise_for_status()
         approved = client.post(
             f"/api/v1/sessions/{session['id']}/approve",
+            json={"result_id": submitted.json()["id"]},
             headers={"Authorization": f"Bearer {reviewer}"},
         )
         approved.raise_for_status()

@@ -8,7 +8,7 @@ import datetime as dt
 from collections.abc import Sequence
 from typing import Annotated, Any
 
-from fastapi import Body, File, Request, UploadFile, status
+from fastapi import File, Request, UploadFile, status
 from fastapi.responses import Response
 from sqlalchemy.orm import Session
 
@@ -141,13 +141,15 @@ def approve_session(
     request: Request,
     db: Db,
     actor: Reviewer,
-    data: Annotated[ApproveRequest | None, Body()] = None,
+    data: ApproveRequest,
 ) -> CertificateRead:
-    """Approve a submitted session and issue its certificate. Refused to whoever performed
-    the session or entered its readings."""
+    """Approve a submitted session's result ``result_id`` and issue its certificate.
+    Refused to whoever performed the session or entered its readings, and refused (409,
+    naming the current result) when the session's current result is another one."""
     lab = lab_identity(request, db)
-    comment = data.comment if data else ""
-    certificate = reviews.approve_session(db, actor, session_id, comment, lab, key_ring(request))
+    certificate = reviews.approve_session(
+        db, actor, session_id, data.result_id, data.comment, lab, key_ring(request)
+    )
     return read_one(db, certificate, lab)
 
 

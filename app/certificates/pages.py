@@ -68,6 +68,7 @@ def _queue_page(
         {
             "waiting": reviews.review_queue(db, status=SessionStatus.SUBMITTED),
             "returned": reviews.review_queue(db, status=SessionStatus.RETURNED),
+            "changed": reviews.review_queue(db, status=SessionStatus.CHANGED),
             "error": error,
             "done": done,
             "lab_missing": lab_missing,
@@ -111,11 +112,18 @@ def approve(
     request: Request,
     db: Db,
     actor: Reviewer,
+    result_id: Annotated[int, Form(ge=1)],
     comment: Annotated[Text, Form(max_length=2000)] = "",
 ) -> Response:
     def act() -> Response:
         certificate = reviews.approve_session(
-            db, actor, session_id, comment.strip(), lab_identity(request, db), key_ring(request)
+            db,
+            actor,
+            session_id,
+            result_id,
+            comment.strip(),
+            lab_identity(request, db),
+            key_ring(request),
         )
         return RedirectResponse(f"/certificates/{certificate.number}?issued=1", status_code=303)
 

@@ -21,7 +21,7 @@ from app.certificates.schemas import ReviewDecision
 from app.errors import Conflict
 from app.sessions.models import CalibrationSession, Result
 from app.sessions.schemas import SessionStatus
-from app.sessions.service import get_session
+from app.sessions.service import get_session, results_of
 from app.signing.keyfiles import KeyRing
 
 
@@ -70,15 +70,36 @@ def _review(
     return review
 
 
+def _require_reviewed_result(session: CalibrationSession, current: Result, result_id: int) -> None:
+    """The approval names the result its reviewer saw; any other is refused. Checked with
+    the session row locked, so a revision cannot land between this check and the issue."""
+    if current.id == result_id:
+        return
+    theta = current.detail.get("theta_arcsec")
+    shown = f"ϑ = {theta:+.1f}″, {current.verdict}" if isinstance(theta, float) else current.verdict
+    raise Conflict(
+        f"{session.reference}'s current result is result {current.id} ({shown}, stored "
+        f"for “{current.reason}”), not result {result_id}, which you reviewed: nothing was "
+        "approved. Review the current result.",
+        extensions={"current_result_id": current.id, "reviewed_result_id": result_id},
+    )
+
+
 def approve_session(
     db: Session,
     actor: Principal,
     session_id: int,
+    result_id: int,
     comment: str,
     lab: LabIdentity,
     ring: KeyRing,
 ) -> Certificate:
+    """Approve the session's result ``result_id`` (the one the reviewer saw) and issue its
+    certificate, in one transaction under the session's row lock."""
     session = get_session(db, session_id, for_update=True)
+    results = results_of(db, session.id)
+    if results:
+        _require_reviewed_result(session, results[-1], result_id)
     _require_submitted(session, "can be approved")
     result = require_independent(db, actor, session)
     _review(db, actor, session, result, ReviewDecision.APPROVED, comment)

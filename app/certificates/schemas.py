@@ -6,7 +6,7 @@ from enum import StrEnum
 from pydantic import BaseModel, Field
 
 from app.reductions.conformity import Verdict
-from app.schemas import InputSchema, PageMeta, ReadSchema
+from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
 
 
 class ReviewDecision(StrEnum):
@@ -27,6 +27,10 @@ class CertificateForm(StrEnum):
 
 
 class ApproveRequest(InputSchema):
+    result_id: RecordId = Field(
+        description="The result the reviewer reviewed: the approval is refused (409) unless "
+        "it is still the session's current result."
+    )
     comment: str = Field(default="", max_length=2000)
 
 

@@ -115,7 +115,8 @@ def revise_reading_set(
     session_id: PathId, set_number: PathId, data: ReadingSetRevise, db: Db, actor: Technician
 ) -> ReadingSetRead:
     """Correct a set: the new revision replaces it in the result, the old stays readable.
-    On a submitted session a new result is stored."""
+    On a submitted session a new result is stored and the session goes back to its
+    technician (status changed): a review opened before cannot approve it."""
     reading_set, _ = service.revise_reading_set(db, actor, session_id, set_number, data)
     return service.to_reading_set_read(reading_set, current=True)
 

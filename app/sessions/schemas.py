@@ -23,10 +23,14 @@ class SessionStatus(StrEnum):
     DRAFT = "draft"
     SUBMITTED = "submitted"
     RETURNED = "returned"
+    # A reading set was revised while the session waited for review: what the reviewer
+    # may have opened is no longer what would be certified, so it is back with the
+    # technician, who checks it and submits again.
+    CHANGED = "changed"
     APPROVED = "approved"
 
 
-EDITABLE_STATUSES = frozenset({SessionStatus.DRAFT, SessionStatus.RETURNED})
+EDITABLE_STATUSES = frozenset({SessionStatus.DRAFT, SessionStatus.RETURNED, SessionStatus.CHANGED})
 
 
 class SessionFields(InputSchema):

@@ -225,7 +225,11 @@ def create_session(db: Session, actor: Principal, data: SessionCreate) -> Calibr
 def get_session(db: Session, session_id: int, *, for_update: bool = False) -> CalibrationSession:
     # Writers lock the session row (PostgreSQL) so that concurrent additions to one
     # session queue up; SQLite's BEGIN IMMEDIATE already serialises writers.
-    session = db.get(CalibrationSession, session_id, with_for_update=for_update)
+    # Under the lock the row is read afresh (populate_existing): a record loaded earlier in
+    # the transaction would otherwise keep what it held before the wait.
+    session = db.get(
+        CalibrationSession, session_id, with_for_update=for_update, populate_existing=for_update
+    )
     if session is None:
         raise _no_session(session_id)
     return session
@@ -432,7 +436,8 @@ def revise_reading_set(
     db: Session, actor: Principal, session_id: int, set_number: int, data: ReadingSetRevise
 ) -> tuple[WrittenSet, Result | None]:
     """A correction: a new revision naming the one it replaces. The old stays readable.
-    On a submitted session the result is reduced again and stored as a new result."""
+    On a submitted session the result is reduced again and stored as a new result, and
+    the session goes back to its technician ("changed after submission")."""
     session = lock_session(db, session_id)
     if SessionStatus(session.status) == SessionStatus.APPROVED:
         raise Conflict(
@@ -470,8 +475,32 @@ def revise_reading_set(
         reason = f"correction of set {set_number}: {data.reason}"
         result, stored = _store_result(db, actor, session, reason, reduction_request(db, session))
         events.append(stored)
+        events.append(_send_back(db, actor, session.id, reason))
     insert_events(db, events)
     return revision, result
+
+
+def _send_back(db: Session, actor: Principal, session_id: int, reason: str) -> dict[str, Any]:
+    """A submitted session whose readings changed goes back to its technician: the
+    reviewer may have opened the result it had, and must not approve one they never saw
+    (the approval names its result too, ``app.certificates.reviews``). Its audit event
+    is returned for the caller to insert with its own."""
+    now = utcnow()
+    db.execute(
+        MARK_SUBMITTED,
+        {"of_session": session_id, "status": SessionStatus.CHANGED.value, "updated_at": now},
+    )
+    loaded = db.identity_map.get(Session.identity_key(CalibrationSession, session_id))
+    if loaded is not None:
+        db.expire(loaded)
+    return event_row(
+        actor,
+        "changed_after_submission",
+        "calibration_session",
+        session_id,
+        before={"status": SessionStatus.SUBMITTED.value},
+        after={"status": SessionStatus.CHANGED.value, "reason": reason},
+    )
 
 
 def preview(db: Session, session_id: int) -> FiducialReductionResponse:

@@ -110,7 +110,10 @@ def test_a_comparator_file_imported_in_the_browser_is_certified(
     shot(page, "result")
     page.context.close()
 
-    certificate = server.api("POST", f"/api/v1/sessions/{session_id}/approve")
+    result_id = server.api("GET", f"/api/v1/sessions/{session_id}/result")["id"]
+    certificate = server.api(
+        "POST", f"/api/v1/sessions/{session_id}/approve", {"result_id": result_id}
+    )
     pdf = httpx.get(
         f"{server.url}/api/v1/certificates/{certificate['number']}/pdf",
         headers={"Authorization": f"Bearer {server.token}"},

@@ -67,8 +67,17 @@ def submitted_session(
     return dict(created.json())
 
 
+def approval(lab: Lab, session_id: int, **fields: Any) -> dict[str, Any]:
+    """The body of an approval of the session's current result, as its reviewer saw it."""
+    current = lab.get(f"/api/v1/sessions/{session_id}/result")
+    assert current.status_code == 200, current.text
+    return {"result_id": current.json()["id"], **fields}
+
+
 def approve(lab: Lab, session_id: int, role: Role = Role.REVIEWER) -> dict[str, Any]:
-    response = lab.post(f"/api/v1/sessions/{session_id}/approve", {}, role=role)
+    response = lab.post(
+        f"/api/v1/sessions/{session_id}/approve", approval(lab, session_id), role=role
+    )
     assert response.status_code == 201, response.text
     return dict(response.json())
 

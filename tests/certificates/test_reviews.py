@@ -9,7 +9,7 @@ from app.audit.models import AuditEvent
 from app.auth.roles import Role
 from app.certificates.models import Certificate
 from tests.api.conftest import PAPER_MEASURING, Lab
-from tests.certificates.conftest import approve, submitted_session
+from tests.certificates.conftest import approval, approve, submitted_session
 
 
 def _events(lab: Lab, action: str) -> list[AuditEvent]:
@@ -24,7 +24,11 @@ def _certificates(lab: Lab) -> int:
 
 def test_self_approval_is_refused(lab: Lab) -> None:
     session = submitted_session(lab, role=Role.REVIEWER)
-    refused = lab.post(f"/api/v1/sessions/{session['id']}/approve", {}, role=Role.REVIEWER)
+    refused = lab.post(
+        f"/api/v1/sessions/{session['id']}/approve",
+        approval(lab, session["id"]),
+        role=Role.REVIEWER,
+    )
     assert refused.status_code == 403
     assert "second person" in refused.json()["detail"]
     assert lab.get(f"/api/v1/sessions/{session['id']}").json()["status"] == "submitted"
@@ -44,7 +48,10 @@ def test_whoever_entered_a_reading_may_not_review(lab: Lab) -> None:
         role=Role.REVIEWER,
     )
     assert corrected.status_code == 201, corrected.text
-    for path, body in (("/approve", {}), ("/return", {"comment": "check W"})):
+    # The correction sent the session back to its technician, who submits it again.
+    assert lab.get(f"/api/v1/sessions/{sid}").json()["status"] == "changed"
+    assert lab.post(f"/api/v1/sessions/{sid}/submit", {}).status_code == 200
+    for path, body in (("/approve", approval(lab, sid)), ("/return", {"comment": "check W"})):
         refused = lab.post(f"/api/v1/sessions/{sid}{path}", body, role=Role.REVIEWER)
         assert refused.status_code == 403, refused.text
     approve(lab, sid, role=Role.ADMIN)
@@ -53,7 +60,10 @@ def test_whoever_entered_a_reading_may_not_review(lab: Lab) -> None:
 def test_a_technician_or_viewer_cannot_review(lab: Lab) -> None:
     sid = submitted_session(lab)["id"]
     for role in (Role.VIEWER, Role.TECHNICIAN):
-        assert lab.post(f"/api/v1/sessions/{sid}/approve", {}, role=role).status_code == 403
+        assert (
+            lab.post(f"/api/v1/sessions/{sid}/approve", approval(lab, sid), role=role).status_code
+            == 403
+        )
 
 
 def test_return_then_resubmit_then_approve(lab: Lab) -> None:
@@ -72,7 +82,12 @@ def test_return_then_resubmit_then_approve(lab: Lab) -> None:
     # Returned is editable again by the technician, and resubmits through the usual submit.
     assert lab.patch(f"/api/v1/sessions/{sid}", {"humidity_pct": 47.0}).status_code == 200
     assert lab.post(f"/api/v1/sessions/{sid}/submit", {}).status_code == 200
-    assert lab.post(f"/api/v1/sessions/{sid}/approve", {}, role=Role.VIEWER).status_code == 403
+    assert (
+        lab.post(
+            f"/api/v1/sessions/{sid}/approve", approval(lab, sid), role=Role.VIEWER
+        ).status_code
+        == 403
+    )
     certificate = approve(lab, sid)
 
     reviews = lab.get(f"/api/v1/sessions/{sid}/reviews").json()
@@ -101,12 +116,12 @@ def test_return_then_resubmit_then_approve(lab: Lab) -> None:
 
 def test_only_a_submitted_session_is_reviewed(lab: Lab) -> None:
     draft = lab.session(camera=lab.camera(serial="RC8-2002"))
-    for path, body in (("approve", {}), ("return", {"comment": "not yet"})):
+    for path, body in (("approve", {"result_id": 1}), ("return", {"comment": "not yet"})):
         response = lab.post(f"/api/v1/sessions/{draft['id']}/{path}", body, role=Role.REVIEWER)
         assert response.status_code == 409, response.text
     sid = submitted_session(lab)["id"]
     approve(lab, sid)
-    again = lab.post(f"/api/v1/sessions/{sid}/approve", {}, role=Role.REVIEWER)
+    again = lab.post(f"/api/v1/sessions/{sid}/approve", approval(lab, sid), role=Role.REVIEWER)
     assert again.status_code == 409
     assert _certificates(lab) == 1
 

@@ -23,6 +23,7 @@ from app.signing.service import retire_key
 from app.signing.verification import Failure, verify_dcc, verify_pdf
 from tests.api.conftest import Lab, make_lab
 from tests.certificates.conftest import (
+    approval,
     approve,
     dcc_schema,
     issue_as_before_signing,
@@ -124,7 +125,11 @@ def _refused(response: Any, expected: str) -> None:
 def test_without_a_key_an_approval_is_refused_and_nothing_is_written(keyless_lab: Lab) -> None:
     lab = keyless_lab
     session = submitted_session(lab)
-    response = lab.post(f"/api/v1/sessions/{session['id']}/approve", {}, role=Role.REVIEWER)
+    response = lab.post(
+        f"/api/v1/sessions/{session['id']}/approve",
+        approval(lab, session["id"]),
+        role=Role.REVIEWER,
+    )
     _refused(response, "camcal keys create --name NAME")
     # No certificate, no number drawn, no review: the session waits as it did.
     assert _counts(lab) == (0, 0, 0)
@@ -137,7 +142,11 @@ def test_a_registered_key_without_its_file_refuses_naming_the_file(
     issuing_key.register(database.url)
     for lab in make_lab(database, key_dir=tmp_path / "keys"):
         session = submitted_session(lab)
-        response = lab.post(f"/api/v1/sessions/{session['id']}/approve", {}, role=Role.REVIEWER)
+        response = lab.post(
+            f"/api/v1/sessions/{session['id']}/approve",
+            approval(lab, session["id"]),
+            role=Role.REVIEWER,
+        )
         _refused(response, "does not exist")
         assert _counts(lab) == (0, 0, 0)
 
@@ -147,7 +156,11 @@ def test_a_retired_key_signs_nothing(lab: Lab) -> None:
         key = next(k for k in list_keys(db) if k.name == ISSUING_KEY_NAME)
         retire_key(db, None, key.id, "compromised in a test")
     session = submitted_session(lab)
-    response = lab.post(f"/api/v1/sessions/{session['id']}/approve", {}, role=Role.REVIEWER)
+    response = lab.post(
+        f"/api/v1/sessions/{session['id']}/approve",
+        approval(lab, session["id"]),
+        role=Role.REVIEWER,
+    )
     _refused(response, "retired")
     assert _counts(lab) == (0, 0, 0)
 

@@ -11,7 +11,7 @@ import pytest
 from app.auth.roles import Role
 from app.laboratory.service import is_loopback_url
 from tests.api.conftest import Lab
-from tests.certificates.conftest import approve, pdf_text, submitted_session
+from tests.certificates.conftest import approval, approve, pdf_text, submitted_session
 from tests.laboratory.conftest import COMPLETE, png
 
 API = "/api/v1/laboratory"
@@ -35,7 +35,11 @@ def test_unset_laboratory_refuses_approval_and_writes_nothing(unset_lab: Lab) ->
     session = submitted_session(lab)
     events_before = len(audit(lab, "calibration_session"))
 
-    refused = lab.post(f"/api/v1/sessions/{session['id']}/approve", {}, role=Role.REVIEWER)
+    refused = lab.post(
+        f"/api/v1/sessions/{session['id']}/approve",
+        approval(lab, session["id"]),
+        role=Role.REVIEWER,
+    )
 
     assert refused.status_code == 409, refused.text
     assert refused.headers["content-type"].startswith("application/problem+json")
@@ -113,7 +117,11 @@ def test_a_loopback_public_url_is_refused_for_issuing_unless_confirmed(unset_lab
     assert put(lab, loopback).json()["missing_for_issuing"] == ["loopback_confirmed"]
     session = submitted_session(lab)
 
-    refused = lab.post(f"/api/v1/sessions/{session['id']}/approve", {}, role=Role.REVIEWER)
+    refused = lab.post(
+        f"/api/v1/sessions/{session['id']}/approve",
+        approval(lab, session["id"]),
+        role=Role.REVIEWER,
+    )
 
     assert refused.status_code == 409, refused.text
     assert refused.json()["missing"] == ["loopback_confirmed"]

@@ -14,7 +14,7 @@ from fastapi.testclient import TestClient
 
 from app.auth.roles import Role
 from tests.api.conftest import Lab, make_lab, page_csrf, signed_in_browser
-from tests.certificates.conftest import submitted_session
+from tests.certificates.conftest import approval, submitted_session
 from tests.conftest import DatabaseUnderTest
 from tests.signing.conftest import CaIssued
 
@@ -32,7 +32,9 @@ def _admin(lab: Lab) -> tuple[TestClient, str]:
 def test_a_key_made_in_the_browser_signs_the_next_approval(keyless_lab: Lab) -> None:
     lab = keyless_lab
     session_id = submitted_session(lab)["id"]
-    refused = lab.post(f"/api/v1/sessions/{session_id}/approve", {}, role=Role.REVIEWER)
+    refused = lab.post(
+        f"/api/v1/sessions/{session_id}/approve", approval(lab, session_id), role=Role.REVIEWER
+    )
     assert refused.status_code == 409 and "/signing-keys" in refused.json()["detail"]
 
     admin, csrf = _admin(lab)
@@ -41,7 +43,9 @@ def test_a_key_made_in_the_browser_signs_the_next_approval(keyless_lab: Lab) -> 
     assert blank.status_code == 422
     made = admin.post("/signing-keys", data={"csrf_token": csrf, "name": "Lab key 2026"})
     assert made.status_code == 200 and "is ready" in made.text, made.text
-    issued = lab.post(f"/api/v1/sessions/{session_id}/approve", {}, role=Role.REVIEWER)
+    issued = lab.post(
+        f"/api/v1/sessions/{session_id}/approve", approval(lab, session_id), role=Role.REVIEWER
+    )
     assert issued.status_code == 201, issued.text
 
     key_id = re.search(r"/signing-keys/(\d+)/retire", made.text)

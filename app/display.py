@@ -36,6 +36,7 @@ STATUS_TEXT = {
     "submitted": "Submitted, waiting for review",
     "changed": "Changed after submission, back with the technician",
     "approved": "Approved",
+    "correcting": "Certified, being corrected (§7.8.8)",
     "valid": "In calibration",
     "due_soon": "Calibration due soon",
     "overdue": "Calibration overdue",

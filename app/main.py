@@ -31,6 +31,7 @@ from app.cameras.pages import router as camera_pages
 from app.certificates.api import reviews_router, verify_router
 from app.certificates.api import router as certificates_router
 from app.certificates.pages import router as certificate_pages
+from app.certificates.review_pages import router as review_pages
 from app.config import Settings, get_settings
 from app.customers.api import router as customers_router
 from app.customers.pages import router as customer_pages
@@ -180,6 +181,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         session_pages,
         set_pages,
         certificate_pages,
+        review_pages,
         horizon_pages,
         api_docs_pages,
         laboratory_pages,

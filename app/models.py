@@ -7,6 +7,7 @@ from app.certificates.models import (
     Certificate,
     CertificateCounter,
     CertificateStatusChange,
+    SessionCorrection,
     SessionReview,
 )
 from app.customers.models import Customer
@@ -67,6 +68,7 @@ __all__ = [
     "Reading",
     "ReadingSet",
     "Result",
+    "SessionCorrection",
     "SessionReview",
     "SetupToken",
     "SigningKey",

@@ -12,9 +12,9 @@ from fastapi import File, Request, UploadFile, status
 from fastapi.responses import Response
 from sqlalchemy.orm import Session
 
-from app.auth.dependencies import Public, Reviewer, Viewer
+from app.auth.dependencies import Public, Reviewer, Technician, Viewer
 from app.body_limits import accepts_upload
-from app.certificates import reviews, service
+from app.certificates import corrections, reviews, service
 from app.certificates.assemble import LabIdentity
 from app.certificates.models import Certificate
 from app.certificates.schemas import (
@@ -23,6 +23,8 @@ from app.certificates.schemas import (
     CertificateForm,
     CertificatePage,
     CertificateRead,
+    CorrectionRead,
+    CorrectionRequest,
     FormLinks,
     ReturnRequest,
     ReviewRead,
@@ -158,6 +160,26 @@ def return_session(session_id: PathId, data: ReturnRequest, db: Db, actor: Revie
     """Return a submitted session to its technician, with what to correct. It becomes
     editable again and is resubmitted with the ordinary submit."""
     return ReviewRead.model_validate(reviews.return_session(db, actor, session_id, data.comment))
+
+
+@reviews_router.post("/{session_id}/corrections", status_code=status.HTTP_201_CREATED)
+def open_correction(
+    session_id: PathId, data: CorrectionRequest, db: Db, actor: Technician
+) -> CorrectionRead:
+    """Reopen a certified session to correct its readings (ISO/IEC 17025 §7.8.8). Revise
+    its sets, submit it, and its approval issues an amended certificate that supersedes
+    the current one and says what changed and why."""
+    correction = corrections.open_correction(db, actor, session_id, data.reason)
+    certificate = db.get(Certificate, correction.certificate_id)
+    assert certificate is not None
+    return CorrectionRead(
+        id=correction.id,
+        session_id=correction.session_id,
+        certificate=certificate.number,
+        reason=correction.reason,
+        opened_by_id=correction.opened_by_id,
+        opened_at=correction.opened_at,
+    )
 
 
 @reviews_router.get("/{session_id}/reviews")
@@ -311,6 +333,8 @@ def verification(
         status_reason=change.reason if change else None,
         status_changed_on=change.changed_at.date() if change else None,
         superseded_by=found.successor,
+        superseded_by_status=found.successor_status,
+        superseded_by_reason=found.successor_reason,
         supersedes=found.predecessor,
         issued_on=certificate.issued_at.date(),
         laboratory=found.laboratory,

@@ -20,6 +20,7 @@ from app.certificates.content import (
     METHOD_TEXT,
     ONLY_THIS_ITEM,
     TRACEABILITY_STATEMENT,
+    Authorisation,
     CertificateContent,
     InstrumentUsed,
     Item,
@@ -234,6 +235,9 @@ def build_content(
         performed_by=Person(user_id=performer.id, name=performer.name, email=performer.email),
         authorized_by=Person(
             user_id=authorizer.user_id, name=authorizer.name, email=authorizer.email
+        ),
+        authorisation=Authorisation(
+            name=authorizer.name, role=authorizer.role.value, approved_at=issued_at
         ),
         supersedes=supersedes,
         verify_url=lab.verify_url(number, code),

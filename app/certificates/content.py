@@ -95,6 +95,20 @@ class Person(BaseModel):
     email: str
 
 
+# What the authoriser's signature means (ISO/IEC 17025 §7.8.2.1 k): printed with it, and
+# named by the PDF signature's reason (app.signing.pdf).
+SIGNATURE_MEANING = "reviewed and approved for issue"
+
+
+class Authorisation(BaseModel):
+    """Who approved the certificate for issue, in which role, when, and what that means."""
+
+    name: str
+    role: str
+    approved_at: dt.datetime
+    meaning: str = SIGNATURE_MEANING
+
+
 class Item(BaseModel):
     description: str
     make: str
@@ -180,6 +194,9 @@ class Supersession(BaseModel):
     issued_on: dt.date
     pdf_sha256: str
     reason: str
+    # What changed from the superseded certificate (§7.8.8.2), in words: the corrected
+    # readings and the old against the new result. Empty when only records changed.
+    changes: list[str] = []
 
 
 class Provenance(BaseModel):
@@ -220,6 +237,8 @@ class CertificateContent(BaseModel):
     recalibration: Recalibration | None
     performed_by: Person
     authorized_by: Person
+    # Absent on certificates issued before the approval recorded its role and meaning.
+    authorisation: Authorisation | None = None
     supersedes: Supersession | None
     verify_url: str
     # The code printed beside the QR code (absent on certificates issued before codes).

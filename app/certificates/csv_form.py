@@ -44,6 +44,10 @@ COLUMNS = (
     "unit",
     "expanded_uncertainty",
     "tolerance",
+    "approved_by",
+    "approved_role",
+    "approved_at",
+    "signature_meaning",
 )
 
 
@@ -67,6 +71,13 @@ def render_csv(content: CertificateContent) -> bytes:
         "algorithm_version": content.provenance.algorithm_version,
         "inputs_sha256": content.provenance.inputs_sha256,
     }
+    if content.authorisation is not None:
+        common |= {
+            "approved_by": content.authorisation.name,
+            "approved_role": content.authorisation.role,
+            "approved_at": content.authorisation.approved_at.isoformat(),
+            "signature_meaning": content.authorisation.meaning,
+        }
 
     def row(values: dict[str, str]) -> None:
         merged = {**common, **values}

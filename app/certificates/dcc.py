@@ -8,6 +8,7 @@ both at the stored full precision; the rounding to 0.1″ belongs to the printed
 
 from __future__ import annotations
 
+import datetime as dt
 import functools
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable
@@ -196,7 +197,13 @@ def _core_data(parent: ET.Element, content: CertificateContent) -> None:
         _el(previous, _d("referralID"), content.supersedes.number)
         _el(previous, _d("procedure"), "SHA-256 of the superseded certificate's PDF")
         _el(previous, _d("value"), content.supersedes.pdf_sha256)
-        _text(previous, "description", f"Reason for the amendment: {content.supersedes.reason}")
+        what = " ".join(content.supersedes.changes)
+        _text(
+            previous,
+            "description",
+            f"Reason for the amendment: {content.supersedes.reason}"
+            + (f" What changed: {what}" if what else ""),
+        )
 
 
 def _items(parent: ET.Element, content: CertificateContent) -> None:
@@ -228,6 +235,14 @@ def _items(parent: ET.Element, content: CertificateContent) -> None:
     quantity = _el(quantities, _d("itemQuantity"))
     _text(quantity, "name", "Nominal distance between opposite fiducial marks")
     _real(quantity, item.fiducial_distance_mm, "\\milli\\metre")
+
+
+def _authorisation_role(content: CertificateContent) -> str:
+    approval = content.authorisation
+    if approval is None:
+        return "Authorized the certificate"
+    at = approval.approved_at.astimezone(dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return f"Authorized the certificate: {approval.meaning}, as {approval.role}, at {at}"
 
 
 def _resp_person(parent: ET.Element, person: Person, role: str, *, main: bool) -> None:
@@ -496,7 +511,7 @@ def render_dcc(content: CertificateContent) -> bytes:
     _contact(lab, "contact", content.lab)
     people = _el(admin, _d("respPersons"))
     _resp_person(people, content.performed_by, "Performed the calibration", main=False)
-    _resp_person(people, content.authorized_by, "Authorized the certificate", main=True)
+    _resp_person(people, content.authorized_by, _authorisation_role(content), main=True)
     _contact(admin, "customer", content.customer)
     _statements(admin, content)
     _measurement(root, content)

@@ -109,3 +109,19 @@ class CertificateStatusChange(Base):
     superseded_by_id: Mapped[int | None] = mapped_column(ForeignKey("certificate.id"))
     changed_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
     changed_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
+
+
+class SessionCorrection(Base):
+    """The opening of a correction of a certified session (ISO/IEC 17025 §7.8.8): why,
+    by whom, and which certificate it corrects. The readings are then revised as new
+    revisions; the session is reviewed again, and its approval issues an amendment that
+    supersedes ``certificate_id``. Append-only (migration 0013)."""
+
+    __tablename__ = "session_correction"
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    session_id: Mapped[int] = mapped_column(ForeignKey("calibration_session.id"), index=True)
+    certificate_id: Mapped[int] = mapped_column(ForeignKey("certificate.id"))
+    reason: Mapped[str] = mapped_column(Text)
+    opened_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
+    opened_at: Mapped[dt.datetime] = mapped_column(default=utcnow)

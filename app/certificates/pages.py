@@ -1,5 +1,6 @@
-"""Browser pages: the review queue, certificates (list, page, amend, revoke) and the public
-verification page. Every form posts and redirects (303), so nothing needs JavaScript."""
+"""Browser pages: certificates (list, page, amend, revoke) and the public verification
+page (the review pages are review_pages.py). Every form posts and redirects (303), so
+nothing needs JavaScript."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.body_limits import accepts_upload
-from app.certificates import numbering, reviews, service
+from app.certificates import numbering, service
 from app.certificates.api import (
     MAX_UPLOAD_BYTES,
     key_ring,
@@ -26,11 +27,9 @@ from app.certificates.api import (
 from app.certificates.pdf import document_context
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
-from app.errors import Conflict, DomainError, NotFound, PermissionDenied
-from app.pagination import PathId
+from app.errors import Conflict, DomainError, PermissionDenied
 from app.routing import api_router
 from app.schemas import IdentifierText, Text
-from app.sessions.schemas import SessionStatus
 from app.web import render
 
 router = api_router(include_in_schema=False)
@@ -50,109 +49,6 @@ VERDICT_BADGE = {
 
 def _page_globals() -> dict[str, Any]:
     return {"status_badge": STATUS_BADGE, "verdict_badge": VERDICT_BADGE}
-
-
-def _queue_page(
-    request: Request,
-    db: Db,
-    actor: Principal,
-    *,
-    error: str | None = None,
-    done: str | None = None,
-    lab_missing: list[str] | None = None,
-    status_code: int = 200,
-) -> HTMLResponse:
-    return render(
-        request,
-        "certificates/reviews.html",
-        {
-            "waiting": reviews.review_queue(db, status=SessionStatus.SUBMITTED),
-            "returned": reviews.review_queue(db, status=SessionStatus.RETURNED),
-            "changed": reviews.review_queue(db, status=SessionStatus.CHANGED),
-            "error": error,
-            "done": done,
-            "lab_missing": lab_missing,
-            **_page_globals(),
-        },
-        principal=actor,
-        block="queue",
-        status_code=status_code,
-    )
-
-
-@router.get("/reviews")
-def review_queue(
-    request: Request, db: Db, actor: Reviewer, returned: str | None = None
-) -> HTMLResponse:
-    done = f"{returned} was returned to its technician." if returned else None
-    return _queue_page(request, db, actor, done=done)
-
-
-def _on_domain_error(
-    request: Request, db: Db, actor: Principal, action: Callable[[], Response]
-) -> Response:
-    """Run a review action; a refusal re-renders the queue saying why, with its status."""
-    try:
-        return action()
-    except (PermissionDenied, Conflict, NotFound) as exc:
-        db.rollback()
-        return _queue_page(
-            request,
-            db,
-            actor,
-            error=exc.detail,
-            lab_missing=exc.extensions.get("missing"),
-            status_code=exc.status,
-        )
-
-
-@router.post("/reviews/{session_id}/approve")
-def approve(
-    session_id: PathId,
-    request: Request,
-    db: Db,
-    actor: Reviewer,
-    result_id: Annotated[int, Form(ge=1)],
-    comment: Annotated[Text, Form(max_length=2000)] = "",
-) -> Response:
-    def act() -> Response:
-        certificate = reviews.approve_session(
-            db,
-            actor,
-            session_id,
-            result_id,
-            comment.strip(),
-            lab_identity(request, db),
-            key_ring(request),
-        )
-        return RedirectResponse(f"/certificates/{certificate.number}?issued=1", status_code=303)
-
-    return _on_domain_error(request, db, actor, act)
-
-
-@router.post("/reviews/{session_id}/return")
-def return_to_technician(
-    session_id: PathId,
-    request: Request,
-    db: Db,
-    actor: Reviewer,
-    comment: Annotated[Text, Form(max_length=2000)] = "",
-) -> Response:
-    if len(comment.strip()) < 3:
-        return _queue_page(
-            request,
-            db,
-            actor,
-            error="Say what the technician must correct: a return needs a comment.",
-            status_code=422,
-        )
-
-    def act() -> Response:
-        review = reviews.return_session(db, actor, session_id, comment.strip())
-        reference = f"CS-{review.session_id:06d}"
-        return RedirectResponse(f"/reviews?returned={reference}", status_code=303)
-
-    return _on_domain_error(request, db, actor, act)
 
 
 @router.get("/certificates")

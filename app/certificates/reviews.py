@@ -15,10 +15,13 @@ from app.auth.principal import Principal
 from app.cameras.models import CameraBody
 from app.certificates import service
 from app.certificates.assemble import LabIdentity
+from app.certificates.content import SIGNATURE_MEANING
+from app.certificates.corrections import open_correction_of
 from app.certificates.independence import require_independent
 from app.certificates.models import Certificate, SessionReview
 from app.certificates.schemas import ReviewDecision
-from app.errors import Conflict
+from app.db import utcnow
+from app.errors import Conflict, PermissionDenied
 from app.sessions.models import CalibrationSession, Result
 from app.sessions.schemas import SessionStatus
 from app.sessions.service import get_session, results_of
@@ -30,6 +33,18 @@ def _require_submitted(session: CalibrationSession, what: str) -> None:
         raise Conflict(f"{session.reference} is {session.status}: only a submitted session {what}.")
 
 
+def why_not_reviewable(db: Session, actor: Principal, session: CalibrationSession) -> str | None:
+    """Why ``actor`` cannot take a decision on ``session`` now, for the review page to say
+    instead of offering the forms; None when they can."""
+    if session.status != SessionStatus.SUBMITTED.value:
+        return f"{session.reference} is not waiting for review: it is {session.status}."
+    try:
+        require_independent(db, actor, session)
+    except PermissionDenied as exc:
+        return exc.detail
+    return None
+
+
 def _review(
     db: Session,
     actor: Principal,
@@ -37,6 +52,8 @@ def _review(
     result: Result,
     decision: ReviewDecision,
     comment: str,
+    *,
+    signature: dict[str, str] | None = None,
 ) -> SessionReview:
     before = {"status": session.status}
     review = SessionReview(
@@ -65,6 +82,7 @@ def _review(
             "review_id": review.id,
             "result_id": result.id,
             "comment": comment,
+            **(signature or {}),
         },
     )
     return review
@@ -93,16 +111,37 @@ def approve_session(
     comment: str,
     lab: LabIdentity,
     ring: KeyRing,
+    *,
+    signed_with_password: bool = False,
 ) -> Certificate:
     """Approve the session's result ``result_id`` (the one the reviewer saw) and issue its
-    certificate, in one transaction under the session's row lock."""
+    certificate, in one transaction under the session's row lock.
+
+    The review page asks for the reviewer's password first (``signed_with_password``);
+    an API token is the machine path and is its own proof of who acts, so the API does
+    not. The audit event records which it was, with the signature's meaning."""
     session = get_session(db, session_id, for_update=True)
     results = results_of(db, session.id)
     if results:
         _require_reviewed_result(session, results[-1], result_id)
     _require_submitted(session, "can be approved")
     result = require_independent(db, actor, session)
-    _review(db, actor, session, result, ReviewDecision.APPROVED, comment)
+    signature: dict[str, str] = {
+        "reviewer": actor.name,
+        "role": actor.role.value,
+        "meaning": SIGNATURE_MEANING,
+        "approved_at": utcnow().isoformat(),
+        "confirmed_by": "password" if signed_with_password else actor.via,
+    }
+    under_way = open_correction_of(db, session.id)
+    _review(db, actor, session, result, ReviewDecision.APPROVED, comment, signature=signature)
+    if under_way is not None:
+        # A certified session's correction: the approval amends the certificate it
+        # corrects, with the reason the technician gave when opening it.
+        correction, certificate = under_way
+        return service.amend_certificate(
+            db, actor, certificate.number, correction.reason, lab, ring, reviewed_correction=True
+        )
     return service.issue_certificate(db, actor, session, result, lab, ring)
 
 
@@ -131,6 +170,9 @@ class QueueEntry:
     performer: User
     result: Result
     last_review: SessionReview | None
+    # The certificate a correction under way will amend, and why (§7.8.8).
+    corrects: str | None = None
+    correction_reason: str | None = None
 
 
 def review_queue(db: Session, *, status: SessionStatus, limit: int = 200) -> list[QueueEntry]:
@@ -155,10 +197,29 @@ def review_queue(db: Session, *, status: SessionStatus, limit: int = 200) -> lis
         .limit(limit)
     ).all()
     last = _last_reviews(db, [session.id for session, *_ in rows])
-    return [
-        QueueEntry(session, camera, performer, result, last.get(session.id))
-        for session, camera, performer, result in rows
-    ]
+    entries = []
+    for session, camera, performer, result in rows:
+        # Corrections of certified sessions are few: one look-up each is cheap.
+        under_way = open_correction_of(db, session.id) if _was_certified(db, session.id) else None
+        entries.append(
+            QueueEntry(
+                session,
+                camera,
+                performer,
+                result,
+                last.get(session.id),
+                corrects=under_way[1].number if under_way else None,
+                correction_reason=under_way[0].reason if under_way else None,
+            )
+        )
+    return entries
+
+
+def _was_certified(db: Session, session_id: int) -> bool:
+    return (
+        db.scalar(select(Certificate.id).where(Certificate.session_id == session_id).limit(1))
+        is not None
+    )
 
 
 def _last_reviews(db: Session, session_ids: list[int]) -> dict[int, SessionReview]:

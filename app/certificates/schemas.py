@@ -46,6 +46,23 @@ class AmendRequest(InputSchema):
     )
 
 
+class CorrectionRequest(InputSchema):
+    reason: str = Field(
+        min_length=3,
+        max_length=2000,
+        description="Why the certified session is corrected; the amended certificate states it.",
+    )
+
+
+class CorrectionRead(ReadSchema):
+    id: int
+    session_id: int
+    certificate: str = Field(description="The number of the certificate it will amend.")
+    reason: str
+    opened_by_id: int
+    opened_at: dt.datetime
+
+
 class RevokeRequest(InputSchema):
     reason: str = Field(min_length=3, max_length=2000)
 
@@ -145,6 +162,12 @@ class VerificationRead(BaseModel):
     status_reason: str | None = None
     status_changed_on: dt.date | None = None
     superseded_by: str | None = None
+    superseded_by_status: CertificateStatus | None = Field(
+        default=None, description="Whether the certificate that superseded this one stands."
+    )
+    superseded_by_reason: str | None = Field(
+        default=None, description="Why that successor was revoked or superseded in turn."
+    )
     supersedes: str | None = None
     issued_on: dt.date | None = None
     laboratory: str | None = None

@@ -18,6 +18,7 @@ from app.audit.service import record_event
 from app.auth.principal import Principal
 from app.cameras.models import CameraBody
 from app.certificates import numbering
+from app.certificates.amendments import changes_since
 from app.certificates.assemble import LabIdentity, build_content, instruments_used
 from app.certificates.content import CertificateContent, Supersession
 from app.certificates.independence import require_independent
@@ -29,6 +30,7 @@ from app.errors import Conflict, NotFound
 from app.laboratory.service import require_ready_for_issuing
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result
+from app.sessions.schemas import SessionStatus
 from app.sessions.service import get_session
 from app.signing.keyfiles import KeyRing
 from app.signing.signer import lab_signer
@@ -84,6 +86,53 @@ def issue_certificate(
     )
 
 
+PREVIEW_NUMBER = "(drawn at issue)"
+
+
+def preview_content(
+    db: Session,
+    actor: Principal,
+    session: CalibrationSession,
+    result: Result,
+    lab: LabIdentity,
+    *,
+    corrects: tuple[Certificate, str] | None = None,
+) -> CertificateContent:
+    """What the certificate of ``result`` would say if ``actor`` approved it now: the
+    content the issue assembles (or, for a correction, the amendment of ``corrects``'s
+    certificate with its reason), with its number still to be drawn. Writes nothing."""
+    issued_at = utcnow()
+    instruments = instruments_used(db, session)
+    revision, supersedes = 0, None
+    if corrects is not None:
+        old, reason = corrects
+        old_content = CertificateContent.model_validate(
+            db.scalar(select(Certificate.content).where(Certificate.id == old.id))
+        )
+        # As amend_certificate assembles it: the traceability the original stated.
+        instruments, revision = old_content.instruments, old.revision + 1
+        supersedes = Supersession(
+            number=old.number,
+            issued_on=old.issued_at.astimezone(dt.UTC).date(),
+            pdf_sha256=old.pdf_sha256,
+            reason=reason,
+            changes=changes_since(db, old, old_content, result),
+        )
+    return build_content(
+        db,
+        session=session,
+        result=result,
+        authorizer=actor,
+        lab=lab,
+        number=PREVIEW_NUMBER,
+        base_number=PREVIEW_NUMBER,
+        revision=revision,
+        issued_at=issued_at,
+        instruments=instruments,
+        supersedes=supersedes,
+    )
+
+
 def get_certificate(db: Session, number: str, *, for_update: bool = False) -> Certificate:
     certificate = db.scalar(
         select(Certificate).where(Certificate.number == number).with_for_update(of=Certificate)
@@ -117,12 +166,24 @@ def _require_valid(certificate: Certificate, what: str) -> None:
 
 
 def amend_certificate(
-    db: Session, actor: Principal, number: str, reason: str, lab: LabIdentity, ring: KeyRing
+    db: Session,
+    actor: Principal,
+    number: str,
+    reason: str,
+    lab: LabIdentity,
+    ring: KeyRing,
+    *,
+    reviewed_correction: bool = False,
 ) -> Certificate:
     """A new revision from the session's current result and today's records of camera
     and customer, keeping the traceability the original stated (the instruments as they
     were calibrated when the measurement was made). The new revision is signed; the one
-    it supersedes keeps its stored bytes, signed or not."""
+    it supersedes keeps its stored bytes, signed or not.
+
+    With ``reviewed_correction`` it is the approval of a corrected certified session
+    (``app.certificates.corrections``): its result may differ from the one certified, and
+    the amendment says how. Otherwise (a corrected customer or camera record) the session
+    must stand as certified: corrected readings are approved on their review page only."""
     require_ready_to_issue(lab)
     old = get_certificate(db, number, for_update=True)
     _require_valid(old, "amended")
@@ -133,6 +194,13 @@ def amend_certificate(
     )
     session = get_session(db, old.session_id, for_update=True)
     result = require_independent(db, actor, session)
+    if not reviewed_correction and (
+        session.status != SessionStatus.APPROVED.value or result.id != old.result_id
+    ):
+        raise Conflict(
+            f"{session.reference} is being corrected ({session.status}): its amended "
+            "certificate is issued when the correction is approved on its review page."
+        )
     revision = old.revision + 1
     new_number = numbering.revision_number(old.base_number, revision)
     content = build_content(
@@ -151,6 +219,7 @@ def amend_certificate(
             issued_on=old.issued_at.astimezone(dt.UTC).date(),
             pdf_sha256=old.pdf_sha256,
             reason=reason,
+            changes=changes_since(db, old, old_content, result),
         ),
     )
     new = store_certificate(
@@ -299,6 +368,9 @@ class Verification:
     signature: SignatureCheck | None = None
     # Whether what the certificate certifies may be shown (app.certificates.api.verify).
     disclosed: bool = False
+    # The successor's own standing: a revoked amendment must show on what it superseded.
+    successor_status: CertificateStatus | None = None
+    successor_reason: str | None = None
 
 
 def _starts_like_xml(data: bytes) -> bool:
@@ -357,6 +429,9 @@ def verify(
     disclosed = signed_in or code_fits or matched is not None
     content = db.scalar(select(Certificate.content).where(Certificate.id == certificate.id))
     item = content["item"] if content else {}
+    successor = (
+        db.get(Certificate, change.superseded_by_id) if change and change.superseded_by_id else None
+    )
     return Verification(
         certificate=certificate,
         status=status_of(certificate),
@@ -372,6 +447,10 @@ def verify(
         if data is not None
         else None,
         disclosed=disclosed,
+        successor_status=status_of(successor) if successor else None,
+        successor_reason=successor.status_change.reason
+        if successor and successor.status_change
+        else None,
     )
 
 

@@ -11,14 +11,11 @@ from typing import Any
 
 from fastapi import Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
-from markupsafe import Markup
 
 from app import display  # noqa: F401  (registers the template filters)
 from app.audit.service import trail_of
 from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
-from app.calculations.fiducial_schemas import FiducialReductionResponse
-from app.cameras.fiducial_numbering import number_of
 from app.cameras.service import list_cameras
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
@@ -27,16 +24,15 @@ from app.instruments.models import Instrument
 from app.instruments.schemas import InstrumentKind
 from app.instruments.service import list_instruments, today
 from app.pagination import PathId
-from app.reductions.conformity import DecisionRule
 from app.reductions.fiducial import Method
 from app.routing import api_router
 from app.schemas import IdentifierText, Text
 from app.sessions import service
-from app.sessions.drawings import cross_svg, fiducial_result_svg, gauge_svg
 from app.sessions.forms import SetKind
 from app.sessions.listing import session_summaries
 from app.sessions.preview import preview_stored
 from app.sessions.queries import user_names
+from app.sessions.result_view import result_context
 from app.sessions.schemas import SessionCreate, SessionStatus
 from app.sessions.views import session_view
 from app.specifications.service import list_specifications
@@ -210,10 +206,19 @@ def _session_page(
     status_code: int = 200,
 ) -> HTMLResponse:
     view = session_view(db, session_id)
+    trail = trail_of(db, "calibration_session", session_id)
     return render(
         request,
         "sessions/detail.html",
         {
+            # What the reviewer asked to correct, while the session is back for it.
+            "returned_with": next((e for e in trail if e.action == "return"), None)
+            if view.status is SessionStatus.RETURNED
+            else None,
+            # Why a certified session was reopened (§7.8.8), while it is being corrected.
+            "correction_opened": next((e for e in trail if e.action == "open_correction"), None)
+            if view.status is SessionStatus.CORRECTING
+            else None,
             "v": view,
             "preview": preview_stored(db, view.session),
             "error": error,
@@ -221,7 +226,7 @@ def _session_page(
             "imported_sets": request.query_params.get("imported_sets"),
             "revised_set": request.query_params.get("revised_set"),
             "kinds": SetKind,
-            "trail": trail_of(db, "calibration_session", session_id),
+            "trail": trail,
         },
         principal=actor,
         status_code=status_code,
@@ -254,48 +259,12 @@ def submit_session(request: Request, db: Db, actor: Technician, session_id: Path
 @router.get("/{session_id}/result")
 def session_result(request: Request, db: Db, actor: Viewer, session_id: PathId) -> HTMLResponse:
     view = session_view(db, session_id)
-    results = service.results_of(db, session_id)
-    if not results:
+    context = result_context(db, view)
+    if context is None:
         return render(request, "sessions/no_result.html", {"v": view}, principal=actor)
-    latest = results[-1]
-    detail = FiducialReductionResponse.model_validate(latest.detail)
-    names = {**view.names, **user_names(db, (r.created_by_id for r in results))}
     return render(
         request,
         "sessions/result.html",
-        {
-            "v": view,
-            "result": latest,
-            "results": results,
-            "r": detail,
-            "names": names,
-            "cross": Markup(cross_svg(detail.theta_arcsec, detail.first_quadrant_dms)),
-            "gauge": Markup(
-                gauge_svg(
-                    detail.theta_arcsec,
-                    detail.expanded_uncertainty_arcsec,
-                    detail.tolerance_arcsec,
-                    detail.decision_rule == DecisionRule.GUARD_BAND,
-                )
-            ),
-            "submitted": request.query_params.get("submitted"),
-            "numbers": number_of(view.camera.fiducial_numbering),
-            "fiducial_drawing": _fiducial_drawing(detail, view.camera.fiducial_numbering),
-        },
+        {**context, "submitted": request.query_params.get("submitted")},
         principal=actor,
     )
-
-
-def _fiducial_drawing(
-    detail: FiducialReductionResponse, numbering: dict[str, str] | None
-) -> tuple[Markup, float] | None:
-    if detail.marks is None or detail.centre_offset_um is None:
-        return None
-    svg, factor = fiducial_result_svg(
-        {m.name: (m.x_mm, m.y_mm) for m in detail.marks},
-        detail.fiducial_centre_mm,
-        detail.corner_centre_mm,
-        detail.principal_point_mm or (0.0, 0.0),
-        number_of(numbering),
-    )
-    return Markup(svg), factor

@@ -28,9 +28,16 @@ class SessionStatus(StrEnum):
     # technician, who checks it and submits again.
     CHANGED = "changed"
     APPROVED = "approved"
+    # A certified session reopened to correct its readings (ISO/IEC 17025 §7.8.8): sets
+    # are revised, then it is submitted and reviewed again; its approval amends the
+    # certificate.
+    CORRECTING = "correcting"
 
 
 EDITABLE_STATUSES = frozenset({SessionStatus.DRAFT, SessionStatus.RETURNED, SessionStatus.CHANGED})
+# A correction of a certified session revises its sets and is submitted, but its set-up
+# (camera, instruments, plates) and its list of sets stay as they were certified.
+SUBMITTABLE_STATUSES = EDITABLE_STATUSES | {SessionStatus.CORRECTING}
 
 
 class SessionFields(InputSchema):

@@ -51,6 +51,7 @@ from app.sessions.reduction_inputs import (
 )
 from app.sessions.schemas import (
     EDITABLE_STATUSES,
+    SUBMITTABLE_STATUSES,
     ReadingSetCreate,
     ReadingSetRead,
     ReadingSetRevise,
@@ -441,7 +442,8 @@ def revise_reading_set(
     session = lock_session(db, session_id)
     if SessionStatus(session.status) == SessionStatus.APPROVED:
         raise Conflict(
-            f"{session.reference} is approved: a correction needs an amended certificate."
+            f"{session.reference} is certified: open a correction of it (with the reason) "
+            "first; its approval then issues an amended certificate."
         )
     _check_kind(session, data)
     check_marks(db, session, data)
@@ -568,7 +570,8 @@ def submit_session(db: Session, actor: Principal, session_id: int) -> Result:
     if row is None:
         raise _no_session(session_id)
     session = _locked(row)
-    _require_editable(session, "submitting it again")
+    if SessionStatus(session.status) not in SUBMITTABLE_STATUSES:
+        _require_editable(session, "submitting it again")
     master = master_of(db, session)
     # The row holds the instrument's name, serial, certificate and due date too.
     _check_still_in_calibration(session, row, master)

@@ -15,7 +15,12 @@ from app.sessions import service
 from app.sessions.forms import SetKind, kind_of, kinds_for
 from app.sessions.models import CalibrationSession
 from app.sessions.queries import user_names
-from app.sessions.schemas import EDITABLE_STATUSES, ReadingSetRead, SessionStatus
+from app.sessions.schemas import (
+    EDITABLE_STATUSES,
+    SUBMITTABLE_STATUSES,
+    ReadingSetRead,
+    SessionStatus,
+)
 from app.specifications.models import Specification
 
 
@@ -45,6 +50,10 @@ class SessionView:
     @property
     def editable(self) -> bool:
         return self.status in EDITABLE_STATUSES
+
+    @property
+    def submittable(self) -> bool:
+        return self.status in SUBMITTABLE_STATUSES
 
     @property
     def correctable(self) -> bool:

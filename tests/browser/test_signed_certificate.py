@@ -14,6 +14,7 @@ from typing import Any
 import httpx
 import pytest
 from pypdf import PdfReader
+from tests.browser.test_review_and_correction import approve_on_review_page
 
 from app.auth.roles import Role
 from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING
@@ -93,10 +94,9 @@ def test_a_certificate_approved_in_the_browser_is_signed_in_both_forms(
     page = new_page(browser)
     sign_in(page, server, "reviewer")
     page.goto(server.url + "/reviews")
-    form = page.locator(f'form[action="/reviews/{session_id}/approve"]')
     shot(page, "review-queue")
-    form.get_by_role("button", name="Approve and issue").click()
-    page.wait_for_url(re.compile(r"/certificates/CAMCAL-\d{4}-\d{4}\?issued=1$"))
+    page.get_by_role("link", name=f"Review CS-{session_id:06d}").click()
+    approve_on_review_page(page)
     number = re.search(r"CAMCAL-\d{4}-\d{4}", page.url)[0]  # type: ignore[index]
     page.get_by_text(f"Certificate {number} was issued.").wait_for()
     shot(page, "issued")

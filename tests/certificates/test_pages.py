@@ -10,7 +10,7 @@ from fastapi.testclient import TestClient
 
 from app.auth.roles import Role
 from tests.api.conftest import PASSWORD, Lab
-from tests.certificates.conftest import approve, submitted_session
+from tests.certificates.conftest import approval, approve, submitted_session
 
 CSRF_FIELD = re.compile(r'name="csrf_token" value="([^"]+)"')
 HTML = {"accept": "text/html"}
@@ -36,6 +36,17 @@ def _csrf(page: str) -> str:
     return match[1]
 
 
+def signed_approval(lab: Lab, session_id: int, csrf_token: str) -> dict[str, str]:
+    """The review page's approval form as its reviewer sends it: the result they saw,
+    the confirmation ticked and their password."""
+    return {
+        "csrf_token": csrf_token,
+        "result_id": str(approval(lab, session_id)["result_id"]),
+        "confirmed": "on",
+        "password": PASSWORD,
+    }
+
+
 def test_review_in_the_browser_issues_and_shows_the_certificate(sqlite_lab: Lab) -> None:
     lab = sqlite_lab
     own = submitted_session(lab, role=Role.REVIEWER)
@@ -49,7 +60,9 @@ def test_review_in_the_browser_issues_and_shows_the_certificate(sqlite_lab: Lab)
     assert f'action="/reviews/{own["id"]}/approve"' not in queue.text
 
     refused = browser.post(
-        f"/reviews/{own['id']}/approve", data={"csrf_token": _csrf(queue.text)}, headers=HTML
+        f"/reviews/{own['id']}/approve",
+        data=signed_approval(lab, own["id"], _csrf(queue.text)),
+        headers=HTML,
     )
     assert refused.status_code == 403
     assert "a second person must review it" in refused.text
@@ -59,7 +72,7 @@ def test_review_in_the_browser_issues_and_shows_the_certificate(sqlite_lab: Lab)
 
     issued = browser.post(
         f"/reviews/{theirs['id']}/approve",
-        data={"csrf_token": _csrf(queue.text)},
+        data=signed_approval(lab, theirs["id"], _csrf(queue.text)),
         headers=HTML,
         follow_redirects=False,
     )

@@ -15,7 +15,7 @@ from app.signing.queries import list_keys
 from app.signing.service import create_key
 from tests.api.conftest import Lab, make_lab
 from tests.certificates.conftest import approve, submitted_session
-from tests.certificates.test_pages import HTML, _csrf, _signed_in
+from tests.certificates.test_pages import HTML, _csrf, _signed_in, signed_approval
 from tests.certificates.test_signed_issuing import issue_as_before_signing
 from tests.conftest import ISSUING_KEY_NAME, DatabaseUnderTest
 from tests.signing.forms import one_byte_changed
@@ -37,7 +37,7 @@ def test_the_reviewer_is_told_why_an_approval_is_refused_without_a_key(
     queue = browser.get("/reviews", headers=HTML)
     refused = browser.post(
         f"/reviews/{session['id']}/approve",
-        data={"csrf_token": _csrf(queue.text)},
+        data=signed_approval(lab, session["id"], _csrf(queue.text)),
         headers=HTML,
         follow_redirects=False,
     )

@@ -13,6 +13,7 @@ import pytest
 from app.auth.roles import Role
 from tests.api.conftest import Lab, make_lab
 from tests.certificates.conftest import approve, pdf_text, submitted_session
+from tests.certificates.test_pages import signed_approval
 from tests.conftest import DatabaseUnderTest, IssuingKey
 from tests.laboratory.conftest import COMPLETE, UNSET, png
 from tests.pages.conftest import Browser, sign_in
@@ -108,20 +109,21 @@ def test_a_bad_logo_is_refused(page_lab: Lab, data: bytes, words: str) -> None:
     assert page_lab.get("/api/v1/laboratory").json()["sources"]["name"] == "unset"
 
 
-def _approve(reviewer: Browser, session_id: int) -> str:
-    response = reviewer.post(f"/reviews/{session_id}/approve", {"comment": ""})
+def _approve(reviewer: Browser, lab: Lab, session_id: int) -> str:
+    signed = {**signed_approval(lab, session_id, reviewer.csrf), "comment": ""}
+    response = reviewer.post(f"/reviews/{session_id}/approve", signed)
     assert response.status_code == 409, response.text
     return str(response.text)
 
 
 def test_the_reviewer_is_told_why_and_the_admin_where(page_lab: Lab) -> None:
     session = submitted_session(page_lab)
-    page = _approve(sign_in(page_lab, Role.REVIEWER), session["id"])
+    page = _approve(sign_in(page_lab, Role.REVIEWER), page_lab, session["id"])
     assert 'id="lab-incomplete"' in page
     assert "the laboratory&#39;s name" in page
     assert "Ask an admin" in page
     assert 'href="/laboratory"' not in page
-    page = _approve(sign_in(page_lab, Role.ADMIN), session["id"])
+    page = _approve(sign_in(page_lab, Role.ADMIN), page_lab, session["id"])
     assert '<a href="/laboratory">Set them on the Laboratory page</a>' in page
     assert page_lab.get(f"/api/v1/sessions/{session['id']}").json()["status"] == "submitted"
 

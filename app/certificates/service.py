@@ -182,8 +182,9 @@ def amend_certificate(
 
     With ``reviewed_correction`` it is the approval of a corrected certified session
     (``app.certificates.corrections``): its result may differ from the one certified, and
-    the amendment says how. Otherwise (a corrected customer or camera record) the session
-    must stand as certified: corrected readings are approved on their review page only."""
+    the amendment says how. Otherwise (a corrected customer or camera record) the result
+    must be the one certified and no correction under way: corrected readings are
+    approved on their review page only."""
     require_ready_to_issue(lab)
     old = get_certificate(db, number, for_update=True)
     _require_valid(old, "amended")
@@ -195,7 +196,7 @@ def amend_certificate(
     session = get_session(db, old.session_id, for_update=True)
     result = require_independent(db, actor, session)
     if not reviewed_correction and (
-        session.status != SessionStatus.APPROVED.value or result.id != old.result_id
+        session.status == SessionStatus.CORRECTING.value or result.id != old.result_id
     ):
         raise Conflict(
             f"{session.reference} is being corrected ({session.status}): its amended "

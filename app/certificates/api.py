@@ -34,7 +34,7 @@ from app.certificates.schemas import (
     VerificationRead,
 )
 from app.deps import Db, read_only, short_read
-from app.errors import InvalidInput
+from app.errors import InvalidInput, PermissionDenied
 from app.laboratory.service import DEFAULT_COUNTRY, effective_laboratory
 from app.pagination import Limit, Offset, PathId, QueryId
 from app.reductions.conformity import Verdict
@@ -147,7 +147,16 @@ def approve_session(
 ) -> CertificateRead:
     """Approve a submitted session's result ``result_id`` and issue its certificate.
     Refused to whoever performed the session or entered its readings, and refused (409,
-    naming the current result) when the session's current result is another one."""
+    naming the current result) when the session's current result is another one.
+
+    This is the machine path: a token stands for its owner, so no password is asked. A
+    browser's signed-in session is refused here (403): in a browser, approval is a
+    signature given on the review page, with the reviewer's password."""
+    if actor.via == "cookie":
+        raise PermissionDenied(
+            f"In the browser, approve on the review page (/reviews/{session_id}), which asks "
+            "for your password; the API approves with a token."
+        )
     lab = lab_identity(request, db)
     certificate = reviews.approve_session(
         db, actor, session_id, data.result_id, data.comment, lab, key_ring(request)

@@ -13,7 +13,7 @@ from app.instruments.models import Instrument
 from app.instruments.schemas import CalibrationStatus
 from app.instruments.service import calibration_status
 from app.sessions.models import CalibrationSession
-from app.sessions.schemas import EDITABLE_STATUSES, SessionStatus
+from app.sessions.schemas import SUBMITTABLE_STATUSES, SessionStatus
 
 LIST_LIMIT = 50
 
@@ -42,11 +42,12 @@ def _sessions(db: Session, *where: ColumnElement[bool]) -> list[SessionLine]:
 
 
 def open_sessions_of(db: Session, user_id: int) -> list[SessionLine]:
-    """Drafts and returned sessions of this person: the work still on their bench."""
+    """Drafts, returned, changed and corrected sessions of this person: the work still on
+    their bench."""
     return _sessions(
         db,
         CalibrationSession.performed_by_id == user_id,
-        CalibrationSession.status.in_([s.value for s in EDITABLE_STATUSES]),
+        CalibrationSession.status.in_([s.value for s in SUBMITTABLE_STATUSES]),
     )
 
 

@@ -241,3 +241,14 @@ def test_the_api_approves_with_a_token_and_no_password(sqlite_lab: Lab) -> None:
     assert issued.status_code == 201, issued.text
     [approved] = _events(lab, "approve")
     assert approved.after is not None and approved.after["confirmed_by"] == "token"
+    # A signed-in browser cannot skip the password through the API.
+    browser = _signed_in(lab, Role.REVIEWER)
+    page = browser.get(f"/sessions/{sid}", headers=HTML).text
+    other = submitted_session(lab)["id"]
+    refused = browser.post(
+        f"/api/v1/sessions/{other}/approve",
+        json=approval(lab, other),
+        headers={"X-CSRF-Token": _csrf(page)},
+    )
+    assert refused.status_code == 403, refused.text
+    assert f"/reviews/{other}" in refused.json()["detail"]

@@ -196,11 +196,13 @@ def review_queue(db: Session, *, status: SessionStatus, limit: int = 200) -> lis
         .order_by(CalibrationSession.submitted_at, CalibrationSession.id)
         .limit(limit)
     ).all()
-    last = _last_reviews(db, [session.id for session, *_ in rows])
+    ids = [session.id for session, *_ in rows]
+    last = _last_reviews(db, ids)
+    certified = _certified(db, ids)
     entries = []
     for session, camera, performer, result in rows:
-        # Corrections of certified sessions are few: one look-up each is cheap.
-        under_way = open_correction_of(db, session.id) if _was_certified(db, session.id) else None
+        # Corrections of certified sessions are few: a look-up for each of those is cheap.
+        under_way = open_correction_of(db, session.id) if session.id in certified else None
         entries.append(
             QueueEntry(
                 session,
@@ -215,10 +217,12 @@ def review_queue(db: Session, *, status: SessionStatus, limit: int = 200) -> lis
     return entries
 
 
-def _was_certified(db: Session, session_id: int) -> bool:
-    return (
-        db.scalar(select(Certificate.id).where(Certificate.session_id == session_id).limit(1))
-        is not None
+def _certified(db: Session, session_ids: list[int]) -> set[int]:
+    """Which of these sessions have a certificate (so may have a correction under way)."""
+    if not session_ids:
+        return set()
+    return set(
+        db.scalars(select(Certificate.session_id).where(Certificate.session_id.in_(session_ids)))
     )
 
 

@@ -76,6 +76,8 @@ def test_a_certified_session_is_corrected_to_an_amended_certificate(
     assert lab.get(f"/api/v1/sessions/{sid}").json()["status"] == "correcting"
     assert lab.post(f"/api/v1/sessions/{sid}/submit", {}).status_code == 200
     assert lab.get(f"/api/v1/sessions/{sid}").json()["status"] == "submitted"
+    queue = lab.client.get("/reviews", headers={"accept": "text/html", **lab.auth(Role.REVIEWER)})
+    assert f"correction of {old['number']}" in queue.text and reason in queue.text
 
     # The technician who corrected it is not its reviewer; the stale result is refused.
     stale = lab.post(

@@ -52,6 +52,10 @@ COLUMNS = (
     "instrument_calibrated_on",
     "instrument_due_on",
     "instrument_constant",
+    "approved_by",
+    "approved_role",
+    "approved_at",
+    "signature_meaning",
 )
 
 
@@ -75,6 +79,13 @@ def render_csv(content: CertificateContent) -> bytes:
         "algorithm_version": content.provenance.algorithm_version,
         "inputs_sha256": content.provenance.inputs_sha256,
     }
+    if content.authorisation is not None:
+        common |= {
+            "approved_by": content.authorisation.name,
+            "approved_role": content.authorisation.role,
+            "approved_at": content.authorisation.approved_at.isoformat(),
+            "signature_meaning": content.authorisation.meaning,
+        }
 
     def row(values: dict[str, str]) -> None:
         merged = {**common, **values}

@@ -15,19 +15,34 @@ from app.auth.principal import Principal
 from app.cameras.models import CameraBody
 from app.certificates import service
 from app.certificates.assemble import LabIdentity
+from app.certificates.content import SIGNATURE_MEANING
+from app.certificates.corrections import open_correction_of
 from app.certificates.independence import require_independent
 from app.certificates.models import Certificate, SessionReview
 from app.certificates.schemas import ReviewDecision
-from app.errors import Conflict
+from app.db import utcnow
+from app.errors import Conflict, PermissionDenied
 from app.sessions.models import CalibrationSession, Result
 from app.sessions.schemas import SessionStatus
-from app.sessions.service import get_session
+from app.sessions.service import get_session, results_of
 from app.signing.keyfiles import KeyRing
 
 
 def _require_submitted(session: CalibrationSession, what: str) -> None:
     if session.status != SessionStatus.SUBMITTED.value:
         raise Conflict(f"{session.reference} is {session.status}: only a submitted session {what}.")
+
+
+def why_not_reviewable(db: Session, actor: Principal, session: CalibrationSession) -> str | None:
+    """Why ``actor`` cannot take a decision on ``session`` now, for the review page to say
+    instead of offering the forms; None when they can."""
+    if session.status != SessionStatus.SUBMITTED.value:
+        return f"{session.reference} is not waiting for review: it is {session.status}."
+    try:
+        require_independent(db, actor, session)
+    except PermissionDenied as exc:
+        return exc.detail
+    return None
 
 
 def _review(
@@ -37,6 +52,8 @@ def _review(
     result: Result,
     decision: ReviewDecision,
     comment: str,
+    *,
+    signature: dict[str, str] | None = None,
 ) -> SessionReview:
     before = {"status": session.status}
     review = SessionReview(
@@ -65,23 +82,66 @@ def _review(
             "review_id": review.id,
             "result_id": result.id,
             "comment": comment,
+            **(signature or {}),
         },
     )
     return review
+
+
+def _require_reviewed_result(session: CalibrationSession, current: Result, result_id: int) -> None:
+    """The approval names the result its reviewer saw; any other is refused. Checked with
+    the session row locked, so a revision cannot land between this check and the issue."""
+    if current.id == result_id:
+        return
+    theta = current.detail.get("theta_arcsec")
+    shown = f"ϑ = {theta:+.1f}″, {current.verdict}" if isinstance(theta, float) else current.verdict
+    raise Conflict(
+        f"{session.reference}'s current result is result {current.id} ({shown}, stored "
+        f"for “{current.reason}”), not result {result_id}, which you reviewed: nothing was "
+        "approved. Review the current result.",
+        extensions={"current_result_id": current.id, "reviewed_result_id": result_id},
+    )
 
 
 def approve_session(
     db: Session,
     actor: Principal,
     session_id: int,
+    result_id: int,
     comment: str,
     lab: LabIdentity,
     ring: KeyRing,
+    *,
+    signed_with_password: bool = False,
 ) -> Certificate:
+    """Approve the session's result ``result_id`` (the one the reviewer saw) and issue its
+    certificate, in one transaction under the session's row lock.
+
+    The review page asks for the reviewer's password first (``signed_with_password``);
+    an API token is the machine path and is its own proof of who acts, so the API does
+    not. The audit event records which it was, with the signature's meaning."""
     session = get_session(db, session_id, for_update=True)
+    results = results_of(db, session.id)
+    if results:
+        _require_reviewed_result(session, results[-1], result_id)
     _require_submitted(session, "can be approved")
     result = require_independent(db, actor, session)
-    _review(db, actor, session, result, ReviewDecision.APPROVED, comment)
+    signature: dict[str, str] = {
+        "reviewer": actor.name,
+        "role": actor.role.value,
+        "meaning": SIGNATURE_MEANING,
+        "approved_at": utcnow().isoformat(),
+        "confirmed_by": "password" if signed_with_password else actor.via,
+    }
+    under_way = open_correction_of(db, session.id)
+    _review(db, actor, session, result, ReviewDecision.APPROVED, comment, signature=signature)
+    if under_way is not None:
+        # A certified session's correction: the approval amends the certificate it
+        # corrects, with the reason the technician gave when opening it.
+        correction, certificate = under_way
+        return service.amend_certificate(
+            db, actor, certificate.number, correction.reason, lab, ring, reviewed_correction=True
+        )
     return service.issue_certificate(db, actor, session, result, lab, ring)
 
 
@@ -110,6 +170,9 @@ class QueueEntry:
     performer: User
     result: Result
     last_review: SessionReview | None
+    # The certificate a correction under way will amend, and why (§7.8.8).
+    corrects: str | None = None
+    correction_reason: str | None = None
 
 
 def review_queue(db: Session, *, status: SessionStatus, limit: int = 200) -> list[QueueEntry]:
@@ -133,11 +196,34 @@ def review_queue(db: Session, *, status: SessionStatus, limit: int = 200) -> lis
         .order_by(CalibrationSession.submitted_at, CalibrationSession.id)
         .limit(limit)
     ).all()
-    last = _last_reviews(db, [session.id for session, *_ in rows])
-    return [
-        QueueEntry(session, camera, performer, result, last.get(session.id))
-        for session, camera, performer, result in rows
-    ]
+    ids = [session.id for session, *_ in rows]
+    last = _last_reviews(db, ids)
+    certified = _certified(db, ids)
+    entries = []
+    for session, camera, performer, result in rows:
+        # Corrections of certified sessions are few: a look-up for each of those is cheap.
+        under_way = open_correction_of(db, session.id) if session.id in certified else None
+        entries.append(
+            QueueEntry(
+                session,
+                camera,
+                performer,
+                result,
+                last.get(session.id),
+                corrects=under_way[1].number if under_way else None,
+                correction_reason=under_way[0].reason if under_way else None,
+            )
+        )
+    return entries
+
+
+def _certified(db: Session, session_ids: list[int]) -> set[int]:
+    """Which of these sessions have a certificate (so may have a correction under way)."""
+    if not session_ids:
+        return set()
+    return set(
+        db.scalars(select(Certificate.session_id).where(Certificate.session_id.in_(session_ids)))
+    )
 
 
 def _last_reviews(db: Session, session_ids: list[int]) -> dict[int, SessionReview]:

@@ -6,7 +6,7 @@ from enum import StrEnum
 from pydantic import BaseModel, Field
 
 from app.reductions.conformity import Verdict
-from app.schemas import InputSchema, PageMeta, ReadSchema
+from app.schemas import InputSchema, PageMeta, ReadSchema, RecordId
 
 
 class ReviewDecision(StrEnum):
@@ -27,6 +27,10 @@ class CertificateForm(StrEnum):
 
 
 class ApproveRequest(InputSchema):
+    result_id: RecordId = Field(
+        description="The result the reviewer reviewed: the approval is refused (409) unless "
+        "it is still the session's current result."
+    )
     comment: str = Field(default="", max_length=2000)
 
 
@@ -40,6 +44,23 @@ class AmendRequest(InputSchema):
     reason: str = Field(
         min_length=3, max_length=2000, description="Why the certificate is re-issued."
     )
+
+
+class CorrectionRequest(InputSchema):
+    reason: str = Field(
+        min_length=3,
+        max_length=2000,
+        description="Why the certified session is corrected; the amended certificate states it.",
+    )
+
+
+class CorrectionRead(ReadSchema):
+    id: int
+    session_id: int
+    certificate: str = Field(description="The number of the certificate it will amend.")
+    reason: str
+    opened_by_id: int
+    opened_at: dt.datetime
 
 
 class RevokeRequest(InputSchema):
@@ -141,6 +162,12 @@ class VerificationRead(BaseModel):
     status_reason: str | None = None
     status_changed_on: dt.date | None = None
     superseded_by: str | None = None
+    superseded_by_status: CertificateStatus | None = Field(
+        default=None, description="Whether the certificate that superseded this one stands."
+    )
+    superseded_by_reason: str | None = Field(
+        default=None, description="Why that successor was revoked or superseded in turn."
+    )
     supersedes: str | None = None
     issued_on: dt.date | None = None
     laboratory: str | None = None

@@ -190,3 +190,17 @@ def open_lab_menu(page: Any, link: str) -> None:
     """Follow ``link`` in the top bar's "Lab" menu, opening it as a person would."""
     page.locator(".navmenu summary").click()
     page.locator(".navmenu .menu").get_by_role("link", name=link, exact=True).click()
+
+
+CERTIFICATE_URL = re.compile(r"/certificates/(CAMCAL-\d{4}-\d{4}(?:-R\d+)?)\?issued=1$")
+
+
+def approve_on_review_page(page: Any, shot: Shots | None = None) -> None:
+    """On a session's review page: tick the confirmation, sign with the password, approve,
+    and wait for the issued certificate's page."""
+    page.get_by_label(re.compile("I reviewed this result")).check()
+    page.get_by_label("Your password, to sign the approval").fill(PASSWORD)
+    if shot is not None:
+        shot(page, "signing")
+    page.get_by_role("button", name="Approve and issue").click()
+    page.wait_for_url(CERTIFICATE_URL)

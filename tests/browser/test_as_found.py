@@ -65,7 +65,10 @@ def test_as_found_and_as_left_files_in_the_browser(
     shot(page, "result")
     page.context.close()
 
-    certificate = server.api("POST", f"/api/v1/sessions/{session_id}/approve")
+    result_id = server.api("GET", f"/api/v1/sessions/{session_id}/result")["id"]
+    certificate = server.api(
+        "POST", f"/api/v1/sessions/{session_id}/approve", {"result_id": result_id}
+    )
     pdf = httpx.get(
         f"{server.url}/api/v1/certificates/{certificate['number']}/pdf",
         headers={"Authorization": f"Bearer {server.token}"},

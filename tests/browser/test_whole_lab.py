@@ -13,7 +13,14 @@ from typing import Any
 
 import pytest
 
-from tests.browser.conftest import Server, Shots, new_page, open_lab_menu, sign_in
+from tests.browser.conftest import (
+    Server,
+    Shots,
+    approve_on_review_page,
+    new_page,
+    open_lab_menu,
+    sign_in,
+)
 from tests.certificates.conftest import pdf_text
 
 pytestmark = pytest.mark.browser
@@ -37,13 +44,12 @@ PDF = b"%PDF-1.4\n%%EOF\n"
 
 
 def approve_in_browser(page: Any, server: Server, session_id: int) -> str:
-    """The reviewer approves ``session_id`` from the review queue; the certificate's
-    number. One place to change when the approval asks for more (a confirmation, the
-    result reviewed, the password again)."""
+    """The reviewer opens ``session_id`` from the review queue, confirms, signs with the
+    password and approves on its review page; the certificate's number."""
     page.goto(server.url + "/reviews")
-    form = page.locator(f'form[action="/reviews/{session_id}/approve"]')
-    form.get_by_role("button", name="Approve and issue").click()
-    page.wait_for_url(re.compile(r"/certificates/CAMCAL-\d{4}-\d{4}\?issued=1$"))
+    page.locator(f'a[href="/reviews/{session_id}"]').first.click()
+    page.wait_for_url(re.compile(rf"/reviews/{session_id}$"))
+    approve_on_review_page(page)
     found = re.search(r"CAMCAL-\d{4}-\d{4}", page.url)
     assert found is not None
     return found[0]

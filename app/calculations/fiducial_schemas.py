@@ -179,6 +179,10 @@ COMPARATOR_FIELDS = (
 class WarningOut(BaseModel):
     code: str
     message: str
+    set_index: int | None = Field(
+        default=None, description="The set it is about (its index in sets), if one."
+    )
+    mark: str | None = Field(default=None, description="The mark it points at, if one.")
 
 
 class SetOut(BaseModel):

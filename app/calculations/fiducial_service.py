@@ -263,7 +263,10 @@ def _reduce_readings(request: FiducialReductionRequest) -> FiducialReductionResp
             )
             for c in result.budget
         ],
-        warnings=[WarningOut(code=w.code, message=w.message) for w in result.warnings]
+        warnings=[
+            WarningOut(code=w.code, message=w.message, set_index=w.set_index, mark=w.mark)
+            for w in result.warnings
+        ]
         + _unit_slip_warnings(request),
         algorithm_version=result.algorithm_version,
     )

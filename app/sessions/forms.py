@@ -85,9 +85,11 @@ def kind_of(method: Method, orientation: Orientation | None) -> SetKind:
 class ParsedSet:
     """A reading-set form as far as it can be read.
 
-    ``data`` is set only when the form is complete and every field is valid. ``missing``
-    names the marks not yet entered (the live preview waits for them rather than
-    complaining); ``errors`` maps form fields to plain-language messages.
+    ``data`` is set when the readings are complete and valid, whatever else the form
+    still lacks (a correction's reason): the preview reduces the readings on the screen,
+    and saving refuses while ``errors`` holds anything. ``missing`` names the marks not yet
+    entered (the live preview waits for them rather than complaining); ``errors`` maps
+    form fields to plain-language messages.
     """
 
     data: ReadingSetCreate | None = None
@@ -172,7 +174,8 @@ def parse_plate_set(fields: Mapping[str, str], kind: SetKind, *, revision: bool)
     orientation = _orientation(fields, kind, errors)
     unit = _unit(fields, errors)
     pair = fields.get("mode", MODE_SINGLE) == MODE_PAIR
-    reason = _reason(fields, revision, errors)
+    beyond_readings: dict[str, str] = {}
+    reason = _reason(fields, revision, beyond_readings)
     readings: dict[str, float | NearFar] = {}
     missing: list[str] = []
     for mark in MARKS:
@@ -184,12 +187,26 @@ def parse_plate_set(fields: Mapping[str, str], kind: SetKind, *, revision: bool)
         if value is not None:
             readings[mark] = value
     parsed = ParsedSet(errors=errors, missing=missing, reason=reason, pair=pair)
-    if errors or missing or orientation is None:
-        return parsed
-    parsed.data = _validated(
-        {"orientation": orientation, "unit": unit, "readings": readings}, parsed
-    )
+    if not (errors or missing or orientation is None):
+        parsed.data = _validated(
+            {"orientation": orientation, "unit": unit, "readings": readings}, parsed
+        )
+    parsed.errors.update(beyond_readings)
     return parsed
+
+
+def still_needed(parsed: ParsedSet) -> list[str]:
+    """What the form lacks before it can be saved, in plain words: said apart from the
+    preview, which reduces whatever readings are already complete."""
+    needed = []
+    if parsed.missing:
+        marks = ", ".join(parsed.missing)
+        needed.append(f"The reading{'s' if len(parsed.missing) > 1 else ''} at {marks}")
+    if REASON in parsed.errors:
+        needed.append("The reason for the correction")
+    if any(name != REASON for name in parsed.errors):
+        needed.append("A valid value in each field with a message")
+    return needed
 
 
 POSITION = "position_deg"
@@ -216,7 +233,8 @@ def parse_coordinates(
     """Comparator coordinates (x, y) in mm of the camera's marks, and the plate position;
     signs as the comparator gives them, so a minus sign is expected here."""
     errors: dict[str, str] = {}
-    reason = _reason(fields, revision, errors)
+    beyond_readings: dict[str, str] = {}
+    reason = _reason(fields, revision, beyond_readings)
     coordinates: dict[str, tuple[float, float]] = {}
     missing: list[str] = []
     position = fields.get(POSITION, "") or "0"
@@ -237,10 +255,14 @@ def parse_coordinates(
         if x is not None and y is not None:
             coordinates[mark] = (x, y)
     parsed = ParsedSet(errors=errors, missing=missing, reason=reason)
-    if errors or missing:
-        return parsed
-    body = {"unit": ReadingUnit.MM, "coordinates_mm": coordinates, "position_deg": int(position)}
-    parsed.data = _validated(body, parsed)
+    if not (errors or missing):
+        body = {
+            "unit": ReadingUnit.MM,
+            "coordinates_mm": coordinates,
+            "position_deg": int(position),
+        }
+        parsed.data = _validated(body, parsed)
+    parsed.errors.update(beyond_readings)
     return parsed
 
 

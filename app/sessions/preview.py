@@ -19,10 +19,35 @@ from app.calculations.fiducial_schemas import (
 )
 from app.calculations.fiducial_service import reduce_request
 from app.errors import InvalidInput
-from app.reductions.fiducial import CONTROL_ORIENTATIONS, Method, Orientation
-from app.sessions.forms import MODE_PAIR, MODE_SINGLE, ParsedSet, form_field_for
+from app.reductions.fiducial import CONTROL_ORIENTATIONS, MARKS, Method, Orientation
+from app.sessions.forms import (
+    MODE_PAIR,
+    MODE_SINGLE,
+    ParsedSet,
+    far_field,
+    form_field_for,
+    near_field,
+    still_needed,
+    value_field,
+)
 from app.sessions.models import CalibrationSession
-from app.sessions.reduction_inputs import numbered_reduction_request, reduction_request
+from app.sessions.reduction_inputs import numbered_reduction_request
+
+
+@dataclass(frozen=True)
+class StoredSet:
+    """One stored plate set's own value, and whether a control set meets its purpose."""
+
+    number: int
+    value: SetOut
+
+    @property
+    def control_within_u(self) -> bool | None:
+        """A control set should give zero within its own expanded uncertainty; None for a
+        measuring set."""
+        if not self.value.is_control:
+            return None
+        return abs(self.value.theta_arcsec) <= self.value.expanded_uncertainty_arcsec
 
 
 @dataclass
@@ -31,7 +56,10 @@ class Preview:
 
     ``this_set`` is the typed set's own value; ``session`` the whole session with it (None
     while that cannot be reduced yet, e.g. a control set alone); ``field_errors`` are
-    reduction errors about the typed set's fields; ``problems`` the rest, in plain words.
+    reduction errors about the typed set's fields; ``problems`` the rest, in plain words;
+    ``to_save`` what the form still lacks before it can be saved (a reason, say), which
+    never holds back the figures of readings already complete; ``field_warnings`` the
+    warnings that point at one field of the typed set (a misread edge at E).
     """
 
     this_set: SetOut | None = None
@@ -40,6 +68,9 @@ class Preview:
     field_errors: dict[str, str] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     missing: list[str] = field(default_factory=list)
+    to_save: list[str] = field(default_factory=list)
+    field_warnings: dict[str, str] = field(default_factory=dict)
+    stored_sets: list[StoredSet] = field(default_factory=list)
     waiting_for_measuring: bool = False
 
 
@@ -124,7 +155,7 @@ def preview_typed(
     db: Session, session: CalibrationSession, parsed: ParsedSet, *, replaces: int | None = None
 ) -> Preview:
     """Reduce the session as it would be with the typed set; never raises for bad input."""
-    preview = Preview(missing=list(parsed.missing))
+    preview = Preview(missing=list(parsed.missing), to_save=still_needed(parsed))
     if parsed.data is None:
         stored = preview_stored(db, session)
         preview.session, preview.problems = stored.session, []
@@ -145,7 +176,21 @@ def preview_typed(
         return preview
     everything = [*response.controls, *response.sets]
     preview.this_set = next((s for s in everything if s.index == index), None)
+    preview.field_warnings = _field_warnings(preview.warnings, index, parsed)
     return preview
+
+
+def _field_warnings(warnings: list[WarningOut], index: int, parsed: ParsedSet) -> dict[str, str]:
+    """The warnings about one mark of the typed set, by the form field(s) of that mark."""
+    shown: dict[str, str] = {}
+    for w in warnings:
+        if w.set_index != index or w.mark not in MARKS:
+            continue
+        assert w.mark is not None
+        names = (near_field(w.mark), far_field(w.mark)) if parsed.pair else (value_field(w.mark),)
+        for name in names:
+            shown.setdefault(name, w.message)
+    return shown
 
 
 def _sort_errors(preview: Preview, exc: InvalidInput, index: int, parsed: ParsedSet) -> None:
@@ -162,24 +207,33 @@ def _sort_errors(preview: Preview, exc: InvalidInput, index: int, parsed: Parsed
 
 
 def preview_stored(db: Session, session: CalibrationSession) -> Preview:
-    """The session's stored sets reduced, as submit would reduce them."""
+    """The session's stored sets reduced, as submit would reduce them; ``stored_sets``
+    each plate set's own value by its set number, control sets too before there is a
+    measuring set (each one's value does not depend on the others)."""
     preview = Preview()
     try:
-        request = reduction_request(db, session)
+        request, numbers = numbered_reduction_request(db, session)
     except InvalidInput as exc:
         preview.problems = [f"{e.field}: {e.message}" for e in exc.errors] or [exc.detail]
         return preview
     if not request.sets and request.coordinates_mm is None and request.coordinate_sets is None:
         preview.problems.append("No readings yet.")
         return preview
-    if _only_controls(request):
-        preview.waiting_for_measuring = True
-        return preview
     try:
-        response = reduce_request(request)
+        if _only_controls(request):
+            preview.waiting_for_measuring = True
+            response, _ = _probe_controls(request)
+        else:
+            response = reduce_request(request)
+            preview.session = response
+            preview.warnings = response.warnings
     except InvalidInput as exc:
         preview.problems = [e.message for e in exc.errors] or [exc.detail]
         return preview
-    preview.session = response
-    preview.warnings = response.warnings
+    if request.sets:
+        preview.stored_sets = [
+            StoredSet(numbers[s.index], s)
+            for s in sorted([*response.controls, *response.sets], key=lambda s: s.index)
+            if s.index < len(numbers)
+        ]
     return preview

@@ -126,6 +126,7 @@ def _set_page(
             "positions": forms.POSITIONS,
             "oob": is_htmx(request),
             "all_fields": _all_fields(kind, coordinate_marks),
+            "warned_fields": [] if kind is SetKind.COORDINATES else _reading_fields(),
             "labels": FIELD_LABELS,
         },
         principal=actor,
@@ -145,6 +146,11 @@ def _all_fields(kind: SetKind, coordinate_marks: Sequence[str]) -> list[str]:
         ]
         names += ["orientation", "unit"]
     return [*names, forms.REASON]
+
+
+def _reading_fields() -> list[str]:
+    """The fields of a plate set's readings: each has a place for a warning about it."""
+    return [f(m) for m in MARKS for f in (forms.value_field, forms.near_field, forms.far_field)]
 
 
 def _defaults(view: SessionView, kind: SetKind) -> dict[str, str]:

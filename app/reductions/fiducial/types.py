@@ -141,8 +141,14 @@ class FiducialInput:
 
 @dataclass(frozen=True)
 class FiducialWarning:
+    """A warning in plain words; ``set_index`` and ``mark`` name the set (its index in
+    ``FiducialInput.sets``) and the mark it points at, when it points at one, so a form
+    can show it beside the reading concerned."""
+
     code: str
     message: str
+    set_index: int | None = None
+    mark: str | None = None
 
 
 @dataclass(frozen=True)

@@ -115,6 +115,8 @@ def _dot_warning(sets: CheckedSets, i: int, name: str) -> list[FiducialWarning]:
             f"{name}: the dot measures {listed} across (far − near); they differ by "
             f"{spread:.3f} mm, more than {limit:.3f} mm. The dots are all one size, so a "
             f"near or far reading is probably misread, most likely at {odd}: read it again.",
+            set_index=i,
+            mark=odd,
         )
     ]
 

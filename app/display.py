@@ -11,6 +11,7 @@ import math
 
 from app.auth.principal import Principal
 from app.auth.roles import Role
+from app.reductions import number_text
 from app.reductions.angles import MINUS, format_arcsec
 from app.web import templates
 
@@ -73,6 +74,16 @@ def number(value: float | None, decimals: int = 2) -> str:
     return text.replace("-", MINUS)
 
 
+def plain(value: object) -> str:
+    """A stated value as given, never ``5e-05``: numbers in fixed point with their digits
+    grouped (``0.000 05``, app.number_text); anything else as text, None as "—"."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return str(value)
+    return number_text.plain(value)
+
+
 def signed(value: float | None, decimals: int = 2) -> str:
     if value is None:
         return "—"
@@ -128,6 +139,7 @@ for _name, _filter in {
     "arcsec_unsigned": arcsec_unsigned,
     "arcmin": arcmin,
     "number": number,
+    "plain": plain,
     "signed": signed,
     "when": when,
     "day": day,

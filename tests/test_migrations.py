@@ -45,7 +45,7 @@ def test_upgrade_downgrade_upgrade(empty_url: str) -> None:
         seeded = connection.execute(text("SELECT name FROM specification ORDER BY name")).all()
     engine.dispose()
     assert diff == [], f"models and migrations disagree: {diff}"
-    assert [row[0] for row in seeded] == ["MIL-C-1365A, ±1′", "USGS, ±30″"]
+    assert [row[0] for row in seeded] == ["MIL-C-1365A, ±1′", "NBS (Gardner 1938), ±30″"]
 
     downgrade(empty_url, "base")
     assert _tables(empty_url) == set()

@@ -203,6 +203,11 @@ class BudgetLineOut(BaseModel):
     kind: str
     standard_uncertainty_arcsec: float
     note: str
+    stated: bool = Field(
+        default=True,
+        description="False when the input uncertainty behind the line was not given, so it "
+        "counts as zero: shown as 'not stated', not as a measured 0.",
+    )
 
 
 class MarkOut(BaseModel):

@@ -260,6 +260,7 @@ def _reduce_readings(request: FiducialReductionRequest) -> FiducialReductionResp
                 kind=c.kind,
                 standard_uncertainty_arcsec=c.standard_uncertainty_arcsec,
                 note=c.note,
+                stated=c.stated,
             )
             for c in result.budget
         ],

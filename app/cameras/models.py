@@ -25,6 +25,8 @@ class CameraBody(Base):
     fiducial_layout: Mapped[str] = mapped_column(String(20))
     # Nominal distance between opposite marks, and the two diagonals once measured.
     fiducial_distance_mm: Mapped[float] = mapped_column(Float)
+    # Its standard uncertainty, as the maker's or the lab's measurement states it.
+    fiducial_distance_u_mm: Mapped[float | None] = mapped_column(Float)
     s_ac_mm: Mapped[float | None] = mapped_column(Float)
     s_bd_mm: Mapped[float | None] = mapped_column(Float)
     # The maker's mark numbers ("1"–"8") → camcal's names (app/cameras/fiducial_numbering).

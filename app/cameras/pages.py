@@ -16,7 +16,7 @@ from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras import service
 from app.cameras.fiducial_numbering import MARK_NAMES, NUMBERS, name_of, number_of
-from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate, FiducialLayout
+from app.cameras.schemas import LAYOUT_TEXT, CameraBodyCreate, CameraBodyUpdate, FiducialLayout
 from app.customers.service import find_customer, list_customers
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
@@ -47,6 +47,7 @@ LABELS = {
     "format_height_mm": "Format height",
     "fiducial_layout": "Fiducial layout",
     "fiducial_distance_mm": "Distance between opposite marks (s)",
+    "fiducial_distance_u_mm": "Standard uncertainty of s, u(s)",
     "s_ac_mm": "Diagonal N–S (s_ac)",
     "s_bd_mm": "Diagonal W–E (s_bd)",
     "fiducial_numbering": "The maker's numbers of the marks",
@@ -78,6 +79,7 @@ def _form_page(
     values: Mapping[str, Any],
     errors: Mapping[str, str] | None = None,
     camera_id: int | None = None,
+    refusal: str | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     customers = list_customers(db, q=None, limit=500, offset=0, active_only=True)
@@ -96,8 +98,9 @@ def _form_page(
             "errors": errors or {},
             "labels": LABELS,
             "camera_id": camera_id,
+            "refusal": refusal,
             "customers": offered,
-            "layouts": [(v.value, v.value.replace("_", " and ")) for v in FiducialLayout],
+            "layouts": [(v.value, LAYOUT_TEXT[v].capitalize()) for v in FiducialLayout],
             "number_fields": NUMBER_FIELDS,
             "mark_names": [(name, name) for name in MARK_NAMES],
         },
@@ -155,11 +158,15 @@ def camera_detail(
 ) -> HTMLResponse:
     camera = service.get_camera(db, camera_id)
     rows, chart = _history(db, camera_id)
+    customer = find_customer(db, camera.customer_id) if camera.customer_id else None
     return render(
         request,
         "cameras/detail.html",
         {
             "camera": camera,
+            "customer": customer,
+            "layout_text": LAYOUT_TEXT.get(FiducialLayout(camera.fiducial_layout)),
+            "refusal": service.edit_refusal(db, camera_id),
             "rows": rows,
             "chart": chart,
             "saved": saved,
@@ -177,7 +184,16 @@ def edit_camera(request: Request, db: Db, actor: Technician, camera_id: PathId) 
     values = {n: "" if getattr(camera, n) is None else str(getattr(camera, n)) for n in FIELDS}
     for number, name in name_of(camera.fiducial_numbering).items():
         values[NUMBER_FIELDS[number]] = name
-    return _form_page(request, db, actor, values=values, camera_id=camera_id)
+    refusal = service.edit_refusal(db, camera_id)
+    return _form_page(
+        request,
+        db,
+        actor,
+        values=values,
+        camera_id=camera_id,
+        refusal=refusal,
+        status_code=409 if refusal else 200,
+    )
 
 
 @router.post("/{camera_id}")
@@ -185,6 +201,17 @@ def update_camera(
     request: Request, db: Db, actor: Technician, camera_id: PathId, fields: FormFields
 ) -> Response:
     service.get_camera(db, camera_id)
+    refusal = service.edit_refusal(db, camera_id)
+    if refusal is not None:
+        return _form_page(
+            request,
+            db,
+            actor,
+            values=fields,
+            camera_id=camera_id,
+            refusal=refusal,
+            status_code=409,
+        )
     try:
         # The edit form shows every field, so it is validated as a whole record and a
         # field left blank is cleared.

@@ -17,6 +17,21 @@ class FiducialLayout(StrEnum):
     SIDE_AND_CORNER = "side_and_corner"
 
 
+LAYOUT_TEXT = {
+    FiducialLayout.SIDE: "midside marks",
+    FiducialLayout.CORNER: "corner marks",
+    FiducialLayout.SIDE_AND_CORNER: "midside and corner marks",
+}
+"""How a layout reads in a sentence or a drop-down."""
+
+# As the reductions take it (s_u_mm): below 10 mm, or it is a slip of unit.
+FiducialDistanceUMm = Annotated[float, Field(ge=0, lt=10)]
+_DISTANCE_U_HELP = (
+    "Standard uncertainty of the distance between opposite marks (and of each diagonal), "
+    "mm; blank when not stated, and the budget then says so."
+)
+
+
 _Length = Field(gt=0, lt=2000)
 
 MakerNumber = Annotated[int, Field(ge=1, le=8)]
@@ -41,6 +56,9 @@ class CameraBodyFields(InputSchema):
     fiducial_layout: FiducialLayout = FiducialLayout.SIDE
     fiducial_distance_mm: FiducialDistanceMm = Field(
         description="Nominal distance between opposite fiducial marks."
+    )
+    fiducial_distance_u_mm: FiducialDistanceUMm | None = Field(
+        default=None, description=_DISTANCE_U_HELP
     )
     s_ac_mm: FiducialDistanceMm | None = Field(default=None, description="N–S diagonal.")
     s_bd_mm: FiducialDistanceMm | None = Field(default=None, description="W–E diagonal.")
@@ -70,6 +88,9 @@ class CameraBodyUpdate(InputSchema):
     format_height_mm: float | None = Field(default=None, gt=0, lt=2000)
     fiducial_layout: FiducialLayout | None = None
     fiducial_distance_mm: FiducialDistanceMm | None = None
+    fiducial_distance_u_mm: FiducialDistanceUMm | None = Field(
+        default=None, description=_DISTANCE_U_HELP
+    )
     s_ac_mm: FiducialDistanceMm | None = None
     s_bd_mm: FiducialDistanceMm | None = None
     fiducial_numbering: Numbering | None = Field(default=None, description=_NUMBERING_HELP)
@@ -91,6 +112,7 @@ class CameraBodyRead(ReadSchema):
     format_height_mm: float
     fiducial_layout: FiducialLayout
     fiducial_distance_mm: float
+    fiducial_distance_u_mm: float | None
     s_ac_mm: float | None
     s_bd_mm: float | None
     fiducial_numbering: Numbering | None

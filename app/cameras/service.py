@@ -10,8 +10,10 @@ from app.cameras.fiducial_numbering import numbering_problem
 from app.cameras.models import CameraBody
 from app.cameras.schemas import CameraBodyCreate, CameraBodyUpdate
 from app.customers.models import Customer
-from app.errors import InvalidInput
+from app.errors import Conflict, InvalidInput
 from app.records import create_audited, get_or_404, update_audited
+from app.sessions.models import CalibrationSession, session_reference
+from app.sessions.schemas import SessionStatus
 
 
 def _stored_numbering(
@@ -60,10 +62,42 @@ def list_cameras(
     return list(db.scalars(query.limit(limit).offset(offset)))
 
 
+def awaiting_review(db: Session, camera_id: int) -> list[str]:
+    """The references of the camera's sessions submitted and not yet reviewed."""
+    ids = db.scalars(
+        select(CalibrationSession.id)
+        .where(
+            CalibrationSession.camera_id == camera_id,
+            CalibrationSession.status == SessionStatus.SUBMITTED.value,
+        )
+        .order_by(CalibrationSession.id)
+    )
+    return [session_reference(i) for i in ids]
+
+
+def edit_refusal(db: Session, camera_id: int) -> str | None:
+    """Why the camera cannot be edited now, or None. A certificate is assembled from the
+    camera record when it is approved: an edit while a session waits for review would put
+    on the certificate what the reviewer never saw."""
+    waiting = awaiting_review(db, camera_id)
+    if not waiting:
+        return None
+    sessions = ", ".join(waiting)
+    return (
+        f"This camera cannot be edited while {sessions} "
+        f"{'waits' if len(waiting) == 1 else 'wait'} for review: the certificate is made from "
+        "the camera record the reviewer sees. Ask the reviewer to approve or return "
+        f"{'it' if len(waiting) == 1 else 'them'} first."
+    )
+
+
 def update_camera(
     db: Session, actor: Principal, camera_id: int, data: CameraBodyUpdate
 ) -> CameraBody:
     camera = get_camera(db, camera_id)
+    refusal = edit_refusal(db, camera_id)
+    if refusal is not None:
+        raise Conflict(refusal)
     changes = data.model_dump(exclude_unset=True)
     if "customer_id" in changes:
         _check_customer(db, changes["customer_id"])

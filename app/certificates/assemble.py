@@ -37,6 +37,7 @@ from app.customers.models import Customer
 from app.errors import Conflict
 from app.instruments.models import Instrument
 from app.laboratory.service import logo_of
+from app.reductions.number_text import plain
 from app.sessions.models import CalibrationSession, Result
 from app.specifications.models import Specification
 
@@ -77,8 +78,8 @@ def _logo_data_uri(db: Session) -> str | None:
 
 
 def _mm(value: float) -> str:
-    """Plain decimals, never ``5e-05``: a certificate is read by people."""
-    return f"{value:.7f}".rstrip("0").rstrip(".")
+    """Plain decimals, never ``5e-05``: a certificate is read by people (0.000 05)."""
+    return plain(value)
 
 
 def _constant(instrument: Instrument) -> str | None:

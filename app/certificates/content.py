@@ -137,6 +137,8 @@ class BudgetLine(BaseModel):
     kind: str
     standard_uncertainty_arcsec: float
     note: str
+    # Certificates issued before the flag existed printed every line as a value.
+    stated: bool = True
 
 
 class Results(BaseModel):
@@ -288,6 +290,7 @@ def results_from(
                 kind=b.kind,
                 standard_uncertainty_arcsec=b.standard_uncertainty_arcsec,
                 note=b.note,
+                stated=b.stated,
             )
             for b in detail.budget
         ],

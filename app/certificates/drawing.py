@@ -11,17 +11,17 @@ import base64
 import math
 from html import escape
 
+from app.sessions.drawings import exaggeration_for, times
+
 SIZE = 240.0
 CENTRE = SIZE / 2
 ARM = 92.0
-DRAWN_DEVIATION_DEG = 6.0
 
 
 def exaggeration(theta_arcsec: float) -> float:
-    """How many times ϑ is enlarged so that it is drawn as about 6°; 1 when ϑ is zero."""
-    if abs(theta_arcsec) < 0.05:
-        return 1.0
-    return DRAWN_DEVIATION_DEG * 3600.0 / abs(theta_arcsec)
+    """How many times ϑ is enlarged: the result page's rule (a 1-2-5 number), so paper
+    and screen say the same factor; 1 when ϑ is zero."""
+    return exaggeration_for(theta_arcsec)
 
 
 def _point(angle_deg: float, radius: float) -> tuple[float, float]:
@@ -82,9 +82,7 @@ def caption(theta_arcsec: float) -> str:
     factor = exaggeration(theta_arcsec)
     if factor == 1.0:
         return "ϑ is zero: drawn true to scale"
-    # A space groups the thousands (SI style); the comma after the number stays.
-    grouped = f"{factor:,.0f}".replace(",", " ")
-    return f"deviation exaggerated ×{grouped}, not to scale"
+    return f"deviation exaggerated {times(factor)}, not to scale"
 
 
 def cross_label(theta_arcsec: float, theta_text: str) -> str:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from html import escape
 
 from app.reductions.fiducial import MARKS
+from app.reductions.number_text import whole
 
 Point = tuple[float, float]
 
@@ -286,9 +287,17 @@ still read as a cross."""
 
 
 def exaggeration_for(theta_arcsec: float) -> float:
+    """How many times the drawn cross enlarges ϑ, on the result page and the certificate
+    alike: the largest 1-2-5 number that draws it no further than CROSS_DEVIATION_DEG
+    from the right angle (so between 4.8° and 12°); 1 when ϑ is zero."""
     if abs(theta_arcsec) < 0.05:
         return 1.0
     return nice_factor(CROSS_DEVIATION_DEG * 3600.0 / abs(theta_arcsec))
+
+
+def times(factor: float) -> str:
+    """An exaggeration as printed everywhere: ``×5000``, ``×20 000`` (SI grouping)."""
+    return f"×{whole(factor)}"
 
 
 def cross_svg(theta_arcsec: float, first_quadrant: str) -> str:
@@ -315,7 +324,7 @@ def cross_svg(theta_arcsec: float, first_quadrant: str) -> str:
     label_at = _svg((math.cos(w_angle / 2), math.sin(w_angle / 2)), o, 62)
     body.append(_text(label_at[0], label_at[1], "90° − ϑ", class_="small strong"))
     if factor > 1:
-        note = f"deviation drawn ×{factor:,.0f}: {shown_deg:+.1f}° on paper".replace("-", "−")
+        note = f"deviation drawn {times(factor)}: {shown_deg:+.1f}° on paper".replace("-", "−")
     else:
         note = "no deviation visible at any sensible scale"
     body.append(_text(10, 304, f"first quadrant N–O–W = {first_quadrant}", class_="small"))
@@ -327,7 +336,7 @@ def cross_svg(theta_arcsec: float, first_quadrant: str) -> str:
         344,
         "The measured fiducial cross",
         f"The first quadrant N–O–W is {first_quadrant}, {sense} than 90°"
-        + (f"; the deviation is drawn {factor:,.0f} times larger." if factor > 1 else "."),
+        + (f"; the deviation is drawn {whole(factor)} times larger." if factor > 1 else "."),
         body,
         "cross",
     )
@@ -568,7 +577,7 @@ def fiducial_result_svg(
         body.append(_circle(q, 3.0, class_="centre"))
         body.append(_text(q[0] + 6, q[1] + 14, name, class_="small"))
     body.append(
-        _text(8, 312, f"offsets from the principal point (+) drawn ×{factor:g}", class_="small")
+        _text(8, 312, f"offsets from the principal point (+) drawn {times(factor)}", class_="small")
     )
     desc = "Measured marks, the lines between opposite marks, the fiducial centre"
     if centre_mm is not None:
@@ -576,5 +585,5 @@ def fiducial_result_svg(
         dy = (centre_mm[1] - principal_point_mm[1]) * 1000
         desc += f" {dx:+.1f} µm in x and {dy:+.1f} µm in y from the principal point"
     return _document(
-        380, 320, "The fiducial centre", desc + f", drawn ×{factor:g}.", body, "fiducial-result"
+        380, 320, "The fiducial centre", desc + f", drawn {times(factor)}.", body, "fiducial-result"
     ), factor

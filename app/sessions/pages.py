@@ -32,11 +32,11 @@ from app.reductions.fiducial import Method
 from app.routing import api_router
 from app.schemas import IdentifierText, Text
 from app.sessions import service
-from app.sessions.drawings import cross_svg, fiducial_result_svg, gauge_svg
+from app.sessions.drawings import cross_svg, fiducial_result_svg, gauge_svg, times
 from app.sessions.forms import SetKind
 from app.sessions.listing import session_summaries
 from app.sessions.preview import preview_stored
-from app.sessions.queries import user_names
+from app.sessions.queries import certificates_of, user_names
 from app.sessions.schemas import SessionCreate, SessionStatus
 from app.sessions.views import session_view
 from app.specifications.service import list_specifications
@@ -279,6 +279,7 @@ def session_result(request: Request, db: Db, actor: Viewer, session_id: PathId) 
                 )
             ),
             "submitted": request.query_params.get("submitted"),
+            "certificates": certificates_of(db, session_id),
             "numbers": number_of(view.camera.fiducial_numbering),
             "fiducial_drawing": _fiducial_drawing(detail, view.camera.fiducial_numbering),
         },
@@ -288,7 +289,7 @@ def session_result(request: Request, db: Db, actor: Viewer, session_id: PathId) 
 
 def _fiducial_drawing(
     detail: FiducialReductionResponse, numbering: dict[str, str] | None
-) -> tuple[Markup, float] | None:
+) -> tuple[Markup, str] | None:
     if detail.marks is None or detail.centre_offset_um is None:
         return None
     svg, factor = fiducial_result_svg(
@@ -298,4 +299,4 @@ def _fiducial_drawing(
         detail.principal_point_mm or (0.0, 0.0),
         number_of(numbering),
     )
-    return Markup(svg), factor
+    return Markup(svg), times(factor)

@@ -1,8 +1,10 @@
 """Read-only queries the browser pages need beyond the use cases in service.py: names of
-people, a camera's calibration history, each session's latest result."""
+people, a camera's calibration history, each session's latest result, the certificates
+issued from a session."""
 
 from __future__ import annotations
 
+import datetime as dt
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -10,6 +12,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.auth.models import User
+from app.certificates.models import Certificate, CertificateStatusChange
 from app.sessions.models import CalibrationSession, Result
 
 
@@ -58,3 +61,37 @@ def camera_history(db: Session, camera_id: int) -> list[HistoryRow]:
     )
     results = latest_results(db, (s.id for s in sessions))
     return [HistoryRow(s, results.get(s.id)) for s in sessions]
+
+
+@dataclass(frozen=True)
+class IssuedCertificate:
+    """A certificate issued from a session, and who approved it for issue."""
+
+    number: str
+    revision: int
+    issued_at: dt.datetime
+    approver: str
+    status: str
+
+
+def certificates_of(db: Session, session_id: int) -> list[IssuedCertificate]:
+    """The session's certificates, the first one first (amendments after it)."""
+    rows = db.execute(
+        select(
+            Certificate.number,
+            Certificate.revision,
+            Certificate.issued_at,
+            User.name,
+            CertificateStatusChange.status,
+        )
+        .join(User, User.id == Certificate.issued_by_id)
+        .outerjoin(
+            CertificateStatusChange, CertificateStatusChange.certificate_id == Certificate.id
+        )
+        .where(Certificate.session_id == session_id)
+        .order_by(Certificate.revision, Certificate.id)
+    )
+    return [
+        IssuedCertificate(row.number, row.revision, row.issued_at, row.name, row.status or "valid")
+        for row in rows
+    ]

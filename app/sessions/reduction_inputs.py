@@ -129,6 +129,8 @@ def _request_from(
         body.update(calibration_constants(constants))
         body.update(coordinate_sets_of(sets))
     else:
+        # The comparator measures the distances; the plates take the camera's stated ones.
+        body["s_u_mm"] = constants.fiducial_distance_u_mm or 0.0
         body["division_mm"] = constants.division_mm
         body["division_u_mm"] = constants.division_u_mm or 0.0
         body["reading_u_div"] = constants.reading_u_div

@@ -120,6 +120,7 @@ INSERT_READINGS = insert(READING)
 REDUCTION_CONSTANTS = (
     select(
         CAMERA.c.fiducial_distance_mm,
+        CAMERA.c.fiducial_distance_u_mm,
         CAMERA.c.s_ac_mm,
         CAMERA.c.s_bd_mm,
         SPECIFICATION.c.tolerance_arcsec,

@@ -30,6 +30,8 @@ SEED_SPECIFICATIONS = [
         "description": "Military specification MIL-C-1365A (1952): fiducial axes "
         "perpendicular within one minute of arc. Simple acceptance.",
     },
+    # Misnamed: USGS (1955) asks 1′. 0014_nbs_specification renames the row, unless an
+    # admin edited it; this migration stays as it ran.
     {
         "name": "USGS, ±30″",
         "tolerance_arcsec": 30.0,

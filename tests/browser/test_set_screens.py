@@ -52,9 +52,7 @@ def _box(page: Any, selector: str) -> dict[str, float]:
 def test_a_correction_is_previewed_before_its_reason(
     browser: Any, server: Server, shot: Shots
 ) -> None:
-    session_id = _session(
-        server, _readings(CONTROL, "N"), _readings(MEASURING, "W", S=-1.0)
-    )
+    session_id = _session(server, _readings(CONTROL, "N"), _readings(MEASURING, "W", S=-1.0))
     server.api("POST", f"/api/v1/sessions/{session_id}/submit")
     page = new_page(browser)
     sign_in(page, server, "technician")
@@ -85,9 +83,7 @@ def test_each_sets_value_shows_before_submit(browser: Any, server: Server, shot:
     row = page.locator("#set-value-1")
     assert "−1.0″" in row.inner_text() and "within its U of zero" in row.inner_text()
     shot(page, "control-set-alone")
-    server.api(
-        "POST", f"/api/v1/sessions/{session_id}/reading-sets", _readings(MEASURING, "W")
-    )
+    server.api("POST", f"/api/v1/sessions/{session_id}/reading-sets", _readings(MEASURING, "W"))
     page.reload()
     assert "+6.2″" in page.locator("#set-value-2").inner_text()
     assert page.get_by_role("button", name="Submit for review").is_enabled()
@@ -135,16 +131,15 @@ def test_the_panels_last_warning_is_in_reach(browser: Any, server: Server, shot:
         panel = _box(page, "#preview")
         shown = _box(page, "#preview .w-no-control-set")
         assert panel["y"] + panel["height"] <= 900 + 0.5, (scroll, panel)
-        assert shown["y"] >= panel["y"] and shown["y"] + shown["height"] <= min(
-            900, panel["y"] + panel["height"]
-        ) + 0.5, (scroll, panel, shown)
+        assert (
+            shown["y"] >= panel["y"]
+            and shown["y"] + shown["height"] <= min(900, panel["y"] + panel["height"]) + 0.5
+        ), (scroll, panel, shown)
     shot(page, "no-control-set-warning")
     page.context.close()
 
 
-def test_keyboard_focus_stays_above_the_save_bar(
-    browser: Any, server: Server, shot: Shots
-) -> None:
+def test_keyboard_focus_stays_above_the_save_bar(browser: Any, server: Server, shot: Shots) -> None:
     session_id = _session(server, _readings(CONTROL, "N"))
     page = new_page(browser)
     sign_in(page, server, "technician")

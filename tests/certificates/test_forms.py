@@ -27,6 +27,7 @@ from app.certificates.drawing import CENTRE, cross_svg, exaggeration
 from app.certificates.issuing import CertificateNotIssuableError, render_forms
 from app.certificates.pdf import render_print_html
 from app.reductions.angles import ARCSEC_PER_RAD
+from app.sessions.drawings import exaggeration_for
 from tests.certificates.conftest import dcc_schema, pdf_text
 from tests.certificates.sample import sample_content
 
@@ -193,7 +194,9 @@ def test_the_drawing_closes_the_first_quadrant_when_theta_is_positive(
     x, _ = _w_end(cross_svg(theta, f"{theta:+.1f}″"))
     # N is drawn on the right: a smaller first quadrant N–O–W tilts W towards it.
     assert (x > CENTRE) is towards_n
-    assert math.isclose(exaggeration(theta) * abs(theta) / 3600.0, 6.0)
+    # One rule with the result page: a round 1-2-5 factor, the arm drawn 4.8° to 12° off.
+    assert exaggeration(theta) == exaggeration_for(theta) == 5000
+    assert 4.8 < exaggeration(theta) * abs(theta) / 3600.0 <= 12.0
 
 
 def test_a_zero_deviation_is_drawn_true_to_scale() -> None:

@@ -167,7 +167,9 @@ def test_a_misread_edge_is_shown_at_its_field(page_lab: Lab, technician: Browser
     assert "most likely at E" in beside.text_content()
     assert _one(live, "#warn-near_N").get("hidden") is not None
     # Without JavaScript: the whole page, the field described by the warning.
-    page = _html(technician.post(f"/sessions/{session_id}/sets", {**fields, "intent": "check"}).text)
+    page = _html(
+        technician.post(f"/sessions/{session_id}/sets", {**fields, "intent": "check"}).text
+    )
     field = _one(page, "#f-far_E")
     assert "warn-far_E" in field.get("aria-describedby").split()
     assert "most likely at E" in _text(page, "#warn-far_E")

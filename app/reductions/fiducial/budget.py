@@ -29,12 +29,13 @@ from app.reductions.fiducial.types import (
     SetResult,
     UncertaintyComponent,
 )
+from app.reductions.number_text import plain
 
 
 def budget_line(
-    name: str, kind: str, u_rad: float, note: str, included: bool = True
+    name: str, kind: str, u_rad: float, note: str, included: bool = True, stated: bool = True
 ) -> UncertaintyComponent:
-    return UncertaintyComponent(name, kind, rad_to_arcsec(float(u_rad)), note, included)
+    return UncertaintyComponent(name, kind, rad_to_arcsec(float(u_rad)), note, included, stated)
 
 
 @dataclass(frozen=True)
@@ -189,7 +190,10 @@ def session_budget(
                 "division constant k",
                 "B",
                 u_k,
-                f"u(k) = {checked.division_u_mm:g} mm per division; ϑ scales with k",
+                f"u(k) = {plain(checked.division_u_mm)} mm per division; ϑ scales with k"
+                if checked.division_u_mm > 0
+                else "u(k) not stated for the microscope",
+                stated=checked.division_u_mm > 0,
             )
         )
     d_sac = None if values.d_sac is None else float(values.d_sac[measuring].mean())
@@ -203,7 +207,10 @@ def session_budget(
             "distance between opposite marks",
             "B",
             u_s,
-            f"u = {checked.s_u_mm:g} mm for {what} (from {distances.source})",
+            f"u = {plain(checked.s_u_mm)} mm for {what} (from {distances.source})"
+            if checked.s_u_mm > 0
+            else f"u not stated for {what} (from {distances.source})",
+            stated=checked.s_u_mm > 0,
         )
     )
     if checked.method is Method.RIGHT_ANGLE_MASTER:
@@ -213,7 +220,10 @@ def session_budget(
                 "right-angle master",
                 "B",
                 checked.master_u_rad,
-                "certified uncertainty of the master's deviation, common to all sets",
+                "certified uncertainty of the master's deviation, common to all sets"
+                if checked.master_u_rad > 0
+                else "the uncertainty of the master's deviation is not stated",
+                stated=checked.master_u_rad > 0,
             )
         )
     if distances.has_diagonals:
@@ -225,6 +235,7 @@ def session_budget(
                 "B",
                 u_align,
                 f"|s_ac − s_bd| · u(η) / s, u(η) = {rad_to_arcmin(checked.alignment_u_rad):g}′",
+                stated=checked.alignment_u_rad > 0,
             )
         )
     return math.sqrt(squares), budget

@@ -17,6 +17,7 @@ from app.reductions.fiducial.types import (
     Method,
 )
 from app.reductions.fiducial.warnings import session_warnings, set_warnings
+from app.reductions.number_text import plain
 
 
 def _verdict(checked: CheckedInput, theta: float, expanded: float) -> Verdict:
@@ -101,8 +102,8 @@ def _reduce_comparator(checked: CheckedInput) -> FiducialResult:
             "comparator coordinates",
             "B",
             u_xy,
-            f"u = {checked.coordinate_u_mm:g} mm per coordinate ({checked.coordinate_u_note}); "
-            "u(ϑ) = u·√(2/s_ac² + 2/s_bd²)",
+            f"u = {plain(checked.coordinate_u_mm)} mm per coordinate "
+            f"({checked.coordinate_u_note}); u(ϑ) = u·√(2/s_ac² + 2/s_bd²)",
         ),
         budget_line(
             "squareness of the comparator axes",

@@ -178,7 +178,9 @@ class UncertaintyComponent:
 
     ``included`` is False for a line listed for the record but not combined: the reading
     component and the scatter of the sets evaluate the same random effect, and only the
-    larger of the two enters u_c (see :func:`reduce_fiducial`).
+    larger of the two enters u_c (see :func:`reduce_fiducial`). ``stated`` is False for a
+    line whose input uncertainty nobody gave (zero, the default): it then contributes
+    nothing, which a reader must not take for a measured zero.
     """
 
     name: str
@@ -186,6 +188,7 @@ class UncertaintyComponent:
     standard_uncertainty_arcsec: float
     note: str
     included: bool = True
+    stated: bool = True
 
 
 @dataclass(frozen=True)

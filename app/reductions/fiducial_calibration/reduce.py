@@ -40,6 +40,7 @@ from app.reductions.fiducial_calibration.types import (
     Pair,
     PairResult,
 )
+from app.reductions.number_text import plain
 
 UM_PER_MM = 1000.0
 OUTLIER_FLOOR_RAD = 1.0e-9
@@ -78,7 +79,7 @@ def _random_lines(
 
 
 def _coordinate_note(checked: CheckedCalibration) -> str:
-    return f"u = {checked.coordinate_u_mm:g} mm per coordinate ({checked.coordinate_u_note})"
+    return f"u = {plain(checked.coordinate_u_mm)} mm per coordinate ({checked.coordinate_u_note})"
 
 
 def _comparator_note(checked: CheckedCalibration, what: str) -> str:
@@ -156,7 +157,7 @@ def _centre_offset(checked: CheckedCalibration, pair: Pair, centre: Combined) ->
             "principal point",
             "B",
             u_p * UM_PER_MM,
-            f"u = {u_p:g} mm per coordinate of the calibrated principal point",
+            f"u = {plain(u_p)} mm per coordinate of the calibrated principal point",
             True,
         ),
     ]

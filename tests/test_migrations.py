@@ -51,3 +51,39 @@ def test_upgrade_downgrade_upgrade(empty_url: str) -> None:
     assert _tables(empty_url) == set()
     upgrade(empty_url)
     assert _tables(empty_url) == set(Base.metadata.tables)
+
+
+def _specifications(url: str) -> list[tuple[str, float]]:
+    engine = create_engine(url)
+    try:
+        with engine.connect() as connection:
+            rows = connection.execute(
+                text("SELECT name, tolerance_arcsec FROM specification ORDER BY name")
+            ).all()
+    finally:
+        engine.dispose()
+    return [(row[0], row[1]) for row in rows]
+
+
+def test_the_misnamed_30_arcsec_seed_is_renamed_unless_edited(empty_url: str) -> None:
+    upgrade(empty_url, "0013_fiducial_distance_u")
+    assert ("USGS, ±30″", 30.0) in _specifications(empty_url)
+    upgrade(empty_url)
+    assert _specifications(empty_url) == [
+        ("MIL-C-1365A, ±1′", 60.0),
+        ("NBS (Gardner 1938), ±30″", 30.0),
+    ]
+    downgrade(empty_url, "0013_fiducial_distance_u")
+    assert ("USGS, ±30″", 30.0) in _specifications(empty_url)
+    # An admin's edit of the seeded row (its description, say) is the lab's own: kept.
+    engine = create_engine(empty_url)
+    with engine.begin() as connection:
+        connection.execute(
+            text(
+                "UPDATE specification SET description = 'Our customer asks 30″.', "
+                "updated_at = CURRENT_TIMESTAMP WHERE name = 'USGS, ±30″'"
+            )
+        )
+    engine.dispose()
+    upgrade(empty_url)
+    assert ("USGS, ±30″", 30.0) in _specifications(empty_url)

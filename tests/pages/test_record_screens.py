@@ -103,7 +103,7 @@ def test_a_camera_waiting_for_review_cannot_be_edited(page_lab: Lab, technician:
     assert form.status_code == 409
     page = _html(form.text)
     assert "waits for review" in _text(page, "#error-summary")
-    assert not page.xpath("//form[@action='/cameras/%d']" % camera_id)
+    assert not page.xpath(f"//form[@action='/cameras/{camera_id}']")
     posted = technician.post(f"/cameras/{camera_id}", {**_form_of(before), "model": "RC10"})
     assert posted.status_code == 409 and "waits for review" in posted.text
     detail = _html(technician.get(f"/cameras/{camera_id}").text)

@@ -263,6 +263,7 @@ def calibration_response(
                 kind=c.kind,
                 standard_uncertainty_arcsec=c.standard_uncertainty_arcsec,
                 note=c.note,
+                stated=c.stated,
             )
             for c in stated.budget
             if c.included

@@ -110,6 +110,7 @@ def _reduce_comparator(checked: CheckedInput) -> FiducialResult:
             "B",
             checked.squareness_u_rad,
             "enters ϑ one to one; removed by measuring the plate also turned by 90°",
+            stated=checked.squareness_u_rad > 0,
         ),
     )
     expanded = COVERAGE_FACTOR * u_c

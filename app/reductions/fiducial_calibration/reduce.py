@@ -91,16 +91,15 @@ def _comparator_note(checked: CheckedCalibration, what: str) -> str:
 def _theta_budget(checked: CheckedCalibration, p: Parts) -> tuple[UncertaintyComponent, ...]:
     sets = len(checked.labels)
     lines = _random_lines(p, rad_to_arcsec(1.0), _coordinate_note(checked), sets)
-    lines.append(
-        (
-            "squareness of the comparator",
-            "B",
-            rad_to_arcsec(float(p.squareness)),
-            _comparator_note(checked, f"u(δ) = {rad_to_arcsec(checked.squareness_u_rad):g}″"),
-            True,
-        )
+    squareness = UncertaintyComponent(
+        "squareness of the comparator",
+        "B",
+        rad_to_arcsec(float(p.squareness)),
+        _comparator_note(checked, f"u(δ) = {rad_to_arcsec(checked.squareness_u_rad):g}″"),
+        True,
+        stated=checked.comparator_stated,
     )
-    return tuple(UncertaintyComponent(*line) for line in lines)
+    return (*(UncertaintyComponent(*line) for line in lines), squareness)
 
 
 def _pair_result(checked: CheckedCalibration, pair: Pair, figures: PairPerSet) -> PairResult:

@@ -12,6 +12,7 @@ import math
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.methods.help import METHOD_TOPIC, help_link
+from app.reductions import number_text
 from app.reductions.angles import MINUS, format_arcsec
 from app.web import templates
 
@@ -77,16 +78,13 @@ def number(value: float | None, decimals: int = 2) -> str:
 
 
 def plain(value: object) -> str:
-    """A stated constant as it was entered, in plain decimals (``0.00005``, never
-    ``5e-05``: people read it, and a form takes it back as it is); anything else as
-    text, nothing as a dash."""
+    """A stated value as given, never ``5e-05``: numbers in fixed point with their digits
+    grouped (``0.000 05``, app.number_text); anything else as text, None as "—"."""
     if value is None:
         return "—"
-    if isinstance(value, float):
-        text = f"{value:.10f}".rstrip("0")
-        text = text + "0" if text.endswith(".") else text
-        return "0.0" if text == "-0.0" else text
-    return str(value)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return str(value)
+    return number_text.plain(value)
 
 
 def signed(value: float | None, decimals: int = 2) -> str:

@@ -45,7 +45,7 @@ def test_upgrade_downgrade_upgrade(empty_url: str) -> None:
         seeded = connection.execute(text("SELECT name FROM specification ORDER BY name")).all()
     engine.dispose()
     assert diff == [], f"models and migrations disagree: {diff}"
-    assert [row[0] for row in seeded] == ["MIL-C-1365A, ±1′", "USGS, ±30″"]
+    assert [row[0] for row in seeded] == ["MIL-C-1365A, ±1′", "NBS (Gardner 1938), ±30″"]
 
     downgrade(empty_url, "base")
     assert _tables(empty_url) == set()
@@ -77,7 +77,7 @@ OLD_ROWS = [
 
 
 def test_calibration_history_begins_with_each_instruments_calibration(empty_url: str) -> None:
-    """Migration 0013 carries every instrument's calibration over as its first record and
+    """Migration 0016 carries every instrument's calibration over as its first record and
     has every session name it; a microscope is taken as erect."""
     upgrade(empty_url, BEFORE_HISTORY)
     engine = create_engine(empty_url)
@@ -125,3 +125,39 @@ def test_calibration_history_begins_with_each_instruments_calibration(empty_url:
     # Down and up again keeps working with the rows in place.
     downgrade(empty_url, BEFORE_HISTORY)
     upgrade(empty_url)
+
+
+def _specifications(url: str) -> list[tuple[str, float]]:
+    engine = create_engine(url)
+    try:
+        with engine.connect() as connection:
+            rows = connection.execute(
+                text("SELECT name, tolerance_arcsec FROM specification ORDER BY name")
+            ).all()
+    finally:
+        engine.dispose()
+    return [(row[0], row[1]) for row in rows]
+
+
+def test_the_misnamed_30_arcsec_seed_is_renamed_unless_edited(empty_url: str) -> None:
+    upgrade(empty_url, "0018_fiducial_distance_u")
+    assert ("USGS, ±30″", 30.0) in _specifications(empty_url)
+    upgrade(empty_url)
+    assert _specifications(empty_url) == [
+        ("MIL-C-1365A, ±1′", 60.0),
+        ("NBS (Gardner 1938), ±30″", 30.0),
+    ]
+    downgrade(empty_url, "0018_fiducial_distance_u")
+    assert ("USGS, ±30″", 30.0) in _specifications(empty_url)
+    # An admin's edit of the seeded row (its description, say) is the lab's own: kept.
+    engine = create_engine(empty_url)
+    with engine.begin() as connection:
+        connection.execute(
+            text(
+                "UPDATE specification SET description = 'Our customer asks 30″.', "
+                "updated_at = CURRENT_TIMESTAMP WHERE name = 'USGS, ±30″'"
+            )
+        )
+    engine.dispose()
+    upgrade(empty_url)
+    assert ("USGS, ±30″", 30.0) in _specifications(empty_url)

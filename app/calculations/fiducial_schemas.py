@@ -193,6 +193,10 @@ COMPARATOR_FIELDS = (
 class WarningOut(BaseModel):
     code: str
     message: str
+    set_index: int | None = Field(
+        default=None, description="The set it is about (its index in sets), if one."
+    )
+    mark: str | None = Field(default=None, description="The mark it points at, if one.")
 
 
 class SetOut(BaseModel):
@@ -213,6 +217,11 @@ class BudgetLineOut(BaseModel):
     kind: str
     standard_uncertainty_arcsec: float
     note: str
+    stated: bool = Field(
+        default=True,
+        description="False when the input uncertainty behind the line was not given, so it "
+        "counts as zero: shown as 'not stated', not as a measured 0.",
+    )
 
 
 class MarkOut(BaseModel):

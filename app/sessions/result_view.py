@@ -13,8 +13,8 @@ from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.fiducial_numbering import number_of
 from app.reductions.conformity import DecisionRule
 from app.sessions import service
-from app.sessions.drawings import cross_svg, fiducial_result_svg, gauge_svg
-from app.sessions.queries import user_names
+from app.sessions.drawings import cross_svg, fiducial_result_svg, gauge_svg, times
+from app.sessions.queries import certificates_of, user_names
 from app.sessions.views import SessionView
 
 
@@ -41,6 +41,7 @@ def result_context(db: Session, view: SessionView) -> dict[str, Any] | None:
                 detail.decision_rule == DecisionRule.GUARD_BAND,
             )
         ),
+        "certificates": certificates_of(db, view.session.id),
         "numbers": number_of(view.camera.fiducial_numbering),
         "fiducial_drawing": fiducial_drawing(detail, view.camera.fiducial_numbering),
     }
@@ -48,7 +49,7 @@ def result_context(db: Session, view: SessionView) -> dict[str, Any] | None:
 
 def fiducial_drawing(
     detail: FiducialReductionResponse, numbering: dict[str, str] | None
-) -> tuple[Markup, float] | None:
+) -> tuple[Markup, str] | None:
     if detail.marks is None or detail.centre_offset_um is None:
         return None
     svg, factor = fiducial_result_svg(
@@ -58,4 +59,4 @@ def fiducial_drawing(
         detail.principal_point_mm or (0.0, 0.0),
         number_of(numbering),
     )
-    return Markup(svg), factor
+    return Markup(svg), times(factor)

@@ -141,8 +141,14 @@ class FiducialInput:
 
 @dataclass(frozen=True)
 class FiducialWarning:
+    """A warning in plain words; ``set_index`` and ``mark`` name the set (its index in
+    ``FiducialInput.sets``) and the mark it points at, when it points at one, so a form
+    can show it beside the reading concerned."""
+
     code: str
     message: str
+    set_index: int | None = None
+    mark: str | None = None
 
 
 @dataclass(frozen=True)
@@ -172,7 +178,9 @@ class UncertaintyComponent:
 
     ``included`` is False for a line listed for the record but not combined: the reading
     component and the scatter of the sets evaluate the same random effect, and only the
-    larger of the two enters u_c (see :func:`reduce_fiducial`).
+    larger of the two enters u_c (see :func:`reduce_fiducial`). ``stated`` is False for a
+    line whose input uncertainty nobody gave (zero, the default): it then contributes
+    nothing, which a reader must not take for a measured zero.
     """
 
     name: str
@@ -180,6 +188,7 @@ class UncertaintyComponent:
     standard_uncertainty_arcsec: float
     note: str
     included: bool = True
+    stated: bool = True
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ from app.reductions.fiducial_calibration.types import (
     Pair,
     PairResult,
 )
+from app.reductions.number_text import plain
 
 UM_PER_MM = 1000.0
 OUTLIER_FLOOR_RAD = 1.0e-9
@@ -78,7 +79,7 @@ def _random_lines(
 
 
 def _coordinate_note(checked: CheckedCalibration) -> str:
-    return f"u = {checked.coordinate_u_mm:g} mm per coordinate ({checked.coordinate_u_note})"
+    return f"u = {plain(checked.coordinate_u_mm)} mm per coordinate ({checked.coordinate_u_note})"
 
 
 def _comparator_note(checked: CheckedCalibration, what: str) -> str:
@@ -90,16 +91,15 @@ def _comparator_note(checked: CheckedCalibration, what: str) -> str:
 def _theta_budget(checked: CheckedCalibration, p: Parts) -> tuple[UncertaintyComponent, ...]:
     sets = len(checked.labels)
     lines = _random_lines(p, rad_to_arcsec(1.0), _coordinate_note(checked), sets)
-    lines.append(
-        (
-            "squareness of the comparator",
-            "B",
-            rad_to_arcsec(float(p.squareness)),
-            _comparator_note(checked, f"u(δ) = {rad_to_arcsec(checked.squareness_u_rad):g}″"),
-            True,
-        )
+    squareness = UncertaintyComponent(
+        "squareness of the comparator",
+        "B",
+        rad_to_arcsec(float(p.squareness)),
+        _comparator_note(checked, f"u(δ) = {rad_to_arcsec(checked.squareness_u_rad):g}″"),
+        True,
+        stated=checked.comparator_stated,
     )
-    return tuple(UncertaintyComponent(*line) for line in lines)
+    return (*(UncertaintyComponent(*line) for line in lines), squareness)
 
 
 def _pair_result(checked: CheckedCalibration, pair: Pair, figures: PairPerSet) -> PairResult:
@@ -156,7 +156,7 @@ def _centre_offset(checked: CheckedCalibration, pair: Pair, centre: Combined) ->
             "principal point",
             "B",
             u_p * UM_PER_MM,
-            f"u = {u_p:g} mm per coordinate of the calibrated principal point",
+            f"u = {plain(u_p)} mm per coordinate of the calibrated principal point",
             True,
         ),
     ]

@@ -76,6 +76,13 @@ def test_hsts_only_when_the_cookies_are_secure(sqlite_database: object) -> None:
     assert Settings().secure_cookies is False
 
 
+RENDERED_TO_PDF = {
+    "certificates/document.html",
+    "certificates/print.html",
+    "horizon/report.html",
+}
+
+
 def test_no_template_has_inline_script_or_handlers() -> None:
     from app.web import TEMPLATES_DIR
 
@@ -87,3 +94,7 @@ def test_no_template_has_inline_script_or_handlers() -> None:
         assert not re.search(r"\son[a-z]+\s*=", text), template
         assert "hx-on" not in text and "javascript:" not in text, template
         assert not re.search(r"\sstyle\s*=", text), template
+        # A page's <style> element would be refused by the CSP and its rules silently lost;
+        # only the documents WeasyPrint renders (no CSP there) carry their own.
+        if template.relative_to(TEMPLATES_DIR).as_posix() not in RENDERED_TO_PDF:
+            assert "<style" not in text, template

@@ -222,7 +222,9 @@ def test_residuals_beyond_expectation() -> None:
         [FORWARD, AFT], batch({"forward": [fwd, bumped], "aft": [aft, aft]})
     )
     assert codes(result, 0) == set()
-    assert codes(result, 1) == {Code.RESIDUALS_HIGH}
+    # The bumped point also moves the forward camera's own vertical beyond its
+    # uncertainty: the cameras disagree (two of them cannot say which is wrong).
+    assert codes(result, 1) == {Code.RESIDUALS_HIGH, Code.CAMERAS_DISAGREE}
     assert result.residual_rms_arcsec[1] > 10.0
     assert (
         result.per_camera["forward"].residual_rms_arcsec[1]

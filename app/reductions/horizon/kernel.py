@@ -17,6 +17,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from app.reductions.horizon.budget import (
+    BUDGET_SOURCES,
+    REFRACTION_K,
+    DipInputs,
+    budget_step,
+    camera_terms,
+    consistency_step,
+)
 from app.reductions.horizon.fit import VerticalFit, fit_vertical
 from app.reductions.horizon.geometry import (
     ARCSEC_PER_RAD,
@@ -137,15 +145,18 @@ def _reduce_chunk(
     out.vertical[0, sl] = vx
     out.vertical[1, sl] = vy
     out.vertical[2, sl] = vz
-    out.roll_u[sl] = np.sqrt(only_valid(fit.var_roll_rad2)) * ARCSEC_PER_RAD
-    out.pitch_u[sl] = np.sqrt(only_valid(fit.var_pitch_rad2)) * ARCSEC_PER_RAD
     out.rms[sl] = only_valid(np.sqrt(res2.sum(axis=0) / np.maximum(total, 1)) * ARCSEC_PER_RAD)
     out.dip[sl] = combined.dip_used * ARCSEC_PER_RAD
     out.n_points[sl] = total
-    out.flags[sl] = flags
 
     verticals = per_camera_outputs(data, combined, res2, settings, out, sl)
     np.degrees(disagreement(verticals, m), out=out.disagreement[sl])
+    var_roll, var_pitch = uncertainty(
+        data, combined, batch, settings, (roll, (vx, vy, vz)), verticals, flags, out, sl
+    )
+    out.roll_u[sl] = np.sqrt(only_valid(var_roll)) * ARCSEC_PER_RAD
+    out.pitch_u[sl] = np.sqrt(only_valid(var_pitch)) * ARCSEC_PER_RAD
+    out.flags[sl] = flags
 
 
 def altitude_dip(altitude_m: FloatArray) -> AltitudeDip:
@@ -397,6 +408,74 @@ def per_camera_outputs(
         cflags[d.count == 1] |= np.uint8(CameraFlag.SINGLE_POINT)
         cam.flags[sl] = cflags
     return verticals
+
+
+def uncertainty(
+    data: Sequence[CameraData],
+    combined: CombinedFit,
+    batch: ExposureBatch,
+    settings: Settings,
+    attitude: tuple[FloatArray, Vector],
+    verticals: Sequence[Vector],
+    flags: NDArray[np.uint16],
+    out: Outputs,
+    sl: slice,
+) -> tuple[FloatArray, FloatArray]:
+    """The uncertainty budget of roll and pitch (:mod:`budget`) and the cameras'
+    consistency; returns the combined variances (rad²) of roll and pitch."""
+    roll, v = attitude
+    fit = combined.fit
+    altitude_u = batch.altitude_u_m[sl]
+    stated = (
+        len(data) >= 2
+        or not math.isnan(settings.refraction_u)
+        or not bool(np.isnan(altitude_u).all())
+        or any(
+            not math.isnan(u) for d in data for u in (*d.camera.mount_u_rad, d.camera.focal_u_mm)
+        )
+    )
+    if not stated:
+        # Nothing but the film is stated (one camera): its line is all there is.
+        for name in BUDGET_SOURCES:
+            out.budget_roll[name][sl] = np.nan
+            out.budget_pitch[name][sl] = np.nan
+        out.budget_roll["film"][sl] = np.where(
+            combined.valid, np.sqrt(fit.var_roll_rad2) * ARCSEC_PER_RAD, np.nan
+        )
+        out.budget_pitch["film"][sl] = np.where(
+            combined.valid, np.sqrt(fit.var_pitch_rad2) * ARCSEC_PER_RAD, np.nan
+        )
+        for d in data:
+            out.cam[d.camera.label].consistency_chi2[sl] = np.nan
+        return fit.var_roll_rad2, fit.var_pitch_rad2
+    terms = [camera_terms(d, v, roll) for d in data]
+    estimated = out.dip_estimated[sl] if settings.estimate_dip else None
+    dip = DipInputs(
+        dip_rad=combined.dip_used,
+        altitude_m=batch.altitude_m[sl],
+        altitude_u_m=altitude_u,
+        refraction_u=settings.refraction_u,
+        estimated=estimated,
+    )
+    var_roll, var_pitch = budget_step(
+        data, terms, dip, fit.var_roll_rad2, fit.var_pitch_rad2, combined.valid, out, sl
+    )
+    # The dip's variance for the consistency test: what the height and refraction say
+    # (0 where not stated), or the estimate's own.
+    height_u = np.nan_to_num(combined.dip_used / (2.0 * dip.altitude_m) * altitude_u)
+    refraction_u = (
+        0.0
+        if math.isnan(settings.refraction_u)
+        else combined.dip_used / (2.0 * (1.0 - REFRACTION_K)) * settings.refraction_u
+    )
+    dip_u2 = height_u * height_u + np.nan_to_num(refraction_u) ** 2
+    if estimated is not None:
+        dip_u2 = np.where(estimated, (out.dip_u[sl] / ARCSEC_PER_RAD) ** 2, dip_u2)
+    own = [
+        (np.arctan2(cvy, cvz), np.arcsin(np.clip(cvx, -1.0, 1.0))) for cvx, cvy, cvz in verticals
+    ]
+    consistency_step(data, terms, own, dip_u2, flags, out, sl)
+    return var_roll, var_pitch
 
 
 def disagreement(verticals: Sequence[Vector], m: int) -> FloatArray:

@@ -4,8 +4,9 @@ chunk writes its slice of."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,6 +20,11 @@ class CameraSetup:
     f: float
     matrix: FloatArray
     points: FloatArray | None
+    # Standard uncertainties of α, ω, κ (rad) and of f (mm); NaN: not stated.
+    mount_u_rad: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    focal_u_mm: float = math.nan
+    # Mᵀ·∂M/∂p for p = α, ω, κ (budget.mount_derivatives), shape (3, 3, 3).
+    mount_derivatives: FloatArray = field(default_factory=lambda: np.zeros((3, 3, 3)))
 
 
 @dataclass
@@ -52,6 +58,8 @@ class Settings:
     max_tilt_deg: float
     min_span_deg: float
     residual_factor: float
+    # Standard uncertainty of the refraction coefficient k; NaN: not stated.
+    refraction_u: float = math.nan
 
 
 @dataclass
@@ -67,6 +75,7 @@ class CameraOutputs:
     vertical: FloatArray
     rms: FloatArray
     flags: NDArray[np.uint8]
+    consistency_chi2: FloatArray
 
     @classmethod
     def allocate(cls, n: int) -> CameraOutputs:
@@ -87,6 +96,7 @@ class CameraOutputs:
             vertical=e(3, n),
             rms=e(n),
             flags=np.empty(n, dtype=np.uint8),
+            consistency_chi2=e(n),
         )
 
     def clear(self, sl: slice) -> None:
@@ -98,6 +108,7 @@ class CameraOutputs:
             self.roll,
             self.pitch,
             self.rms,
+            self.consistency_chi2,
         ):
             array[sl] = np.nan
         self.up[:, sl] = np.nan
@@ -125,9 +136,12 @@ class Outputs:
     n_points: IntArray
     flags: NDArray[np.uint16]
     cam: dict[str, CameraOutputs]
+    # Per source of the uncertainty budget (budget.BUDGET_SOURCES), arcsec.
+    budget_roll: dict[str, FloatArray]
+    budget_pitch: dict[str, FloatArray]
 
     @classmethod
-    def allocate(cls, n: int, labels: Sequence[str]) -> Outputs:
+    def allocate(cls, n: int, labels: Sequence[str], sources: Sequence[str]) -> Outputs:
         def e(*shape: int) -> FloatArray:
             return np.empty(shape, dtype=np.float64)
 
@@ -149,6 +163,8 @@ class Outputs:
             n_points=np.empty(n, dtype=np.int64),
             flags=np.empty(n, dtype=np.uint16),
             cam={label: CameraOutputs.allocate(n) for label in labels},
+            budget_roll={name: e(n) for name in sources},
+            budget_pitch={name: e(n) for name in sources},
         )
 
 

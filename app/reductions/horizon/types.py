@@ -16,7 +16,9 @@ from app.reductions.horizon.errors import HorizonInputError
 from app.reductions.horizon.geometry import METRES_PER_FOOT, mount_matrix
 from app.reductions.horizon.warnings import HorizonWarning, build_warnings
 
-ALGORITHM_VERSION = "horizon-1.0.0"
+ALGORITHM_VERSION = "horizon-1.1.0"
+# k of the expanded uncertainty, as the lab's certificates state it (about 95 %).
+COVERAGE_FACTOR = 2.0
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -49,6 +51,10 @@ class HorizonCamera:
     azimuth_deg: float
     elevation_deg: float
     roll_deg: float
+    # Standard uncertainties for the budget (None: not stated): of α, ω, κ in arcsec, and
+    # of the focal length in mm.
+    mount_u_arcsec: tuple[float | None, float | None, float | None] = (None, None, None)
+    focal_length_u_mm: float | None = None
 
     @property
     def mount(self) -> FloatArray:
@@ -71,6 +77,9 @@ class Exposure:
     altitude_m: float | None = None
     heading_deg: float | None = None
     asp_kappa_deg: float | None = None
+    # Standard uncertainty of the flying height, in either unit (None: not stated).
+    altitude_u_ft: float | None = None
+    altitude_u_m: float | None = None
 
 
 def _as_vector(value: ArrayLike, n: int, name: str) -> FloatArray:
@@ -85,7 +94,8 @@ class ExposureBatch:
     """All exposures of a flight (or any number of them), as arrays over exposures.
 
     ``altitude_m``, ``heading_deg`` (true heading, clockwise from north) and
-    ``asp_kappa_deg``: shape (n,), NaN where not given. ``points_mm[label]``: shape
+    ``asp_kappa_deg``: shape (n,), NaN where not given; ``altitude_u_m`` likewise, the
+    flying height's standard uncertainty (None: none stated). ``points_mm[label]``: shape
     (n, max_points, 2) of film ``(x, y)`` in mm, NaN-padded where a camera has fewer
     points on an exposure or is missing from it; a label absent from the mapping means
     that camera has no points at all.
@@ -96,12 +106,15 @@ class ExposureBatch:
     heading_deg: FloatArray
     asp_kappa_deg: FloatArray
     points_mm: Mapping[str, FloatArray]
+    altitude_u_m: FloatArray | None = None
 
     def __post_init__(self) -> None:
         ids = self.ids if isinstance(self.ids, tuple) else tuple(self.ids)
         n = len(ids)
         object.__setattr__(self, "ids", ids)
-        for name in ("altitude_m", "heading_deg", "asp_kappa_deg"):
+        if self.altitude_u_m is None:
+            object.__setattr__(self, "altitude_u_m", np.full(n, np.nan))
+        for name in ("altitude_m", "heading_deg", "asp_kappa_deg", "altitude_u_m"):
             object.__setattr__(self, name, _as_vector(getattr(self, name), n, f"exposures.{name}"))
         points: dict[str, FloatArray] = {}
         for label, value in self.points_mm.items():
@@ -128,6 +141,7 @@ class ExposureBatch:
         altitude = np.full(n, np.nan)
         heading = np.full(n, np.nan)
         kappa = np.full(n, np.nan)
+        altitude_u = np.full(n, np.nan)
         longest: dict[str, int] = {}
         problems: list[tuple[str, str]] = []
         for i, exposure in enumerate(exposures):
@@ -139,6 +153,14 @@ class ExposureBatch:
                 altitude[i] = float(exposure.altitude_ft) * METRES_PER_FOOT
             elif exposure.altitude_m is not None:
                 altitude[i] = float(exposure.altitude_m)
+            if exposure.altitude_u_ft is not None and exposure.altitude_u_m is not None:
+                problems.append(
+                    (f"exposures[{i}].altitude_u_m", "give altitude_u_ft or altitude_u_m, not both")
+                )
+            elif exposure.altitude_u_ft is not None:
+                altitude_u[i] = float(exposure.altitude_u_ft) * METRES_PER_FOOT
+            elif exposure.altitude_u_m is not None:
+                altitude_u[i] = float(exposure.altitude_u_m)
             if exposure.heading_deg is not None:
                 heading[i] = float(exposure.heading_deg)
             if exposure.asp_kappa_deg is not None:
@@ -163,6 +185,7 @@ class ExposureBatch:
             heading_deg=heading,
             asp_kappa_deg=kappa,
             points_mm=points,
+            altitude_u_m=altitude_u,
         )
 
 
@@ -177,6 +200,8 @@ class PerCameraResult:
     comparison only. ``roll_deg``, ``pitch_deg``: the mapping camera's attitude from this
     camera alone. ``up`` (n, 3): u in H; ``vertical`` (n, 3): v_i = Mᵀ·u in C.
     ``residual_rms_arcsec``: this camera's points against the combined solution.
+    ``consistency_chi2``: the largest χ² (2 degrees of freedom) of this camera's own roll
+    and pitch against another camera's (NaN with no other camera to compare).
     """
 
     label: str
@@ -191,6 +216,7 @@ class PerCameraResult:
     vertical: FloatArray
     residual_rms_arcsec: FloatArray
     warning_flags: NDArray[np.uint8]
+    consistency_chi2: FloatArray
 
 
 @dataclass(frozen=True)
@@ -199,7 +225,13 @@ class HorizonBatchResult:
 
     ``roll_deg`` (right wing down +), ``pitch_deg`` (nose up +), ``tilt_deg``, and
     ``vertical`` (n, 3): the up direction in the mapping-camera frame. ``roll_u_arcsec``,
-    ``pitch_u_arcsec``: standard uncertainties propagated from ``point_u_mm``.
+    ``pitch_u_arcsec``: combined standard uncertainties of every stated source (the
+    film points always; the mounts, focal lengths, flying height and refraction where
+    their uncertainty was stated). ``budget_roll_arcsec``, ``budget_pitch_arcsec``: per
+    source (``film``, ``mount``, ``focal_length``, ``height``, ``refraction``), its
+    contribution |c·u|; NaN where not stated or not computed. ``coverage_factor`` k
+    of the expanded uncertainty U = k·u; ``not_stated``: the inputs without an
+    uncertainty, in words.
     ``asp_omega_deg``, ``asp_phi_deg``: ASP ω, φ when an ASP κ or a heading was given,
     with ``asp_kappa_deg`` the κ used. ``disagreement_deg``: largest angle between two
     cameras' own verticals. ``residual_rms_arcsec``: rms of ``asin(v·s) + D`` over all
@@ -231,6 +263,11 @@ class HorizonBatchResult:
     point_u_mm: float
     thresholds: Mapping[str, float] = field(default_factory=dict)
     algorithm_version: str = ALGORITHM_VERSION
+    budget_roll_arcsec: Mapping[str, FloatArray] = field(default_factory=dict)
+    budget_pitch_arcsec: Mapping[str, FloatArray] = field(default_factory=dict)
+    coverage_factor: float = COVERAGE_FACTOR
+    not_stated: tuple[str, ...] = ()
+    refraction_u: float | None = None
 
     def __len__(self) -> int:
         return len(self.ids)

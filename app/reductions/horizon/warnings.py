@@ -26,6 +26,8 @@ class HorizonWarningCode(StrEnum):
     CAMERA_IMPLAUSIBLE = "camera_implausible"
     POINTS_TOO_CLOSE = "points_too_close"
     SINGLE_POINT = "single_point"
+    CAMERAS_DISAGREE = "cameras_disagree"
+    CAMERA_LIKELY_WRONG = "camera_likely_wrong"
 
 
 class ExposureFlag(IntFlag):
@@ -36,6 +38,7 @@ class ExposureFlag(IntFlag):
     DIP_DISAGREES = 16
     HEADING_KAPPA_MISMATCH = 32
     UNDETERMINED = 64
+    CAMERAS_DISAGREE = 128
 
 
 class CameraFlag(IntFlag):
@@ -43,6 +46,7 @@ class CameraFlag(IntFlag):
     IMPLAUSIBLE = 2
     POINTS_TOO_CLOSE = 4
     SINGLE_POINT = 8
+    LIKELY_WRONG = 16
 
 
 @dataclass(frozen=True)
@@ -92,6 +96,14 @@ _EXPOSURE_MESSAGES: dict[ExposureFlag, tuple[HorizonWarningCode, str]] = {
         "the points do not determine the vertical (coincident points or degenerate "
         "geometry): no attitude was computed",
     ),
+    ExposureFlag.CAMERAS_DISAGREE: (
+        HorizonWarningCode.CAMERAS_DISAGREE,
+        "the horizon cameras' own roll and pitch disagree beyond their uncertainties "
+        "(χ² above {disagreement_chi2:.1f} for 2 degrees of freedom, 1 in 1000 by chance): "
+        "one camera's film, points or mount is wrong and the combined attitude is not to "
+        "be trusted; where no camera is named as likely wrong (two cameras cannot tell), "
+        "compare each camera's own roll and pitch",
+    ),
 }
 
 _CAMERA_MESSAGES: dict[CameraFlag, tuple[HorizonWarningCode, str]] = {
@@ -113,6 +125,12 @@ _CAMERA_MESSAGES: dict[CameraFlag, tuple[HorizonWarningCode, str]] = {
     CameraFlag.SINGLE_POINT: (
         HorizonWarningCode.SINGLE_POINT,
         "{label}: only one point, used in the combination but giving no result of its own",
+    ),
+    CameraFlag.LIKELY_WRONG: (
+        HorizonWarningCode.CAMERA_LIKELY_WRONG,
+        "{label}: most likely the wrong camera: it disagrees with each other camera beyond "
+        "the uncertainties while they agree with one another; check its film orientation "
+        "(upside down, mirrored), its mount and its points",
     ),
 }
 

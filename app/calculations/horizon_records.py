@@ -21,6 +21,60 @@ class PerCameraRecord(TypedDict):
     roll_deg: float | None
     pitch_deg: float | None
     residual_rms_arcsec: float | None
+    consistency_chi2: float | None
+
+
+class BudgetLineRecord(TypedDict):
+    source: str
+    stated: bool | None
+    roll_arcsec: float | None
+    pitch_arcsec: float | None
+
+
+class UncertaintyRecord(TypedDict):
+    coverage_factor: float
+    roll_expanded_arcsec: float | None
+    pitch_expanded_arcsec: float | None
+    roll_dominant: str | None
+    pitch_dominant: str | None
+    lines: list[BudgetLineRecord]
+
+
+# The budget's sources in the order they are shown; their stored columns are
+# ``roll_u_<source>_arcsec`` and ``pitch_u_<source>_arcsec``.
+BUDGET_SOURCES = ("film", "mount", "focal_length", "height", "refraction")
+
+
+def _dominant(lines: list[tuple[str, float | None]]) -> str | None:
+    known = [(value, source) for source, value in lines if value is not None]
+    return max(known)[1] if known else None
+
+
+def uncertainty_record(
+    roll_u: float | None,
+    pitch_u: float | None,
+    lines: dict[str, tuple[float | None, float | None]],
+    coverage_factor: float,
+) -> UncertaintyRecord:
+    """One exposure's budget as JSON values, the same from a reduction and from stored
+    columns (so the stateless answer and the stored one agree to the bit)."""
+    computed = roll_u is not None
+    return {
+        "coverage_factor": coverage_factor,
+        "roll_expanded_arcsec": None if roll_u is None else coverage_factor * roll_u,
+        "pitch_expanded_arcsec": None if pitch_u is None else coverage_factor * pitch_u,
+        "roll_dominant": _dominant([(k, v[0]) for k, v in lines.items()]),
+        "pitch_dominant": _dominant([(k, v[1]) for k, v in lines.items()]),
+        "lines": [
+            {
+                "source": source,
+                "stated": (lines[source][0] is not None) if computed else None,
+                "roll_arcsec": lines[source][0],
+                "pitch_arcsec": lines[source][1],
+            }
+            for source in BUDGET_SOURCES
+        ],
+    }
 
 
 class WarningRecord(TypedDict):
@@ -49,6 +103,7 @@ class ExposureRecord(TypedDict):
     dip_estimated: bool
     per_camera: dict[str, PerCameraRecord]
     warnings: list[WarningRecord]
+    uncertainty: UncertaintyRecord
 
 
 def exposure_records(result: horizon.HorizonBatchResult) -> list[ExposureRecord]:
@@ -81,8 +136,16 @@ def exposure_records(result: horizon.HorizonBatchResult) -> list[ExposureRecord]
             column(cam.roll_deg),
             column(cam.pitch_deg),
             column(cam.residual_rms_arcsec),
+            column(cam.consistency_chi2),
         )
         for label, cam in result.per_camera.items()
+    }
+    budget = {
+        source: (
+            column(result.budget_roll_arcsec[source]),
+            column(result.budget_pitch_arcsec[source]),
+        )
+        for source in BUDGET_SOURCES
     }
     warnings = result.warnings
     records: list[ExposureRecord] = []
@@ -97,6 +160,7 @@ def exposure_records(result: horizon.HorizonBatchResult) -> list[ExposureRecord]
                 "roll_deg": c[5][i],
                 "pitch_deg": c[6][i],
                 "residual_rms_arcsec": c[7][i],
+                "consistency_chi2": c[8][i],
             }
             for label, c in cameras.items()
         }
@@ -122,6 +186,12 @@ def exposure_records(result: horizon.HorizonBatchResult) -> list[ExposureRecord]
                     {"code": str(w.code), "message": w.message, "camera": w.camera}
                     for w in warnings[i]
                 ],
+                "uncertainty": uncertainty_record(
+                    roll_u[i],
+                    pitch_u[i],
+                    {source: (b[0][i], b[1][i]) for source, b in budget.items()},
+                    result.coverage_factor,
+                ),
             }
         )
     return records

@@ -36,10 +36,24 @@ class MountDeg(InputSchema):
     roll: float = Field(ge=-360.0, le=360.0)
 
 
+class MountUArcsec(InputSchema):
+    """Standard uncertainties of the mount angles, arcsec; one left out is "not stated"."""
+
+    azimuth: float | None = Field(default=None, ge=0.0, le=36000.0)
+    elevation: float | None = Field(default=None, ge=0.0, le=36000.0)
+    roll: float | None = Field(default=None, ge=0.0, le=36000.0)
+
+
 class HorizonCameraIn(InputSchema):
     label: CameraLabel
     focal_length_mm: float = Field(ge=MIN_FOCAL_LENGTH_MM, lt=1000.0)
     mount_deg: MountDeg
+    mount_u_arcsec: MountUArcsec | None = Field(
+        default=None, description="For the uncertainty budget; left out: not stated."
+    )
+    focal_length_u_mm: float | None = Field(
+        default=None, ge=0.0, lt=10.0, description="For the budget; left out: not stated."
+    )
 
 
 class ExposureIn(InputSchema):
@@ -48,6 +62,8 @@ class ExposureIn(InputSchema):
     altitude_m: float | None = Field(default=None, ge=0.0, le=MAX_ALTITUDE_M)
     heading_deg: float | None = Field(default=None, ge=-360.0, le=720.0)
     asp_kappa_deg: float | None = Field(default=None, ge=-360.0, le=360.0)
+    altitude_u_ft: float | None = Field(default=None, ge=0.0, le=MAX_ALTITUDE_FT)
+    altitude_u_m: float | None = Field(default=None, ge=0.0, le=MAX_ALTITUDE_M)
     points_mm: dict[
         CameraLabel, Annotated[list[FilmPoint], Field(max_length=MAX_POINTS_PER_CAMERA)]
     ]
@@ -87,6 +103,13 @@ class HorizonReductionRequest(InputSchema):
     max_tilt_deg: float = Field(default=20.0, gt=0.0, le=90.0)
     min_point_span_deg: float = Field(default=10.0, gt=0.0, lt=180.0)
     residual_factor: float = Field(default=3.0, gt=0.0, lt=1000.0)
+    refraction_k_u: float | None = Field(
+        default=None,
+        ge=0.0,
+        lt=1.0,
+        description="Standard uncertainty of the refraction coefficient k (the dip formula "
+        "assumes k = 0.15); left out: not stated.",
+    )
 
 
 class PerCameraOut(BaseModel):
@@ -103,6 +126,32 @@ class PerCameraOut(BaseModel):
     up: list[float] | None = Field(
         default=None, description="The up direction in the horizon camera's frame H."
     )
+    consistency_chi2: float | None = Field(
+        default=None,
+        description="The largest χ² (2 degrees of freedom) of this camera's own roll and "
+        "pitch against another camera's; null with no other camera to compare.",
+    )
+
+
+class BudgetLineOut(BaseModel):
+    source: str = Field(description="film, mount, focal_length, height or refraction.")
+    stated: bool | None = Field(
+        description="Whether the source's uncertainty was stated; null where no attitude."
+    )
+    roll_arcsec: float | None = Field(description="|c·u| of this source for roll.")
+    pitch_arcsec: float | None
+
+
+class UncertaintyOut(BaseModel):
+    """The exposure's uncertainty budget; roll_u_arcsec and pitch_u_arcsec combine its
+    stated lines."""
+
+    coverage_factor: float
+    roll_expanded_arcsec: float | None = Field(description="U = k·u(roll).")
+    pitch_expanded_arcsec: float | None
+    roll_dominant: str | None = Field(description="The source of the largest line.")
+    pitch_dominant: str | None
+    lines: list[BudgetLineOut]
 
 
 class HorizonWarningOut(BaseModel):
@@ -129,6 +178,7 @@ class ExposureResultOut(BaseModel):
     dip_estimated: bool
     per_camera: dict[str, PerCameraOut]
     warnings: list[HorizonWarningOut]
+    uncertainty: UncertaintyOut | None = None
 
 
 class HorizonReductionResponse(BaseModel):
@@ -136,4 +186,9 @@ class HorizonReductionResponse(BaseModel):
     film_orientation: FilmOrientation
     point_u_mm: float
     thresholds: dict[str, float]
+    coverage_factor: float | None = None
+    refraction_k_u: float | None = None
+    uncertainty_not_stated: list[str] = Field(
+        default_factory=list, description="The inputs whose uncertainty was not stated."
+    )
     exposures: list[ExposureResultOut]

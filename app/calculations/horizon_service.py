@@ -34,6 +34,14 @@ def to_camera(camera: HorizonCameraIn) -> horizon.HorizonCamera:
         azimuth_deg=camera.mount_deg.azimuth,
         elevation_deg=camera.mount_deg.elevation,
         roll_deg=camera.mount_deg.roll,
+        mount_u_arcsec=(None, None, None)
+        if camera.mount_u_arcsec is None
+        else (
+            camera.mount_u_arcsec.azimuth,
+            camera.mount_u_arcsec.elevation,
+            camera.mount_u_arcsec.roll,
+        ),
+        focal_length_u_mm=camera.focal_length_u_mm,
     )
 
 
@@ -48,6 +56,8 @@ def to_batch(request: HorizonReductionRequest) -> horizon.ExposureBatch:
                     altitude_m=e.altitude_m,
                     heading_deg=e.heading_deg,
                     asp_kappa_deg=e.asp_kappa_deg,
+                    altitude_u_ft=e.altitude_u_ft,
+                    altitude_u_m=e.altitude_u_m,
                 )
                 for e in request.exposures
             ]
@@ -78,6 +88,7 @@ def reduce(
     max_tilt_deg: float = 20.0,
     min_point_span_deg: float = 10.0,
     residual_factor: float = 3.0,
+    refraction_u: float | None = None,
 ) -> horizon.HorizonBatchResult:
     """:func:`horizon.reduce_batch`, its refusals as InvalidInput, and so a result that
     is infinite (NaN only says "not computed")."""
@@ -92,6 +103,7 @@ def reduce(
                 max_tilt_deg=max_tilt_deg,
                 min_point_span_deg=min_point_span_deg,
                 residual_factor=residual_factor,
+                refraction_u=refraction_u,
             )
     except horizon.HorizonInputError as exc:
         raise invalid_input(exc) from exc
@@ -151,12 +163,16 @@ def reduce_request(request: HorizonReductionRequest) -> dict[str, Any]:
         max_tilt_deg=request.max_tilt_deg,
         min_point_span_deg=request.min_point_span_deg,
         residual_factor=request.residual_factor,
+        refraction_u=request.refraction_k_u,
     )
     return {
         "algorithm_version": result.algorithm_version,
         "film_orientation": result.film_orientation.value,
         "point_u_mm": result.point_u_mm,
         "thresholds": dict(result.thresholds),
+        "coverage_factor": result.coverage_factor,
+        "refraction_k_u": result.refraction_u,
+        "uncertainty_not_stated": list(result.not_stated),
         "exposures": response_records(result),
     }
 

@@ -7,6 +7,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
+from app.calculations.horizon_records import BUDGET_SOURCES
 from app.horizon.flights import CAMERA_COLUMNS, RESULT_COLUMNS, exposures
 from app.horizon.models import HorizonFlight, HorizonReduction
 from app.spreadsheet_csv import SpreadsheetWriter
@@ -23,9 +24,15 @@ def _number(value: float | None) -> str:
     return "" if value is None else repr(value)
 
 
+BUDGET_FIELDS = tuple(
+    f"{angle}_u_{source}_arcsec" for source in BUDGET_SOURCES for angle in ("roll", "pitch")
+)
+
+
 def header(flight: HorizonFlight, labels: list[str]) -> list[str]:
     return [
         "frame",
+        *(flight.extra_columns or []),
         f"altitude_{flight.altitude_unit}",
         "heading_deg",
         "asp_kappa_given_deg",
@@ -35,6 +42,10 @@ def header(flight: HorizonFlight, labels: list[str]) -> list[str]:
         "vertical_z",
         *EXPOSURE_FIELDS[3:],
         "dip_estimated",
+        *BUDGET_FIELDS,
+        "roll_expanded_arcsec",
+        "pitch_expanded_arcsec",
+        "coverage_factor",
         *[f"{label}.{name}" for label in labels for name in CAMERA_FIELDS],
         "warnings",
         "algorithm_version",
@@ -44,7 +55,8 @@ def header(flight: HorizonFlight, labels: list[str]) -> list[str]:
 def row(flight: HorizonFlight, item: dict[str, Any], labels: list[str], version: str) -> list[str]:
     """One exposure (as app.horizon.flights.exposures gives it) as CSV cells."""
     altitude = item[f"altitude_{flight.altitude_unit}"]
-    out = [item["id"], _number(altitude), _number(item["heading_deg"])]
+    out = [item["id"], *(item["extra"].get(n, "") for n in flight.extra_columns or [])]
+    out += [_number(altitude), _number(item["heading_deg"])]
     out.append(_number(item["asp_kappa_deg"]))
     result = item["result"]
     if result is None:
@@ -54,6 +66,15 @@ def row(flight: HorizonFlight, item: dict[str, Any], labels: list[str], version:
     out += [_number(v) for v in vertical]
     out += [_number(result[name]) for name in EXPOSURE_FIELDS[3:]]
     out.append("true" if result["dip_estimated"] else "false")
+    budget = result.get("uncertainty")
+    if budget is None:
+        out += [""] * (len(BUDGET_FIELDS) + 3)
+    else:
+        lines = {line["source"]: line for line in budget["lines"]}
+        for source in BUDGET_SOURCES:
+            out += [_number(lines[source][f"{angle}_arcsec"]) for angle in ("roll", "pitch")]
+        out += [_number(budget["roll_expanded_arcsec"]), _number(budget["pitch_expanded_arcsec"])]
+        out.append(_number(budget["coverage_factor"]))
     for label in labels:
         own = result["per_camera"].get(label)
         out += [_number(None if own is None else own[name]) for name in CAMERA_FIELDS]

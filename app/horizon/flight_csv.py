@@ -26,7 +26,16 @@ FloatArray = NDArray[np.float64]
 
 FRAME = "frame"
 ALTITUDE_COLUMNS: dict[str, Literal["ft", "m"]] = {"altitude_ft": "ft", "altitude_m": "m"}
-OPTIONAL_COLUMNS = ("heading_deg", "asp_kappa_deg")
+ALTITUDE_U_COLUMNS: dict[str, Literal["ft", "m"]] = {"altitude_u_ft": "ft", "altitude_u_m": "m"}
+OPTIONAL_COLUMNS = ("heading_deg", "asp_kappa_deg", "altitude_u")
+# Delimiters a spreadsheet writes, and their names for messages.
+DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab"}
+# Any other column is the exposure's metadata (time, strip, photo number …), kept as text.
+EXTRA_COLUMN = re.compile(r"^[A-Za-z][A-Za-z0-9 _()/#.:-]{0,39}$")
+# Names that are the service's own, misspelt: refused rather than kept as metadata.
+RESERVED = re.compile(r"^(altitude|heading|asp_)|(_mm|mm|_deg|_ft|_arcsec)$", re.IGNORECASE)
+TIME_NAMES = ("time", "time_utc", "utc", "gps_time", "timestamp", "datetime")
+MAX_EXTRA_LENGTH = 100
 POINT_COLUMN = re.compile(r"^(?P<label>[A-Za-z0-9_-]+)\.(?P<axis>[xy])(?P<k>[1-9][0-9]?)_mm$")
 # Plain decimal numbers only: float() would also take "1_000", "nan" and "infinity".
 NUMBER = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
@@ -38,6 +47,8 @@ RANGES = {
     "altitude_m": (0.0, MAX_ALTITUDE_FT * horizon.METRES_PER_FOOT),
     "heading_deg": (-360.0, 720.0),
     "asp_kappa_deg": (-360.0, 360.0),
+    "altitude_u_ft": (0.0, MAX_ALTITUDE_FT),
+    "altitude_u_m": (0.0, MAX_ALTITUDE_FT * horizon.METRES_PER_FOOT),
 }
 
 
@@ -97,19 +108,33 @@ class FlightFile:
     asp_kappa_deg: FloatArray
     points_mm: dict[str, FloatArray]
     point_columns: list[PointColumns] = field(default_factory=list)
+    # The flying height's standard uncertainty (altitude unit; NaN: not stated).
+    altitude_u: FloatArray = field(default_factory=lambda: np.zeros(0))
+    # The other columns, kept per exposure as text ({name: cell}), and their names.
+    extra_columns: list[str] = field(default_factory=list)
+    extra: list[dict[str, str]] = field(default_factory=list)
+    time_column: str | None = None
+    delimiter: str = ","
+    decimal_mark: str = "."
 
     def __len__(self) -> int:
         return len(self.frames)
 
     def batch(self) -> horizon.ExposureBatch:
         scale = horizon.METRES_PER_FOOT if self.altitude_unit == "ft" else 1.0
+        altitude_u = self.altitude_u if len(self.altitude_u) == len(self) else None
         return horizon.ExposureBatch(
             ids=tuple(self.frames),
             altitude_m=self.altitude * scale,
             heading_deg=self.heading_deg,
             asp_kappa_deg=self.asp_kappa_deg,
             points_mm=self.points_mm,
+            altitude_u_m=None if altitude_u is None else altitude_u * scale,
         )
+
+    def read_as(self) -> str:
+        """How the file was read, in words."""
+        return f"{DELIMITERS[self.delimiter]}-separated, decimal {_mark(self.decimal_mark)}"
 
     def locate(self, field_path: str, message: str) -> Problem:
         """The line and column of a field the reduction names (``exposures[3]…``)."""
@@ -124,6 +149,8 @@ class FlightFile:
                     return Problem(line, pc.x + 1, self.header[pc.x], message)
         if name == "altitude_m":
             name = f"altitude_{self.altitude_unit}"
+        if name == "points_mm":
+            return Problem(line, None, None, message)
         if name in self.header:
             column = self.header.index(name)
             return Problem(line, column + 1, name, message)
@@ -153,6 +180,36 @@ def count_rows(content: bytes) -> int:
     return max(content.count(b"\n") - 1, 0)
 
 
+def _mark(decimal: str) -> str:
+    return "commas" if decimal == "," else "points"
+
+
+def sniff_delimiter(text: str) -> str:
+    """The delimiter of the header row: of comma, semicolon and tab, the one that splits
+    it into the most fields (comma if none splits it)."""
+    for raw in text.splitlines():
+        if raw.strip() and not raw.lstrip().startswith("#"):
+            counts = {d: len(next(csv.reader([raw], delimiter=d))) for d in DELIMITERS}
+            best = max(counts.values())
+            return next(d for d, c in counts.items() if c == best) if best > 1 else ","
+    return ","
+
+
+def _decimal_comma(text: str, delimiter: str) -> bool:
+    """Whether a semicolon- or tab-separated file writes its decimals with commas (as a
+    spreadsheet in a European locale does): some cell is digits, comma, digits and none
+    is digits, point, digits."""
+    if delimiter == ",":
+        return False
+    comma = re.search(
+        rf"(?:^|{re.escape(delimiter)})\s*[+-]?\d+,\d+\s*(?:{re.escape(delimiter)}|$)", text, re.M
+    )
+    point = re.search(
+        rf"(?:^|{re.escape(delimiter)})\s*[+-]?\d*\.\d+\s*(?:{re.escape(delimiter)}|$)", text, re.M
+    )
+    return comma is not None and point is None
+
+
 @dataclass
 class _Layout:
     frame: int
@@ -161,9 +218,10 @@ class _Layout:
     optional: dict[str, int]
     points: list[PointColumns]
     widths: dict[str, int]
+    extra: dict[str, int] = field(default_factory=dict)
 
 
-def _layout(header: list[str], line: int, labels: Sequence[str]) -> _Layout:
+def _layout(header: list[str], line: int, labels: Sequence[str], read_as: str) -> _Layout:
     problems: list[Problem] = []
 
     def at(column: int, message: str) -> None:
@@ -173,6 +231,8 @@ def _layout(header: list[str], line: int, labels: Sequence[str]) -> _Layout:
     axes: dict[tuple[str, int], dict[str, int]] = {}
     altitude: list[int] = []
     optional: dict[str, int] = {}
+    extra: dict[str, int] = {}
+    altitude_u: list[int] = []
     frame = -1
     for column, name in enumerate(header):
         if name in seen:
@@ -186,6 +246,8 @@ def _layout(header: list[str], line: int, labels: Sequence[str]) -> _Layout:
             altitude.append(column)
         elif name in OPTIONAL_COLUMNS:
             optional[name] = column
+        elif name in ALTITUDE_U_COLUMNS:
+            altitude_u.append(column)
         elif point is not None:
             label = point["label"]
             if label not in labels:
@@ -195,11 +257,16 @@ def _layout(header: list[str], line: int, labels: Sequence[str]) -> _Layout:
             axes.setdefault((label, int(point["k"]) - 1), {})[point["axis"]] = column
         elif not name:
             at(column, "has no name")
+        elif EXTRA_COLUMN.match(name) and not RESERVED.search(name):
+            extra[name] = column
         else:
             at(
                 column,
                 "is not a column of a flight file (frame, altitude_ft or altitude_m, "
-                "heading_deg, asp_kappa_deg, <camera>.x<k>_mm, <camera>.y<k>_mm)",
+                "altitude_u_ft or altitude_u_m, heading_deg, asp_kappa_deg, "
+                "<camera>.x<k>_mm, <camera>.y<k>_mm; any other column is kept as the "
+                "exposure's metadata if its name is up to 40 letters, digits, spaces and "
+                f"_()/#.:- and does not look like one of these); the file was read as {read_as}",
             )
     if frame < 0:
         problems.append(Problem(line, None, None, "the header has no 'frame' column"))
@@ -233,9 +300,24 @@ def _layout(header: list[str], line: int, labels: Sequence[str]) -> _Layout:
                     f"{missing + 1} ({label}.x{missing + 1}_mm, {label}.y{missing + 1}_mm)",
                 )
             )
+    if altitude and altitude_u:
+        unit = ALTITUDE_COLUMNS[header[altitude[0]]]
+        for column in altitude_u:
+            if ALTITUDE_U_COLUMNS[header[column]] != unit:
+                at(column, f"must be in the altitude's unit: altitude_u_{unit}")
+        if len(altitude_u) > 1:
+            at(altitude_u[1], "give one altitude uncertainty column")
+        else:
+            optional["altitude_u"] = altitude_u[0]
     if not points and not problems:
         problems.append(
-            Problem(line, None, None, "the header has no point columns (<camera>.x1_mm, …)")
+            Problem(
+                line,
+                None,
+                None,
+                "the header has no point columns (<camera>.x1_mm, …); the file was read "
+                f"as {read_as}",
+            )
         )
     if problems:
         raise FlightFileError(problems)
@@ -246,6 +328,7 @@ def _layout(header: list[str], line: int, labels: Sequence[str]) -> _Layout:
         optional=optional,
         points=points,
         widths=widths,
+        extra=extra,
     )
 
 
@@ -257,7 +340,11 @@ def parse_flight(
     """The flight in ``content`` (CSV, UTF-8), its point columns naming cameras among
     ``labels``. Raises :class:`FlightFileError` listing every problem (first 50), each
     with line and column; ``progress(rows_read)`` is called every thousand rows."""
-    reader = csv.reader(io.StringIO(decode_text(content), newline=""), strict=True)
+    text = decode_text(content)
+    delimiter = sniff_delimiter(text)
+    decimal = "," if _decimal_comma(text, delimiter) else "."
+    read_as = f"{DELIMITERS[delimiter]}-separated, decimal {_mark(decimal)}"
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True, delimiter=delimiter)
     problems: list[Problem] = []
     total_problems = 0
 
@@ -275,6 +362,7 @@ def parse_flight(
     first_line: dict[str, int] = {}
     numbers: dict[str, list[float]] = {"altitude": [], **{n: [] for n in OPTIONAL_COLUMNS}}
     coordinates: list[list[float]] = []
+    extras: list[dict[str, str]] = []
     rows_read = 0
     try:
         for row in reader:
@@ -284,7 +372,7 @@ def parse_flight(
             if layout is None:
                 header = [cell.strip() for cell in row]
                 header_line = line
-                layout = _layout(header, line, labels)
+                layout = _layout(header, line, labels, read_as)
                 continue
             assert header is not None
             rows_read += 1
@@ -299,7 +387,7 @@ def parse_flight(
                 problem(Problem(line, None, None, f"a flight file holds {MAX_EXPOSURES} at most"))
                 break
             errors_before = total_problems
-            values = _row_values(row, header, layout, line, problem)
+            values = _row_values(row, header, layout, line, problem, decimal)
             frame = row[layout.frame].strip()
             if frame in first_line:
                 problem(
@@ -318,6 +406,7 @@ def parse_flight(
                 for name, value in values[0].items():
                     numbers[name].append(value)
                 coordinates.append(values[1])
+                extras.append({name: row[c].strip() for name, c in layout.extra.items()})
     except csv.Error as exc:
         problem(Problem(reader.line_num, None, None, f"is not valid CSV: {exc}"))
     if layout is None and not problems:
@@ -342,19 +431,44 @@ def parse_flight(
         asp_kappa_deg=np.asarray(numbers["asp_kappa_deg"], dtype=np.float64),
         points_mm=points,
         point_columns=layout.points,
+        altitude_u=np.asarray(numbers["altitude_u"], dtype=np.float64),
+        extra_columns=list(layout.extra),
+        extra=extras,
+        time_column=time_column(list(layout.extra)),
+        delimiter=delimiter,
+        decimal_mark=decimal,
     )
 
 
+def time_column(names: Sequence[str]) -> str | None:
+    """The first extra column that holds times (``time``, ``utc``, ``time_…`` …): the
+    flight's axis in time where the file has one."""
+    return next((n for n in names if n.lower() in TIME_NAMES or n.lower().startswith("time")), None)
+
+
 def number_cell(
-    cell: str, line: int, column: int, name: str, bounds: tuple[float, float]
+    cell: str,
+    line: int,
+    column: int,
+    name: str,
+    bounds: tuple[float, float],
+    decimal: str = ".",
 ) -> float | Problem:
     text = cell.strip()
     if not text:
         return math.nan
-    if not NUMBER.match(text):
-        hint = "; use a point for decimals" if "," in text else ""
+    plain = text
+    if decimal == ",":
+        plain = text.replace(",", ".") if "." not in text else "?"
+    if not NUMBER.match(plain):
+        if decimal == "," and "." in text:
+            hint = "; this file writes decimals with commas, and this one has a point"
+        elif "," in text:
+            hint = "; use a point for decimals (or a semicolon-separated file for commas)"
+        else:
+            hint = ""
         return Problem(line, column + 1, name, f"{text!r} is not a number{hint}")
-    value = float(text)
+    value = float(plain)
     low, high = bounds
     if not low <= value <= high:
         return Problem(line, column + 1, name, f"{text} is outside {low:g} … {high:g}")
@@ -367,6 +481,7 @@ def _row_values(
     layout: _Layout,
     line: int,
     problem: Callable[[Problem], None],
+    decimal: str = ".",
 ) -> tuple[dict[str, float], list[float]]:
     frame = row[layout.frame].strip()
     if not frame:
@@ -376,30 +491,41 @@ def _row_values(
     elif (refused := text_problem(frame, identifier=True)) is not None:
         problem(Problem(line, layout.frame + 1, FRAME, f"the frame id {refused}"))
     values: dict[str, float] = {}
+    for name, column in layout.extra.items():
+        cell = row[column].strip()
+        if len(cell) > MAX_EXTRA_LENGTH:
+            problem(Problem(line, column + 1, name, f"at most {MAX_EXTRA_LENGTH} characters"))
+        elif (refused := text_problem(cell)) is not None:
+            problem(Problem(line, column + 1, name, f"the text {refused}"))
     altitude_name = header[layout.altitude]
     named = [("altitude", layout.altitude, altitude_name)] + [
-        (name, layout.optional[name], name) if name in layout.optional else (name, -1, name)
+        (name, layout.optional[name], header[layout.optional[name]])
+        if name in layout.optional
+        else (name, -1, name)
         for name in OPTIONAL_COLUMNS
     ]
     for key, column, name in named:
         if column < 0:
             values[key] = math.nan
             continue
-        parsed = number_cell(row[column], line, column, name, RANGES[name])
+        parsed = number_cell(row[column], line, column, name, RANGES[name], decimal)
         if isinstance(parsed, Problem):
             problem(parsed)
             parsed = math.nan
         values[key] = parsed
     coordinates: list[float] = []
     bounds = (-MAX_FILM_MM, MAX_FILM_MM)
+    given = 0
+    unreadable = False
     for pc in layout.points:
-        x = number_cell(row[pc.x], line, pc.x, header[pc.x], bounds)
-        y = number_cell(row[pc.y], line, pc.y, header[pc.y], bounds)
+        x = number_cell(row[pc.x], line, pc.x, header[pc.x], bounds, decimal)
+        y = number_cell(row[pc.y], line, pc.y, header[pc.y], bounds, decimal)
         for parsed in (x, y):
             if isinstance(parsed, Problem):
                 problem(parsed)
         if isinstance(x, Problem) or isinstance(y, Problem):
             coordinates += [math.nan, math.nan]
+            unreadable = True
             continue
         if math.isnan(x) != math.isnan(y):
             empty, column = (pc.x, pc.y) if math.isnan(x) else (pc.y, pc.x)
@@ -412,5 +538,11 @@ def _row_values(
                     "point, or neither",
                 )
             )
+            unreadable = True
         coordinates += [x, y]
+        if not math.isnan(x) and not math.isnan(y):
+            given += 1
+    # The reduction's own check, here so that a file's every problem is found in one pass.
+    if not unreadable and given < 2:
+        problem(Problem(line, None, None, f"needs at least 2 horizon points in all, has {given}"))
     return values, coordinates

@@ -14,6 +14,8 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.calculations.horizon_records import BUDGET_SOURCES, uncertainty_record
+from app.horizon.flight_csv import time_column
 from app.horizon.models import (
     HorizonCameraResult,
     HorizonExposure,
@@ -49,6 +51,10 @@ CAMERA_COLUMNS = (
     "roll_deg",
     "pitch_deg",
     "residual_rms_arcsec",
+    "consistency_chi2",
+)
+BUDGET_COLUMNS = tuple(
+    f"{angle}_u_{source}_arcsec" for source in BUDGET_SOURCES for angle in ("roll", "pitch")
 )
 
 
@@ -89,6 +95,8 @@ def read_flight(flight: HorizonFlight, reduction: HorizonReduction | None) -> Fl
         source_filename=flight.source_filename,
         source_sha256=flight.source_sha256,
         notes=flight.notes,
+        extra_columns=flight.extra_columns or [],
+        time_column=time_column(flight.extra_columns or []),
         created_by_id=flight.created_by_id,
         created_at=flight.created_at,
         reduction=None if reduction is None else ReductionRead.model_validate(reduction),
@@ -119,6 +127,8 @@ def exposures(
             HorizonExposure.altitude,
             HorizonExposure.heading_deg,
             HorizonExposure.asp_kappa_deg,
+            HorizonExposure.altitude_u,
+            HorizonExposure.extra,
         )
         .where(base, _in_range(first, last))
         .order_by(HorizonExposure.sequence)
@@ -153,10 +163,13 @@ def exposures(
             "altitude_m": altitude if unit == "m" else None,
             "heading_deg": heading,
             "asp_kappa_deg": kappa,
+            "altitude_u_ft": altitude_u if unit == "ft" else None,
+            "altitude_u_m": altitude_u if unit == "m" else None,
+            "extra": extra or {},
             "points_mm": points.get(exposure_id, {}),
             "result": results.get(exposure_id),
         }
-        for exposure_id, sequence, frame, line, altitude, heading, kappa in rows
+        for exposure_id, sequence, frame, line, altitude, heading, kappa, altitude_u, extra in rows
     ]
 
 
@@ -174,6 +187,7 @@ def _results(
             HorizonResult.vertical_z,
             HorizonResult.dip_estimated,
             *columns,
+            *(getattr(HorizonResult, name) for name in BUDGET_COLUMNS),
         )
         .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
         .where(HorizonResult.reduction_id == reduction.id, base, _in_range(first, last))
@@ -216,13 +230,30 @@ def _results(
     out: dict[int, dict[str, Any]] = {}
     for row in result_rows:
         result_id, exposure_id, frame, vx, vy, vz, estimated = row[:7]
-        result: dict[str, Any] = dict(zip(RESULT_COLUMNS, row[7:], strict=True))
+        width = 7 + len(RESULT_COLUMNS)
+        result: dict[str, Any] = dict(zip(RESULT_COLUMNS, row[7:width], strict=True))
+        budget = dict(zip(BUDGET_COLUMNS, row[width:], strict=True))
         result |= {
             "id": frame,
             "vertical": None if vx is None else [vx, vy, vz],
             "dip_estimated": estimated,
             "per_camera": per_camera.get(result_id, {}),
             "warnings": warnings.get(result_id, []),
+            # Sets reduced before budgets have none (their coverage factor is unknown).
+            "uncertainty": None
+            if reduction.coverage_factor is None
+            else uncertainty_record(
+                result["roll_u_arcsec"],
+                result["pitch_u_arcsec"],
+                {
+                    source: (
+                        budget[f"roll_u_{source}_arcsec"],
+                        budget[f"pitch_u_{source}_arcsec"],
+                    )
+                    for source in BUDGET_SOURCES
+                },
+                reduction.coverage_factor,
+            ),
         }
         out[exposure_id] = result
     return out
@@ -342,3 +373,43 @@ def per_camera_summary(db: Session, reduction: HorizonReduction) -> dict[str, di
             "pitch_rms_deg": None if row[2] is None else math.sqrt(float(row[2])),
         }
     return out
+
+
+@dataclass(frozen=True)
+class UncertaintySummary:
+    """The set's uncertainty over the flight: the largest expanded uncertainties (k as
+    stored), the mean of each budget line, and what was not stated."""
+
+    coverage_factor: float
+    roll_expanded_max_arcsec: float | None
+    pitch_expanded_max_arcsec: float | None
+    lines: list[tuple[str, float | None, float | None]]
+    roll_dominant: str | None
+    pitch_dominant: str | None
+    not_stated: list[str]
+
+
+def uncertainty_summary(db: Session, reduction: HorizonReduction) -> UncertaintySummary | None:
+    """None for a set reduced before budgets."""
+    if reduction.coverage_factor is None:
+        return None
+    k = reduction.coverage_factor
+    columns = [func.max(HorizonResult.roll_u_arcsec), func.max(HorizonResult.pitch_u_arcsec)]
+    columns += [func.avg(getattr(HorizonResult, name)) for name in BUDGET_COLUMNS]
+    row = db.execute(select(*columns).where(HorizonResult.reduction_id == reduction.id)).one()
+    means = [None if v is None else float(v) for v in row[2:]]
+    lines = [(source, means[2 * i], means[2 * i + 1]) for i, source in enumerate(BUDGET_SOURCES)]
+
+    def dominant(index: int) -> str | None:
+        known = [(line[index], line[0]) for line in lines if line[index] is not None]
+        return max(known)[1] if known else None
+
+    return UncertaintySummary(
+        coverage_factor=k,
+        roll_expanded_max_arcsec=None if row[0] is None else k * float(row[0]),
+        pitch_expanded_max_arcsec=None if row[1] is None else k * float(row[1]),
+        lines=lines,
+        roll_dominant=dominant(1),
+        pitch_dominant=dominant(2),
+        not_stated=list(reduction.not_stated or []),
+    )

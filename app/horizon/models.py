@@ -200,6 +200,8 @@ class HorizonFlight(Base):
     source_filename: Mapped[str] = mapped_column(String(255))
     source_sha256: Mapped[str] = mapped_column(String(64))
     notes: Mapped[str] = mapped_column(Text, default="")
+    # The file's columns kept as each exposure's metadata (time, strip, photo …).
+    extra_columns: Mapped[list[str] | None] = mapped_column(JSON)
     created_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
 
@@ -225,6 +227,10 @@ class HorizonExposure(Base):
     altitude: Mapped[float | None] = mapped_column(Float)
     heading_deg: Mapped[float | None] = mapped_column(Float)
     asp_kappa_deg: Mapped[float | None] = mapped_column(Float)
+    # The flying height's standard uncertainty, in the flight's altitude unit.
+    altitude_u: Mapped[float | None] = mapped_column(Float)
+    # The file's other columns (time, strip, photo number …) as read: {name: text}.
+    extra: Mapped[dict[str, str] | None] = mapped_column(JSON)
 
 
 class HorizonPoint(Base):
@@ -256,6 +262,11 @@ class HorizonReduction(Base):
     point_u_mm: Mapped[float] = mapped_column(Float)
     estimate_dip: Mapped[bool] = mapped_column(Boolean)
     thresholds: Mapped[dict[str, Any]]
+    # The refraction coefficient's standard uncertainty (None: not stated), the k of the
+    # expanded uncertainties, and the inputs whose uncertainty was not stated.
+    refraction_k_u: Mapped[float | None] = mapped_column(Float)
+    coverage_factor: Mapped[float | None] = mapped_column(Float)
+    not_stated: Mapped[list[str] | None] = mapped_column(JSON)
     # Why the flight was reduced again; None for the reduction made by its import.
     reason: Mapped[str | None] = mapped_column(Text)
     created_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
@@ -281,6 +292,11 @@ class HorizonReductionCamera(Base):
     azimuth_deg: Mapped[float] = mapped_column(Float)
     elevation_deg: Mapped[float] = mapped_column(Float)
     roll_deg: Mapped[float] = mapped_column(Float)
+    # The standard uncertainties used (None: not stated).
+    azimuth_u_arcsec: Mapped[float | None] = mapped_column(Float)
+    elevation_u_arcsec: Mapped[float | None] = mapped_column(Float)
+    roll_u_arcsec: Mapped[float | None] = mapped_column(Float)
+    focal_length_u_mm: Mapped[float | None] = mapped_column(Float)
     mount_calibration_id: Mapped[int | None] = mapped_column(
         ForeignKey("horizon_mount_calibration.id")
     )
@@ -315,6 +331,17 @@ class HorizonResult(Base):
     dip_u_arcsec: Mapped[float | None] = mapped_column(Float)
     dip_estimated: Mapped[bool] = mapped_column(Boolean)
     n_points: Mapped[int]
+    # The uncertainty budget: each source's contribution (NULL: not stated).
+    roll_u_film_arcsec: Mapped[float | None] = mapped_column(Float)
+    pitch_u_film_arcsec: Mapped[float | None] = mapped_column(Float)
+    roll_u_mount_arcsec: Mapped[float | None] = mapped_column(Float)
+    pitch_u_mount_arcsec: Mapped[float | None] = mapped_column(Float)
+    roll_u_focal_length_arcsec: Mapped[float | None] = mapped_column(Float)
+    pitch_u_focal_length_arcsec: Mapped[float | None] = mapped_column(Float)
+    roll_u_height_arcsec: Mapped[float | None] = mapped_column(Float)
+    pitch_u_height_arcsec: Mapped[float | None] = mapped_column(Float)
+    roll_u_refraction_arcsec: Mapped[float | None] = mapped_column(Float)
+    pitch_u_refraction_arcsec: Mapped[float | None] = mapped_column(Float)
 
 
 class HorizonCameraResult(Base):
@@ -338,6 +365,8 @@ class HorizonCameraResult(Base):
     up_x: Mapped[float | None] = mapped_column(Float)
     up_y: Mapped[float | None] = mapped_column(Float)
     up_z: Mapped[float | None] = mapped_column(Float)
+    # The largest χ² of its own roll and pitch against another camera's.
+    consistency_chi2: Mapped[float | None] = mapped_column(Float)
 
 
 class HorizonResultWarning(Base):

@@ -378,6 +378,7 @@ def _flight_page(
             "computed": sum(1 for v in s.roll_deg if v is not None),
             "warning_counts": flights.warning_counts(db, reduction),
             "per_camera": flights.per_camera_summary(db, reduction),
+            "uncertainty": flights.uncertainty_summary(db, reduction),
         }
     return render(
         request,

@@ -137,11 +137,12 @@ def _batch(
             HorizonExposure.altitude,
             HorizonExposure.heading_deg,
             HorizonExposure.asp_kappa_deg,
+            HorizonExposure.altitude_u,
         )
         .where(HorizonExposure.flight_id == flight.id)
         .order_by(HorizonExposure.sequence)
     )
-    ids_col, frames, altitude, heading, kappa = _columns(db, exposures, 5)
+    ids_col, frames, altitude, heading, kappa, altitude_u = _columns(db, exposures, 6)
     n = len(ids_col)
     exposure_ids = [int(i) for i in ids_col]
     points = (
@@ -178,6 +179,7 @@ def _batch(
         heading_deg=_floats(heading),
         asp_kappa_deg=_floats(kappa),
         points_mm=points_mm,
+        altitude_u_m=_floats(altitude_u) * scale if n else None,
     )
     return exposure_ids, batch
 
@@ -197,6 +199,9 @@ def compute_again(database: Database, flight_id: int, data: ReductionCreate) -> 
     estimate_dip = data.estimate_dip
     if estimate_dip is None:
         estimate_dip = previous.estimate_dip if previous is not None else False
+    refraction_k_u = data.refraction_k_u
+    if refraction_k_u is None and previous is not None:
+        refraction_k_u = previous.refraction_k_u
     try:
         result = horizon.reduce_batch(
             [reduction_camera(c) for c in used],
@@ -204,6 +209,7 @@ def compute_again(database: Database, flight_id: int, data: ReductionCreate) -> 
             flight.film_orientation,
             point_u_mm=point_u_mm,
             estimate_dip=estimate_dip,
+            refraction_u=refraction_k_u,
         )
     except horizon.HorizonInputError as exc:
         raise invalid_input(exc) from exc
@@ -217,6 +223,7 @@ def compute_again(database: Database, flight_id: int, data: ReductionCreate) -> 
         source_filename=flight.source_filename,
         source_sha256=flight.source_sha256,
         notes=flight.notes,
+        refraction_k_u=refraction_k_u,
     )
     return ComputedSet(flight, details, used, exposure_ids, result)
 
@@ -264,7 +271,7 @@ def store_again(
     return reduction
 
 
-def _used_differs(used: HorizonReductionCamera, now: HorizonCamera) -> bool:
+def _used_differs(used: HorizonReductionCamera, now: HorizonCamera, with_u: bool) -> bool:
     """Whether what the reduction takes of the camera has changed (a retirement or a
     corrected serial number or note changes no result)."""
     return (
@@ -279,6 +286,11 @@ def _used_differs(used: HorizonReductionCamera, now: HorizonCamera) -> bool:
         now.mount_azimuth_deg,
         now.mount_elevation_deg,
         now.mount_roll_deg,
+    ) or (
+        # Sets before the budget kept no uncertainties: only a change of value counts.
+        with_u
+        and (used.azimuth_u_arcsec, used.elevation_u_arcsec, used.roll_u_arcsec)
+        != (now.mount_azimuth_u_arcsec, now.mount_elevation_u_arcsec, now.mount_roll_u_arcsec)
     )
 
 
@@ -300,7 +312,7 @@ def changed_since(db: Session, reduction: HorizonReduction) -> list[str]:
                 f"{used.label}: mount calibration {camera.mount_calibration_id} is newer "
                 f"than this set's ({then})"
             )
-        elif _used_differs(used, camera):
+        elif _used_differs(used, camera, reduction.coverage_factor is not None):
             out.append(
                 f"{used.label}: corrected since (now revision {camera.revision}, this set "
                 f"used {used.camera_revision or 'the values before revisions'})"

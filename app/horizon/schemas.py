@@ -249,6 +249,10 @@ class ReductionCameraOut(ReadSchema):
     camera_revision: int | None = Field(
         description="The horizon camera's revision these values are; null before revisions."
     )
+    azimuth_u_arcsec: float | None = None
+    elevation_u_arcsec: float | None = None
+    roll_u_arcsec: float | None = None
+    focal_length_u_mm: float | None = None
 
 
 class ReductionRead(ReadSchema):
@@ -261,6 +265,13 @@ class ReductionRead(ReadSchema):
     point_u_mm: float
     estimate_dip: bool
     thresholds: dict[str, Any]
+    refraction_k_u: float | None = None
+    coverage_factor: float | None = Field(
+        default=None, description="k of the expanded uncertainties; null before budgets."
+    )
+    not_stated: list[str] | None = Field(
+        default=None, description="The inputs whose uncertainty was not stated."
+    )
     reason: str | None = Field(description="Why it was reduced again; null for the import's.")
     created_by_id: int
     created_at: dt.datetime
@@ -279,6 +290,13 @@ class ReductionCreate(InputSchema):
     reason: Reason = Field(description="Why the flight is reduced again (kept with the set).")
     point_u_mm: float | None = Field(default=None, gt=0.0, lt=1.0)
     estimate_dip: bool | None = None
+    refraction_k_u: float | None = Field(
+        default=None,
+        ge=0.0,
+        lt=1.0,
+        description="Standard uncertainty of the refraction coefficient k, for the "
+        "budget; left out: the newest set's (none: not stated).",
+    )
 
 
 class FlightRead(BaseModel):
@@ -293,6 +311,13 @@ class FlightRead(BaseModel):
     source_filename: str
     source_sha256: str
     notes: str
+    extra_columns: list[str] = Field(
+        default_factory=list,
+        description="The file's other columns, kept as each exposure's ``extra``.",
+    )
+    time_column: str | None = Field(
+        default=None, description="The extra column that holds each exposure's time."
+    )
     created_by_id: int
     created_at: dt.datetime
     reduction: ReductionRead | None
@@ -312,6 +337,12 @@ class FlightExposureOut(BaseModel):
     altitude_m: float | None
     heading_deg: float | None
     asp_kappa_deg: float | None = Field(description="The ASP κ given in the file, if any.")
+    altitude_u_ft: float | None = None
+    altitude_u_m: float | None = None
+    extra: dict[str, str] = Field(
+        default_factory=dict,
+        description="The file's other columns for this exposure (time, strip, photo …).",
+    )
     points_mm: dict[str, list[list[float]]]
     result: ExposureResultOut | None
 

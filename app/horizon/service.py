@@ -220,6 +220,11 @@ def reduction_camera(camera: HorizonCamera) -> horizon.HorizonCamera:
         azimuth_deg=camera.mount_azimuth_deg,
         elevation_deg=camera.mount_elevation_deg,
         roll_deg=camera.mount_roll_deg,
+        mount_u_arcsec=(
+            camera.mount_azimuth_u_arcsec,
+            camera.mount_elevation_u_arcsec,
+            camera.mount_roll_u_arcsec,
+        ),
     )
 
 

@@ -48,7 +48,9 @@ CAMERA_RESULT_COLUMNS = (
     "roll_deg",
     "pitch_deg",
     "residual_rms_arcsec",
+    "consistency_chi2",
 )
+BUDGET_SOURCES = ("film", "mount", "focal_length", "height", "refraction")
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,7 @@ class FlightDetails:
     source_filename: str
     source_sha256: str
     notes: str = ""
+    refraction_k_u: float | None = None
 
 
 def _nullable(values: FloatArray) -> list[float | None]:
@@ -86,6 +89,7 @@ def reduction_inputs_sha256(
             "point_u_mm": details.point_u_mm,
             "estimate_dip": details.estimate_dip,
             "thresholds": thresholds,
+            "refraction_k_u": details.refraction_k_u,
             "cameras": [
                 [
                     c.label,
@@ -93,6 +97,9 @@ def reduction_inputs_sha256(
                     c.mount_azimuth_deg,
                     c.mount_elevation_deg,
                     c.mount_roll_deg,
+                    c.mount_azimuth_u_arcsec,
+                    c.mount_elevation_u_arcsec,
+                    c.mount_roll_u_arcsec,
                 ]
                 for c in cameras
             ],
@@ -121,6 +128,7 @@ def store_flight(
         source_filename=details.source_filename,
         source_sha256=details.source_sha256,
         notes=details.notes,
+        extra_columns=parsed.extra_columns or None,
         created_by_id=actor.user_id,
     )
     db.add(flight)
@@ -168,6 +176,9 @@ def store_reduction(
         point_u_mm=result.point_u_mm,
         estimate_dip=details.estimate_dip,
         thresholds=thresholds,
+        refraction_k_u=result.refraction_u,
+        coverage_factor=result.coverage_factor,
+        not_stated=list(result.not_stated),
         reason=reason,
         created_by_id=actor.user_id,
     )
@@ -183,6 +194,9 @@ def store_reduction(
             azimuth_deg=c.mount_azimuth_deg,
             elevation_deg=c.mount_elevation_deg,
             roll_deg=c.mount_roll_deg,
+            azimuth_u_arcsec=c.mount_azimuth_u_arcsec,
+            elevation_u_arcsec=c.mount_elevation_u_arcsec,
+            roll_u_arcsec=c.mount_roll_u_arcsec,
             mount_calibration_id=c.mount_calibration_id,
             camera_revision=c.revision,
         )
@@ -228,6 +242,11 @@ def _insert_exposures(db: Session, flight_id: int, parsed: FlightFile) -> list[i
         "altitude": _nullable(parsed.altitude),
         "heading_deg": _nullable(parsed.heading_deg),
         "asp_kappa_deg": _nullable(parsed.asp_kappa_deg),
+        "altitude_u": _nullable(parsed.altitude_u),
+        # Through the driver, so as JSON text (the ORM reads it back as a dict).
+        "extra": [json.dumps(e, ensure_ascii=False) for e in parsed.extra]
+        if parsed.extra_columns
+        else [None] * n,
     }
     _insert_columns(db, HorizonExposure, columns, ids)
     return ids
@@ -286,6 +305,9 @@ def _insert_results(
         "dip_estimated": [bool(v) for v in result.dip_estimated.tolist()],
         "n_points": result.n_points.tolist(),
     }
+    for source in BUDGET_SOURCES:
+        columns[f"roll_u_{source}_arcsec"] = _nullable(result.budget_roll_arcsec[source])
+        columns[f"pitch_u_{source}_arcsec"] = _nullable(result.budget_pitch_arcsec[source])
     _insert_columns(db, HorizonResult, columns, ids)
     return ids
 

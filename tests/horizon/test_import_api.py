@@ -59,7 +59,7 @@ def test_imported_flight_agrees_with_the_forward_model(lab: Lab) -> None:
     record = lab.get(f"/api/v1/horizon-flights/{flight_id}").json()
     assert record["exposure_count"] == n and record["label"] == "sortie 7"
     assert record["altitude_unit"] == "ft"
-    assert record["reduction"]["algorithm_version"] == "horizon-1.0.0"
+    assert record["reduction"]["algorithm_version"] == "horizon-1.1.0"
     assert [c["label"] for c in record["reduction"]["cameras"]] == ["aft", "forward"]
 
     text = lab.get(f"/api/v1/horizon-flights/{flight_id}/results.csv").text
@@ -181,12 +181,14 @@ def test_bad_rows_are_reported_by_line_and_column_and_nothing_is_stored(lab: Lab
     job = import_flight(lab, camera["id"], content)
     assert job["status"] == "failed"
     found = {(e["line"], e["column"]) for e in job["errors"]}
-    assert found == {(4, None), (5, 6), (6, 1), (7, 2), (9, 4)}, job["errors"]
+    # One pass: the row with too few points (line 8) among the unreadable ones.
+    assert found == {(4, None), (5, 6), (6, 1), (7, 2), (8, None), (9, 4)}, job["errors"]
     by_line = {e["line"]: e for e in job["errors"]}
     assert "7 fields" in by_line[4]["message"]
     assert by_line[5]["column_name"] == "forward.y2_mm"
     assert "line 3" in by_line[6]["message"]
     assert by_line[9]["column_name"] == "forward.y1_mm"
+    assert "at least 2 horizon points" in by_line[8]["message"]
     assert counts(lab) == before
     # The reduction's own checks come back by line and column too.
     short = (
@@ -206,7 +208,7 @@ def test_header_problems(lab: Lab) -> None:
     register(lab, camera["id"], FORWARD_AFT)
     content = (
         "frame,altitude_ft,altitude_m,forward.x1_mm,forward.y1_mm,side.x1_mm,side.y1_mm,"
-        "aft.x1_mm,aft.x3_mm,aft.y3_mm,colour\n"
+        "aft.x1_mm,aft.x3_mm,aft.y3_mm,forward.z1_mm\n"
         "A1,1,2,3,4,5,6,7,8,9,10\n"
     )
     job = import_flight(lab, camera["id"], content)

@@ -48,6 +48,8 @@ def _stateless(lab: Lab, camera_id: int, items: list[dict[str, Any]]) -> list[di
                 "label": c["label"],
                 "focal_length_mm": c["focal_length_mm"],
                 "mount_deg": c["mount_deg"],
+                # A calibrated mount states its uncertainties: the budget uses them.
+                "mount_u_arcsec": c["mount_u_arcsec"],
             }
             for c in cameras
         ],

@@ -394,7 +394,10 @@ def uncertainty_summary(db: Session, reduction: HorizonReduction) -> Uncertainty
     if reduction.coverage_factor is None:
         return None
     k = reduction.coverage_factor
-    columns = [func.max(HorizonResult.roll_u_arcsec), func.max(HorizonResult.pitch_u_arcsec)]
+    columns: list[Any] = [
+        func.max(HorizonResult.roll_u_arcsec),
+        func.max(HorizonResult.pitch_u_arcsec),
+    ]
     columns += [func.avg(getattr(HorizonResult, name)) for name in BUDGET_COLUMNS]
     row = db.execute(select(*columns).where(HorizonResult.reduction_id == reduction.id)).one()
     means = [None if v is None else float(v) for v in row[2:]]

@@ -425,6 +425,7 @@ def uncertainty(
     consistency; returns the combined variances (rad²) of roll and pitch."""
     roll, v = attitude
     fit = combined.fit
+    assert batch.altitude_u_m is not None  # filled by ExposureBatch itself
     altitude_u = batch.altitude_u_m[sl]
     stated = (
         len(data) >= 2

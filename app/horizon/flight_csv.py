@@ -20,6 +20,13 @@ from numpy.typing import NDArray
 from app.calculations.horizon_schemas import MAX_ALTITUDE_FT, MAX_EXPOSURES
 from app.calculations.limits import MAX_FILM_MM
 from app.characters import text_problem
+from app.horizon.flight_dialect import (
+    DELIMITERS,
+    decimal_comma,
+    decimal_name,
+    sniff_delimiter,
+    time_column,
+)
 from app.reductions import horizon
 
 FloatArray = NDArray[np.float64]
@@ -28,13 +35,10 @@ FRAME = "frame"
 ALTITUDE_COLUMNS: dict[str, Literal["ft", "m"]] = {"altitude_ft": "ft", "altitude_m": "m"}
 ALTITUDE_U_COLUMNS: dict[str, Literal["ft", "m"]] = {"altitude_u_ft": "ft", "altitude_u_m": "m"}
 OPTIONAL_COLUMNS = ("heading_deg", "asp_kappa_deg", "altitude_u")
-# Delimiters a spreadsheet writes, and their names for messages.
-DELIMITERS = {",": "comma", ";": "semicolon", "\t": "tab"}
 # Any other column is the exposure's metadata (time, strip, photo number …), kept as text.
 EXTRA_COLUMN = re.compile(r"^[A-Za-z][A-Za-z0-9 _()/#.:-]{0,39}$")
 # Names that are the service's own, misspelt: refused rather than kept as metadata.
 RESERVED = re.compile(r"^(altitude|heading|asp_)|(_mm|mm|_deg|_ft|_arcsec)$", re.IGNORECASE)
-TIME_NAMES = ("time", "time_utc", "utc", "gps_time", "timestamp", "datetime")
 MAX_EXTRA_LENGTH = 100
 POINT_COLUMN = re.compile(r"^(?P<label>[A-Za-z0-9_-]+)\.(?P<axis>[xy])(?P<k>[1-9][0-9]?)_mm$")
 # Plain decimal numbers only: float() would also take "1_000", "nan" and "infinity".
@@ -134,7 +138,7 @@ class FlightFile:
 
     def read_as(self) -> str:
         """How the file was read, in words."""
-        return f"{DELIMITERS[self.delimiter]}-separated, decimal {_mark(self.decimal_mark)}"
+        return f"{DELIMITERS[self.delimiter]}-separated, decimal {decimal_name(self.decimal_mark)}"
 
     def locate(self, field_path: str, message: str) -> Problem:
         """The line and column of a field the reduction names (``exposures[3]…``)."""
@@ -178,36 +182,6 @@ def is_blank_or_comment(row: list[str]) -> bool:
 def count_rows(content: bytes) -> int:
     """Roughly how many exposures a file holds, for a progress bar, without parsing it."""
     return max(content.count(b"\n") - 1, 0)
-
-
-def _mark(decimal: str) -> str:
-    return "commas" if decimal == "," else "points"
-
-
-def sniff_delimiter(text: str) -> str:
-    """The delimiter of the header row: of comma, semicolon and tab, the one that splits
-    it into the most fields (comma if none splits it)."""
-    for raw in text.splitlines():
-        if raw.strip() and not raw.lstrip().startswith("#"):
-            counts = {d: len(next(csv.reader([raw], delimiter=d))) for d in DELIMITERS}
-            best = max(counts.values())
-            return next(d for d, c in counts.items() if c == best) if best > 1 else ","
-    return ","
-
-
-def _decimal_comma(text: str, delimiter: str) -> bool:
-    """Whether a semicolon- or tab-separated file writes its decimals with commas (as a
-    spreadsheet in a European locale does): some cell is digits, comma, digits and none
-    is digits, point, digits."""
-    if delimiter == ",":
-        return False
-    comma = re.search(
-        rf"(?:^|{re.escape(delimiter)})\s*[+-]?\d+,\d+\s*(?:{re.escape(delimiter)}|$)", text, re.M
-    )
-    point = re.search(
-        rf"(?:^|{re.escape(delimiter)})\s*[+-]?\d*\.\d+\s*(?:{re.escape(delimiter)}|$)", text, re.M
-    )
-    return comma is not None and point is None
 
 
 @dataclass
@@ -342,8 +316,8 @@ def parse_flight(
     with line and column; ``progress(rows_read)`` is called every thousand rows."""
     text = decode_text(content)
     delimiter = sniff_delimiter(text)
-    decimal = "," if _decimal_comma(text, delimiter) else "."
-    read_as = f"{DELIMITERS[delimiter]}-separated, decimal {_mark(decimal)}"
+    decimal = "," if decimal_comma(text, delimiter) else "."
+    read_as = f"{DELIMITERS[delimiter]}-separated, decimal {decimal_name(decimal)}"
     reader = csv.reader(io.StringIO(text, newline=""), strict=True, delimiter=delimiter)
     problems: list[Problem] = []
     total_problems = 0
@@ -438,12 +412,6 @@ def parse_flight(
         delimiter=delimiter,
         decimal_mark=decimal,
     )
-
-
-def time_column(names: Sequence[str]) -> str | None:
-    """The first extra column that holds times (``time``, ``utc``, ``time_…`` …): the
-    flight's axis in time where the file has one."""
-    return next((n for n in names if n.lower() in TIME_NAMES or n.lower().startswith("time")), None)
 
 
 def number_cell(

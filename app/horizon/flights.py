@@ -15,7 +15,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.calculations.horizon_records import BUDGET_SOURCES, uncertainty_record
-from app.horizon.flight_csv import time_column
+from app.horizon.flight_dialect import time_column
 from app.horizon.models import (
     HorizonCameraResult,
     HorizonExposure,

@@ -106,3 +106,35 @@ def test_frame_ids_may_not_hold_control_or_bidi_characters() -> None:
 def test_film_coordinates_beyond_300_mm_are_refused() -> None:
     found = problems(f"{HEADER}\nA,40,-25,1,25,0.1\nB,10,-301,1,25,0.1\n")
     assert [(line, column) for line, column, _ in found] == [(3, 3)]
+
+
+def test_semicolons_with_decimal_commas_tabs_and_extra_columns() -> None:
+    comma = (
+        "frame,altitude_ft,forward.x1_mm,forward.y1_mm,forward.x2_mm,forward.y2_mm\n"
+        "A1,10000,-25,1.039217,25,0.091212\n"
+    )
+    semicolon = (
+        "time;frame;altitude_ft;forward.x1_mm;forward.y1_mm;forward.x2_mm;forward.y2_mm;strip\r\n"
+        "10:00:01;A1;10000;-25;1,039217;25;0,091212;S1\r\n"
+    )
+    tab = comma.replace(",", "\t")
+    reference = parse_flight(comma.encode(), ["forward"])
+    for content, read_as in (
+        (semicolon, "semicolon-separated, decimal commas"),
+        (tab, "tab-separated, decimal points"),
+    ):
+        parsed = parse_flight(content.encode(), ["forward"])
+        assert parsed.read_as() == read_as
+        assert np.array_equal(parsed.points_mm["forward"], reference.points_mm["forward"])
+        assert parsed.altitude.tolist() == [10000.0]
+    parsed = parse_flight(semicolon.encode(), ["forward"])
+    assert parsed.extra_columns == ["time", "strip"]
+    assert parsed.extra == [{"time": "10:00:01", "strip": "S1"}]
+    assert parsed.time_column == "time"
+
+
+def test_a_misspelt_column_is_refused_not_kept() -> None:
+    content = "frame,altitude_ft,forward.x1_mm,forward.y1_mm,forward.x2_mm,forward.y2mm\n"
+    with pytest.raises(FlightFileError) as caught:
+        parse_flight((content + "A1,1,2,3,4,5\n").encode(), ["forward"])
+    assert any(p.column_name == "forward.y2mm" for p in caught.value.problems)

@@ -25,6 +25,7 @@ every disagreeing pair, when at least two pairs disagree, is the one most likely
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -44,9 +45,11 @@ REFRACTION_K = 0.15
 BUDGET_SOURCES = ("film", "mount", "focal_length", "height", "refraction")
 
 
+@functools.lru_cache(maxsize=256)
 def mount_derivatives(azimuth_deg: float, elevation_deg: float, roll_deg: float) -> FloatArray:
-    """``Mᵀ·∂M/∂p`` for p = α, ω, κ (per radian), shape (3, 3, 3); M as in
-    :func:`app.reductions.horizon.geometry.mount_matrix`, differentiated by hand."""
+    """``Mᵀ·∂M/∂p`` for p = α, ω, κ (per radian), shape (3, 3, 3), read-only; M as in
+    :func:`app.reductions.horizon.geometry.mount_matrix`, differentiated by hand. Kept
+    per mount: a flight's cameras are few, and calls of one exposure many."""
     a, w, k = (math.radians(v) for v in (azimuth_deg, elevation_deg, roll_deg))
     ca, sa, cw, sw, ck, sk = (
         math.cos(a),
@@ -84,7 +87,9 @@ def mount_derivatives(azimuth_deg: float, elevation_deg: float, roll_deg: float)
             [0.0, 0.0, 0.0],
         ]
     )
-    return np.stack([m.T @ d for d in (d_alpha, d_omega, d_kappa)])
+    result = np.stack([m.T @ d for d in (d_alpha, d_omega, d_kappa)])
+    result.flags.writeable = False
+    return result
 
 
 @dataclass

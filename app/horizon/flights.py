@@ -416,3 +416,17 @@ def uncertainty_summary(db: Session, reduction: HorizonReduction) -> Uncertainty
         pitch_dominant=dominant(2),
         not_stated=list(reduction.not_stated or []),
     )
+
+
+def exposure_times(db: Session, flight: HorizonFlight) -> list[str | None] | None:
+    """Each exposure's time as the file wrote it (its time column), in flight order, for
+    a plot against time; None when the file had no time column."""
+    column = time_column(flight.extra_columns or [])
+    if column is None:
+        return None
+    rows = db.execute(
+        select(HorizonExposure.extra)
+        .where(HorizonExposure.flight_id == flight.id)
+        .order_by(HorizonExposure.sequence)
+    ).scalars()
+    return [None if extra is None else extra.get(column) for extra in rows]

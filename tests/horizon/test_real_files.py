@@ -10,6 +10,7 @@ import io
 import numpy as np
 
 from app.auth.roles import Role
+from app.horizon import flights
 from tests.api.conftest import Lab
 from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register
 from tests.reductions.horizon_simulation import simulate_flight
@@ -153,3 +154,15 @@ def test_a_height_uncertainty_column_reaches_the_budget(lab: Lab) -> None:
     assert lines_by_source["mount"]["stated"] is False
     assert result["uncertainty"]["coverage_factor"] == 2.0
     assert result["uncertainty"]["roll_expanded_arcsec"] == 2.0 * result["roll_u_arcsec"]
+
+
+def test_the_time_column_is_there_for_a_plot(lab: Lab) -> None:
+    rng = np.random.default_rng(7)
+    flight = simulate_flight(rng, 5, FORWARD_AFT, points=(2, 2))
+    camera = lab.camera()
+    register(lab, camera["id"], FORWARD_AFT)
+    content = _with_extra_columns(flight_csv(flight, FORWARD_AFT, comment=None))
+    job = import_flight(lab, camera["id"], content)
+    with lab.database.transaction(write=False) as db:
+        times = flights.exposure_times(db, flights.get_flight(db, job["flight_id"]))
+    assert times == [f"10:00:0{i}" for i in range(1, 6)]

@@ -432,6 +432,7 @@ def flight_page_with(
             "computed": sum(1 for v in s.roll_deg if v is not None),
             "warning_counts": flights.warning_counts(db, reduction),
             "per_camera": flights.per_camera_summary(db, reduction),
+            "uncertainty": flights.uncertainty_summary(db, reduction),
         }
     return render(
         request,

@@ -6,7 +6,9 @@ Read as plain columns (a flight is tens of thousands of exposures), in flight or
 
 from __future__ import annotations
 
+import datetime as dt
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -14,10 +16,12 @@ from numpy.typing import NDArray
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.horizon.flight_dialect import time_column
 from app.horizon.flights import CameraDisagreement, disagreement
 from app.horizon.models import (
     HorizonCameraResult,
     HorizonExposure,
+    HorizonFlight,
     HorizonReduction,
     HorizonResult,
     HorizonResultWarning,
@@ -55,6 +59,53 @@ class FlightSeries:
         return len(self.frames)
 
 
+def _seconds(text: str) -> float | None:
+    """One time as a file writes it: seconds (``125.4``), a time of day (``12:34:56.7``,
+    ``12:34``) or an ISO 8601 date and time; None when it is none of these."""
+    text = text.strip()
+    try:
+        return float(text.replace(",", "."))
+    except ValueError:
+        pass
+    parts = text.split(":")
+    if 2 <= len(parts) <= 3:
+        try:
+            numbers = [float(p.replace(",", ".")) for p in parts]
+        except ValueError:
+            pass  # perhaps a date and time, which has colons too
+        else:
+            return sum(n * 60.0 ** (len(numbers) - 1 - k) for k, n in enumerate(numbers))
+    try:
+        moment = dt.datetime.fromisoformat(text)
+    except ValueError:
+        return None
+    if moment.tzinfo is None:
+        moment = moment.replace(tzinfo=dt.UTC)
+    return moment.timestamp()
+
+
+DAY_S = 86_400.0
+
+
+def seconds_along(times: Sequence[object]) -> FloatArray | None:
+    """Seconds from the first exposure, from the file's time column; None (the plot then
+    runs along the frames) unless every exposure's time reads as a time. A time of day that
+    drops by more than half a day has passed midnight."""
+    values: list[float] = []
+    for raw in times:
+        value = _seconds(str(raw)) if raw not in (None, "") else None
+        if value is None:
+            return None
+        values.append(value)
+    if not values:
+        return None
+    seconds = np.asarray(values, dtype=np.float64)
+    wraps = np.cumsum(np.concatenate(([0.0], np.diff(seconds) < -DAY_S / 2)))
+    seconds = seconds + wraps * DAY_S
+    along: FloatArray = seconds - seconds[0]
+    return along
+
+
 def _floats(values: list[float | None]) -> FloatArray:
     return np.asarray([math.nan if v is None else v for v in values], dtype=np.float64)
 
@@ -66,7 +117,9 @@ def load_series(
     per_camera: bool = False,
     time_s: FloatArray | None = None,
 ) -> FlightSeries:
-    """The set's figures along the flight; each camera's own roll and pitch on request."""
+    """The set's figures along the flight; each camera's own roll and pitch on request.
+    Along time when ``time_s`` is given or the flight's file had a time column that reads
+    as times throughout (:func:`seconds_along`), else along the frames."""
     rows = db.execute(
         select(
             HorizonExposure.sequence,
@@ -78,12 +131,17 @@ def load_series(
             HorizonResult.disagreement_deg,
             HorizonResult.roll_u_arcsec,
             HorizonResult.pitch_u_arcsec,
+            HorizonExposure.extra,
         )
         .join(HorizonExposure, HorizonExposure.id == HorizonResult.exposure_id)
         .where(HorizonResult.reduction_id == reduction.id)
         .order_by(HorizonExposure.sequence)
     ).all()
-    columns = list(zip(*rows, strict=True)) if rows else [()] * 9
+    columns = list(zip(*rows, strict=True)) if rows else [()] * 10
+    flight = db.get(HorizonFlight, reduction.flight_id)
+    column = time_column((flight.extra_columns if flight else None) or [])
+    if time_s is None and column is not None:
+        time_s = seconds_along([None if e is None else e.get(column) for e in columns[9]])
     result_ids = list(columns[2])
     warned_ids = set(
         db.scalars(

@@ -166,3 +166,40 @@ def test_the_time_column_is_there_for_a_plot(lab: Lab) -> None:
     with lab.database.transaction(write=False) as db:
         times = flights.exposure_times(db, flights.get_flight(db, job["flight_id"]))
     assert times == [f"10:00:0{i}" for i in range(1, 6)]
+
+
+def test_a_flight_with_times_is_plotted_along_time(lab: Lab) -> None:
+    rng = np.random.default_rng(8)
+    flight = simulate_flight(rng, 5, FORWARD_AFT, points=(2, 2))
+    camera = lab.camera()
+    register(lab, camera["id"], FORWARD_AFT)
+    timed = import_flight(
+        lab, camera["id"], _with_extra_columns(flight_csv(flight, FORWARD_AFT, comment=None))
+    )
+    untimed = import_flight(
+        lab, camera["id"], flight_csv(flight, FORWARD_AFT, comment=None), allow_duplicate="true"
+    )
+    plots = {
+        name: lab.client.get(
+            f"/horizon/flights/{job['flight_id']}/plot.svg", headers=lab.auth(Role.VIEWER)
+        )
+        for name, job in (("timed", timed), ("untimed", untimed))
+    }
+    assert plots["timed"].status_code == 200, plots["timed"].text
+    assert "time since the first exposure (s)" in plots["timed"].text
+    assert "exposures in flight order" in plots["untimed"].text
+
+
+def test_times_read_as_seconds_from_the_first_exposure() -> None:
+    from app.horizon.flight_series import seconds_along
+
+    assert seconds_along(["10:00:01", "10:00:02.5", "10:01:00"]).tolist() == [0.0, 1.5, 59.0]
+    # Past midnight a time of day starts again from zero.
+    assert seconds_along(["23:59:59", "00:00:01"]).tolist() == [0.0, 2.0]
+    assert seconds_along(["12,5", "13,0"]).tolist() == [0.0, 0.5]
+    iso = seconds_along(["2026-06-01T10:00:00Z", "2026-06-01T10:00:03+00:00"])
+    assert iso is not None and iso.tolist() == [0.0, 3.0]
+    # One time that is no time, or none at all: the plot runs along the frames.
+    assert seconds_along(["10:00:01", "soon"]) is None
+    assert seconds_along(["10:00:01", None]) is None
+    assert seconds_along([]) is None

@@ -22,7 +22,9 @@ TEMPLATES_DIR = resources.TEMPLATES_DIR
 STATIC_DIR = resources.STATIC_DIR
 LOGIN_CSRF_COOKIE = "camcal_login_csrf"
 
-templates = Jinja2Blocks(directory=str(TEMPLATES_DIR))
+# static/ too: the certificate's stylesheet (static/css/certificate.css) is linked by the
+# browser pages and rendered by name into the PDF.
+templates = Jinja2Blocks(directory=[str(TEMPLATES_DIR), str(STATIC_DIR)])
 # The templates ship with the code and change only with a new release (and a restart):
 # no need to stat every template file on every render to see whether it changed.
 templates.env.auto_reload = False

@@ -38,7 +38,9 @@ from app.web import templates
 
 PDF_VARIANT = "pdf/a-3b"
 DOCUMENT_TEMPLATE = "certificates/document.html"
-DOCUMENT_STYLESHEET = "certificates/document.css"
+# In static/ so that the browser pages link it (the CSP forbids inline style); the
+# template loader also searches static/ (app/web.py), so the PDF renders it by name.
+DOCUMENT_STYLESHEET = "css/certificate.css"
 PRINT_TEMPLATE = "certificates/print.html"
 PRINT_STYLESHEET = "certificates/print.css"
 # zlib's default: level 9 takes seven times as long on a page's content stream (about 8 ms
@@ -79,7 +81,7 @@ def document_context(content: CertificateContent, *, for_print: bool = False) ->
 
 
 def render_print_html(content: CertificateContent, *, stylesheet_given: bool = False) -> str:
-    """The paper form as HTML; with ``stylesheet_given`` without document.css, which the
+    """The paper form as HTML; with ``stylesheet_given`` without its stylesheet, which the
     caller then passes to WeasyPrint itself (:func:`_stylesheets`)."""
     template = templates.env.get_template(PRINT_TEMPLATE)
     return template.render(
@@ -127,7 +129,7 @@ def _font_config() -> FontConfiguration:
 
 @functools.cache
 def _stylesheets() -> tuple[CSS, ...]:
-    # Parsing document.css (tokens, selectors) cost about 6 ms a render, for a text that
+    # Parsing certificate.css (tokens, selectors) cost about 6 ms a render, for a text that
     # does not change while the process runs (an edit takes effect at the next start). A
     # parsed sheet is only read while rendering, so threads can share it; with no
     # @font-face it holds nothing of Pango's. print.css adds hints for print.html's pages.

@@ -45,7 +45,7 @@ from app.spreadsheet_csv import SpreadsheetWriter
 from app.web import templates
 
 TEMPLATE = "horizon/report.html"
-STYLESHEETS = ("certificates/document.css", "horizon/report.css")
+STYLESHEETS = ("css/certificate.css", "horizon/report.css")
 METHOD_DOCUMENT = "docs/methods/horizon.md"
 # Exposures over the tolerance listed in the PDF; all of them are in the CSV.
 LISTED_OVER = 400

@@ -105,3 +105,32 @@ def test_the_api_description_under_the_policy(
         watched.page.get_by_role("button", name="Authorize").first.wait_for()
     shot(watched.page, path.strip("/"))
     assert watched.violations() == [], "\n".join(watched.violations())
+
+
+def test_the_certificate_sheet_is_styled_under_the_policy(
+    browser: Any, server: Server, shot: Shots
+) -> None:
+    """The review page's preview and the issued certificate's page show the certificate
+    with its own stylesheet, which the policy would block were it inline: the QR code at
+    its printed size, the addresses line by line."""
+    from tests.browser.conftest import approve_on_review_page
+    from tests.browser.test_signed_certificate import _submitted_session
+
+    session_id = _submitted_session(server)
+    watched = Watched(browser)
+    page = watched.page
+    sign_in(page, server, "reviewer")
+    watched.visit(f"{server.url}/reviews/{session_id}")
+    preview = page.locator("#certificate-preview")
+    white_space = preview.locator(".cc-lines").first.evaluate("e => getComputedStyle(e).whiteSpace")
+    assert white_space == "pre-line"
+    shot(page, "review-preview")
+    approve_on_review_page(page)
+    watched.visit(page.url)
+    sheet = page.locator(".cert-sheet")
+    qr = sheet.locator(".cc-qr svg").bounding_box()
+    assert qr is not None and qr["width"] < 120, qr  # 23 mm, not the page's width
+    lab_block = sheet.locator(".cc-lines").first.inner_text()
+    assert "\n" in lab_block.strip(), lab_block
+    shot(page, "certificate-page")
+    assert watched.violations() == [], "\n".join(watched.violations())

@@ -67,6 +67,18 @@ def _setup(server: Server) -> tuple[dict[str, Any], list[dict[str, Any]], int]:
     raise AssertionError("the import did not finish")
 
 
+def assert_beside_its_label(page: Any, label: str) -> None:
+    """A checkbox sits on its label's line, as every other checkbox of the app does."""
+    box = page.get_by_label(label).bounding_box()
+    text = page.locator("label", has_text=label).bounding_box()
+    assert box is not None and text is not None
+    assert box["x"] + box["width"] <= text["x"], (box, text)
+    assert text["y"] < box["y"] + box["height"] and box["y"] < text["y"] + text["height"], (
+        box,
+        text,
+    )
+
+
 def test_find_check_and_report_a_flight(browser: Any, server: Server, shot: Shots) -> None:
     camera, cameras, flight_id = _setup(server)
     page = new_page(browser)
@@ -76,6 +88,7 @@ def test_find_check_and_report_a_flight(browser: Any, server: Server, shot: Shot
     page.get_by_label("Customer").fill(camera["customer"])
     page.get_by_role("button", name="Search").click()
     page.get_by_role("heading", name="1 flight").wait_for()
+    assert_beside_its_label(page, "Only flights with a report awaiting approval")
     shot(page, "flights-search")
     page.get_by_role("link", name=re.compile(r"HF-\d+")).click()
     page.get_by_role("heading", name="Tilt, roll and pitch").wait_for()
@@ -85,6 +98,7 @@ def test_find_check_and_report_a_flight(browser: Any, server: Server, shot: Shot
 
     page.get_by_label("From exposure").fill("100")
     page.get_by_label("To exposure").fill("180")
+    assert_beside_its_label(page, "Each camera's own roll and pitch")
     page.get_by_label("Each camera's own roll and pitch").check()
     page.get_by_role("button", name="Show").first.click()
     page.wait_for_url(re.compile(r"first=100"))

@@ -67,8 +67,11 @@ def _login_page(
 
 @router.get("/login", dependencies=[Public])
 def login_form(
-    request: Request, next: Text | None = None, password_set: bool = False
+    request: Request, db: Db, next: Text | None = None, password_set: bool = False
 ) -> HTMLResponse:
+    # ``db`` is unused but opens the request's transaction, in which the page's title and
+    # footer read the laboratory's name as the admin set it (app.web.chrome_lab_name).
+    del db
     notice = "Your password is set: sign in with it." if password_set else None
     return _login_page(request, next_path=_safe_next(next), notice=notice)
 

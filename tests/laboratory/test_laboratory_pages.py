@@ -58,6 +58,10 @@ def test_admin_sets_the_laboratory_in_the_browser(page_lab: Lab) -> None:
     assert 'id="lab-incomplete"' not in home.text
     assert f"<title>Dashboard · {COMPLETE['name']}</title>" in home.text
     assert page_lab.get("/api/v1/laboratory").json()["name"] == COMPLETE["name"]
+    # The sign-in page names the laboratory too, not the environment's default.
+    login = page_lab.client.get("/login")
+    assert f"<title>Sign in · {COMPLETE['name']}</title>" in login.text
+    assert f'<p class="muted">{COMPLETE["name"]}</p>' in login.text
 
 
 def test_bad_fields_come_back_named(page_lab: Lab) -> None:

@@ -139,6 +139,9 @@ def test_the_session_page_shows_each_sets_value_before_submit(
     assert "not within its U of zero" in _text(page, "#set-value-2")
     measuring = _text(page, "#set-value-3")
     assert "measuring" in measuring and "+6.2″" in measuring
+    # Named as the reading sets below name them: a positive plate over the negative's N.
+    assert "(positive W over negative N)" in measuring
+    assert "(positive N over negative N)" in _text(page, "#set-value-1")
     assert page.xpath("//form[contains(@action, '/submit')]//button")  # not yet submitted
 
 

@@ -279,7 +279,16 @@ def download_xml(number: IdentifierText, request: Request, db: Db, _: Viewer) ->
 def amend_certificate(
     number: IdentifierText, data: AmendRequest, request: Request, db: Db, actor: Reviewer
 ) -> CertificateRead:
-    """Issue the next revision; this one is marked superseded and stays retrievable."""
+    """Issue the next revision; this one is marked superseded and stays retrievable.
+
+    Like approval, an amendment is a signature: with a token here, and in a browser on the
+    certificate's page, which asks for the reviewer's password (a signed-in browser
+    session is refused here, 403)."""
+    if actor.via == "cookie":
+        raise PermissionDenied(
+            f"In the browser, amend on the certificate's page (/certificates/{number}), which "
+            "asks for your password; the API amends with a token."
+        )
     lab = lab_identity(request, db)
     certificate = service.amend_certificate(db, actor, number, data.reason, lab, key_ring(request))
     return read_one(db, certificate, lab)

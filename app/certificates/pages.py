@@ -11,9 +11,11 @@ from typing import Annotated, Any
 from fastapi import File, Form, Request, UploadFile
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
-from app.auth.dependencies import Public, Reviewer, Viewer, optional_principal
+from app.auth.dependencies import Public, Reviewer, Viewer, client_address, optional_principal
 from app.auth.principal import Principal
+from app.auth.reauthentication import confirm_password
 from app.auth.roles import Role
+from app.auth.throttle import policy_from
 from app.body_limits import accepts_upload
 from app.certificates import numbering, service
 from app.certificates.api import (
@@ -156,13 +158,56 @@ def amend(
     db: Db,
     actor: Reviewer,
     reason: Annotated[Text, Form(max_length=2000)] = "",
+    password: Annotated[str, Form(max_length=1024)] = "",
 ) -> Response:
+    # An amended certificate carries the reviewer's signature as an approval does, so it
+    # is given the same way: with the password, checked and throttled like a sign-in.
+    if len(reason.strip()) >= 3:
+        refused = _password_refused(request, db, actor, number, password)
+        if refused is not None:
+            return refused
+
     def act() -> str:
         lab = lab_identity(request, db)
         ring = key_ring(request)
         return service.amend_certificate(db, actor, number, reason.strip(), lab, ring).number
 
     return _certificate_action(request, db, actor, number, reason, act)
+
+
+def _password_refused(
+    request: Request, db: Db, actor: Principal, number: str, password: str
+) -> Response | None:
+    if not password:
+        return _certificate_page(
+            request,
+            db,
+            actor,
+            number,
+            error="Enter your password to sign the amended certificate.",
+            status_code=422,
+        )
+    checked = confirm_password(
+        db,
+        actor,
+        password,
+        client_address(request),
+        policy=policy_from(request.app.state.settings),
+        purpose=f"amend certificate {number}",
+    )
+    if checked.ok:
+        return None
+    page = _certificate_page(
+        request,
+        db,
+        actor,
+        number,
+        error=checked.error,
+        status_code=429 if checked.retry_after_s else 422,
+    )
+    if checked.retry_after_s:
+        page.headers["Retry-After"] = str(checked.retry_after_s)
+    return page
 
 
 @router.post("/certificates/{number}/revoke")

@@ -124,9 +124,31 @@ def test_amend_and_revoke_from_the_certificate_page(sqlite_lab: Lab) -> None:
     browser = _signed_in(lab, Role.REVIEWER)
     token = _csrf(browser.get(f"/certificates/{number}", headers=HTML).text)
 
-    amended = browser.post(
+    unsigned = browser.post(
         f"/certificates/{number}/amend",
         data={"csrf_token": token, "reason": "Lens serial corrected."},
+        headers=HTML,
+    )
+    assert unsigned.status_code == 422
+    assert "Enter your password to sign the amended certificate." in unsigned.text
+    wrong = browser.post(
+        f"/certificates/{number}/amend",
+        data={"csrf_token": token, "reason": "Lens serial corrected.", "password": "not it"},
+        headers=HTML,
+    )
+    assert wrong.status_code == 422 and "This is not your password" in wrong.text
+    # The signed-in browser cannot go round the password through the API either.
+    via_api = browser.post(
+        f"/api/v1/certificates/{number}/amend",
+        json={"reason": "Lens serial corrected."},
+        headers={"X-CSRF-Token": token},
+    )
+    assert via_api.status_code == 403, via_api.text
+    assert lab.get(f"/api/v1/certificates/{number}").json()["status"] == "valid"
+
+    amended = browser.post(
+        f"/certificates/{number}/amend",
+        data={"csrf_token": token, "reason": "Lens serial corrected.", "password": PASSWORD},
         headers=HTML,
     )
     assert amended.status_code == 200

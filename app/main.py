@@ -58,8 +58,8 @@ from app.route_facts import ACCESS_KEY
 from app.routing import api_router
 from app.security_headers import SecurityHeadersMiddleware
 from app.sessions.api import router as sessions_router
-from app.sessions.pages import router as session_pages
-from app.sessions.set_pages import router as set_pages
+from app.sessions.pages.sessions import router as session_pages
+from app.sessions.pages.sets import router as set_pages
 from app.setup.pages import router as setup_pages
 from app.signing.keyfiles import KeyRing
 from app.signing.pages import router as signing_key_pages

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from app.display import number, plain
-from app.sessions.drawings import times
+from app.sessions.pages.drawings import times
 
 
 @pytest.mark.parametrize(

@@ -1,7 +1,7 @@
 """Correcting a certified session (ISO/IEC 17025 §7.8.8): a technician opens the
 correction with its reason; the readings are revised as new revisions (the ordinary
-revision path, ``app.sessions.service.revise_reading_set``); the session is submitted and
-reviewed again; its approval amends the certificate (``service.amend_certificate``),
+revision path, ``app.sessions.service.reading_sets.revise_reading_set``); the session is
+submitted and reviewed again; its approval amends the certificate (``service.amend_certificate``),
 which then says what changed and why, and supersedes the one corrected."""
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from app.certificates import service
 from app.certificates.models import Certificate, SessionCorrection
 from app.certificates.schemas import CertificateStatus
 from app.errors import Conflict
+from app.sessions.queries.records import get_session
 from app.sessions.schemas import SessionStatus
-from app.sessions.service import get_session
 
 
 def valid_certificate_of(db: Session, session_id: int) -> Certificate | None:

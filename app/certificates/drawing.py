@@ -11,7 +11,7 @@ import base64
 import math
 from html import escape
 
-from app.sessions.drawings import exaggeration_for, times
+from app.sessions.pages.drawings import exaggeration_for, times
 
 SIZE = 240.0
 CENTRE = SIZE / 2

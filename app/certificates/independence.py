@@ -7,7 +7,7 @@ from sqlalchemy.orm import Session
 from app.auth.principal import Principal
 from app.errors import PermissionDenied
 from app.sessions.models import CalibrationSession, Result
-from app.sessions.service import all_reading_sets, current_result, current_sets
+from app.sessions.queries.records import all_reading_sets, current_result, current_sets
 
 
 def require_independent(db: Session, actor: Principal, session: CalibrationSession) -> Result:

@@ -28,9 +28,9 @@ from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
 from app.pagination import PathId
 from app.routing import api_router
 from app.schemas import Text
-from app.sessions.result_view import result_context
+from app.sessions.pages.result_view import result_context
+from app.sessions.queries.views import session_view
 from app.sessions.schemas import SessionStatus
-from app.sessions.views import session_view
 from app.web import render
 
 router = api_router(include_in_schema=False)

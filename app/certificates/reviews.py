@@ -23,8 +23,8 @@ from app.certificates.schemas import ReviewDecision
 from app.db import utcnow
 from app.errors import Conflict, PermissionDenied
 from app.sessions.models import CalibrationSession, Result
+from app.sessions.queries.records import get_session, results_of
 from app.sessions.schemas import SessionStatus
-from app.sessions.service import get_session, results_of
 from app.signing.keyfiles import KeyRing
 
 

@@ -30,8 +30,8 @@ from app.errors import Conflict, NotFound
 from app.laboratory.service import require_ready_for_issuing
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result
+from app.sessions.queries.records import get_session
 from app.sessions.schemas import SessionStatus
-from app.sessions.service import get_session
 from app.signing.keyfiles import KeyRing
 from app.signing.signer import lab_signer
 from app.signing.verification import SignatureCheck, verify_dcc, verify_pdf

@@ -17,7 +17,7 @@ from app.instruments.service import today
 from app.laboratory.service import effective_laboratory
 from app.recalls.service import DEFAULT_WITHIN_DAYS, all_recalls, due_by
 from app.routing import api_router
-from app.sessions.queries import user_names
+from app.sessions.queries.records import user_names
 from app.signing.queries import signing_alerts
 from app.web import render
 

@@ -10,10 +10,11 @@ from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.deps import Db, read_only, short_read
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
 from app.routing import api_router
-from app.sessions import comparator_csv, coordinate_imports, service
+from app.sessions import comparator_csv
 from app.sessions.conditions import Condition
-from app.sessions.listing import session_summaries
 from app.sessions.models import Result
+from app.sessions.queries import records
+from app.sessions.queries.listing import session_summaries
 from app.sessions.schemas import (
     ReadingSetCreate,
     ReadingSetRead,
@@ -25,6 +26,7 @@ from app.sessions.schemas import (
     SessionStatus,
     SessionUpdate,
 )
+from app.sessions.service import coordinate_imports, drafts, reading_sets, submission
 
 router = api_router(prefix="/api/v1/sessions", tags=["sessions"])
 
@@ -35,7 +37,7 @@ def _result(result: Result) -> ResultRead:
 
 @router.post("", status_code=status.HTTP_201_CREATED)
 def create_session(data: SessionCreate, db: Db, actor: Technician) -> SessionRead:
-    return SessionRead.model_validate(service.create_session(db, actor, data))
+    return SessionRead.model_validate(drafts.create_session(db, actor, data))
 
 
 @router.get("")
@@ -67,22 +69,22 @@ def list_sessions(
 @router.get("/{session_id}")
 @short_read
 def get_session(session_id: PathId, db: Db, _: Viewer) -> SessionRead:
-    return SessionRead.model_validate(service.get_session(db, session_id))
+    return SessionRead.model_validate(records.get_session(db, session_id))
 
 
 @router.patch("/{session_id}")
 def update_session(
     session_id: PathId, data: SessionUpdate, db: Db, actor: Technician
 ) -> SessionRead:
-    return SessionRead.model_validate(service.update_session(db, actor, session_id, data))
+    return SessionRead.model_validate(drafts.update_session(db, actor, session_id, data))
 
 
 @router.post("/{session_id}/reading-sets", status_code=status.HTTP_201_CREATED)
 def add_reading_set(
     session_id: PathId, data: ReadingSetCreate, db: Db, actor: Technician
 ) -> ReadingSetRead:
-    reading_set = service.add_reading_set(db, actor, session_id, data)
-    return service.to_reading_set_read(reading_set, current=True)
+    reading_set = reading_sets.add_reading_set(db, actor, session_id, data)
+    return records.to_reading_set_read(reading_set, current=True)
 
 
 @router.post("/{session_id}/reading-sets/csv", status_code=status.HTTP_201_CREATED)
@@ -106,13 +108,13 @@ def import_reading_sets(
     written = coordinate_imports.import_coordinates(
         db, actor, session_id, content, position_deg, condition=condition
     )
-    return [service.to_reading_set_read(s, current=True) for s in written]
+    return [records.to_reading_set_read(s, current=True) for s in written]
 
 
 @router.get("/{session_id}/reading-sets")
 def list_reading_sets(session_id: PathId, db: Db, _: Viewer) -> list[ReadingSetRead]:
     """Every revision of every set; ``current`` marks the ones the result uses."""
-    return service.reading_set_history(db, session_id)
+    return records.reading_set_history(db, session_id)
 
 
 @router.post(
@@ -124,28 +126,28 @@ def revise_reading_set(
     """Correct a set: the new revision replaces it in the result, the old stays readable.
     On a submitted session a new result is stored and the session goes back to its
     technician (status changed): a review opened before cannot approve it."""
-    reading_set, _ = service.revise_reading_set(db, actor, session_id, set_number, data)
-    return service.to_reading_set_read(reading_set, current=True)
+    reading_set, _ = reading_sets.revise_reading_set(db, actor, session_id, set_number, data)
+    return records.to_reading_set_read(reading_set, current=True)
 
 
 @router.post("/{session_id}/preview")
 @read_only
 def preview_session(session_id: PathId, db: Db, _: Technician) -> FiducialReductionResponse:
     """Reduce the current readings without storing anything."""
-    return service.preview(db, session_id)
+    return records.preview(db, session_id)
 
 
 @router.post("/{session_id}/submit")
 def submit_session(session_id: PathId, db: Db, actor: Technician) -> ResultRead:
-    return _result(service.submit_session(db, actor, session_id))
+    return _result(submission.submit_session(db, actor, session_id))
 
 
 @router.get("/{session_id}/result")
 @short_read
 def get_result(session_id: PathId, db: Db, _: Viewer) -> ResultRead:
-    return _result(service.current_result(db, session_id))
+    return _result(records.current_result(db, session_id))
 
 
 @router.get("/{session_id}/results")
 def list_results(session_id: PathId, db: Db, _: Viewer) -> list[ResultRead]:
-    return [_result(r) for r in service.results_of(db, session_id)]
+    return [_result(r) for r in records.results_of(db, session_id)]

@@ -224,3 +224,37 @@ INSERT_RESULT = (
     .returning(RESULT.c.id, RESULT.c.sequence)
 )
 MARK_SUBMITTED = update(SESSION).where(SESSION.c.id == bindparam("of_session"))
+
+
+@dataclass(frozen=True)
+class WrittenReading:
+    """One mark's reading as written: a value, a near/far pair or coordinates."""
+
+    mark: str
+    value: float | None = None
+    near: float | None = None
+    far: float | None = None
+    x_mm: float | None = None
+    y_mm: float | None = None
+
+
+@dataclass(frozen=True)
+class WrittenSet:
+    """A reading set as its writer wrote it, for the response and the audit event.
+
+    Plain data: making the ReadingSet and Reading records would cost more than the
+    INSERTs, and nothing here needs them.
+    """
+
+    id: int
+    set_number: int
+    revision: int
+    replaces_id: int | None
+    reason: str | None
+    orientation: str | None
+    unit: str
+    position_deg: int | None
+    condition: str | None
+    created_by_id: int
+    created_at: dt.datetime
+    readings: tuple[WrittenReading, ...]

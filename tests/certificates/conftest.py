@@ -18,7 +18,7 @@ from app.certificates.dcc import DCC_XSD, DS_NS, DS_XSD, DSI_XSD, SI_NS
 from app.certificates.independence import require_independent
 from app.certificates.issuing import render_forms, store_forms
 from app.db import utcnow
-from app.sessions.service import get_session
+from app.sessions.queries.records import get_session
 from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING, Lab, lab, sqlite_lab
 
 __all__ = ["lab", "sqlite_lab"]

@@ -27,7 +27,7 @@ from app.certificates.drawing import CENTRE, cross_svg, exaggeration
 from app.certificates.issuing import CertificateNotIssuableError, render_forms
 from app.certificates.pdf import render_print_html
 from app.reductions.angles import ARCSEC_PER_RAD
-from app.sessions.drawings import exaggeration_for
+from app.sessions.pages.drawings import exaggeration_for
 from tests.certificates.conftest import dcc_schema, pdf_text
 from tests.certificates.sample import sample_content
 

@@ -16,7 +16,7 @@ from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.certificates.models import Certificate, SessionReview
 from app.sessions.schemas import ReadingSetRevise
-from app.sessions.service import revise_reading_set
+from app.sessions.service.reading_sets import revise_reading_set
 from tests.api.conftest import PAPER_MEASURING, Lab
 from tests.certificates.conftest import approval, approve, submitted_session
 

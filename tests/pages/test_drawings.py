@@ -7,7 +7,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from app.sessions import drawings
+from app.sessions.pages import drawings
 
 SVG = "{http://www.w3.org/2000/svg}"
 

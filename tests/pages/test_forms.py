@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from app.calculations.fiducial_schemas import NearFar
-from app.sessions import forms
-from app.sessions.forms import SetKind
+from app.sessions.pages import forms
+from app.sessions.pages.forms import SetKind
 
 
 def _fields(**extra: str) -> dict[str, str]:

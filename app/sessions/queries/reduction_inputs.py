@@ -20,7 +20,11 @@ from app.calculations.fiducial_schemas import (
 from app.errors import FieldError, InvalidInput, field_path
 from app.reductions import fiducial
 from app.reductions.fiducial import Method
-from app.sessions.conditions import SessionRequests, as_left_needed, split_by_condition
+from app.sessions.conditions import (
+    SessionRequests,
+    as_left_needed,
+    split_by_condition,
+)
 from app.sessions.statements import (
     MASTER_CALIBRATION_ROW,
     READINGS_OF_SESSION,

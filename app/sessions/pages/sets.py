@@ -25,8 +25,9 @@ from app.instruments.schemas import ImageOrientation
 from app.pagination import PathId
 from app.reductions.fiducial import MARKS
 from app.routing import api_router
-from app.sessions import comparator_csv, coordinate_imports, forms, service
-from app.sessions.drawings import (
+from app.sessions import comparator_csv
+from app.sessions.pages import forms
+from app.sessions.pages.drawings import (
     clockwise_neighbour,
     fiducial_frame_svg,
     mark_guide_svg,
@@ -34,10 +35,11 @@ from app.sessions.drawings import (
     reading_name,
     towards,
 )
-from app.sessions.forms import ORIENTATIONS, ParsedSet, SetKind
-from app.sessions.preview import Preview, preview_typed
+from app.sessions.pages.forms import ORIENTATIONS, ParsedSet, SetKind
+from app.sessions.pages.preview import Preview, preview_typed
+from app.sessions.queries.views import SessionView, SetHistory, session_view
 from app.sessions.schemas import ReadingSetRevise
-from app.sessions.views import SessionView, SetHistory, session_view
+from app.sessions.service import coordinate_imports, reading_sets
 from app.web import is_htmx, render
 
 router = api_router(prefix="/sessions/{session_id}/sets", include_in_schema=False)
@@ -264,7 +266,7 @@ def add_set(
         )
     if not errors and parsed.data is not None:
         try:
-            reading_set = service.add_reading_set(db, actor, session_id, parsed.data)
+            reading_set = reading_sets.add_reading_set(db, actor, session_id, parsed.data)
         except InvalidInput as exc:
             discard_changes(db)
             errors = errors_by_field(exc)
@@ -340,7 +342,7 @@ def revise_set(
     if not errors and parsed.data is not None and parsed.reason is not None:
         data = ReadingSetRevise(**parsed.data.model_dump(), reason=parsed.reason)
         try:
-            service.revise_reading_set(db, actor, session_id, set_number, data)
+            reading_sets.revise_reading_set(db, actor, session_id, set_number, data)
         except InvalidInput as exc:
             discard_changes(db)
             errors = errors_by_field(exc)

@@ -1,7 +1,7 @@
 """Calibration sessions in the browser: the list, the new-session wizard's first step,
 the session's own page (its steps and sets), submit, and the result.
 
-The reading-set steps are in set_pages.py.
+The reading-set steps are in sets.py.
 """
 
 from __future__ import annotations
@@ -27,14 +27,14 @@ from app.pagination import PathId
 from app.reductions.fiducial import Method
 from app.routing import api_router
 from app.schemas import IdentifierText, Text
-from app.sessions import service
-from app.sessions.forms import SetKind
-from app.sessions.listing import session_summaries
-from app.sessions.preview import preview_stored
-from app.sessions.queries import user_names
-from app.sessions.result_view import result_context
+from app.sessions.pages.forms import SetKind
+from app.sessions.pages.preview import preview_stored
+from app.sessions.pages.result_view import result_context
+from app.sessions.queries.listing import session_summaries
+from app.sessions.queries.records import user_names
+from app.sessions.queries.views import session_view
 from app.sessions.schemas import SessionCreate, SessionStatus
-from app.sessions.views import session_view
+from app.sessions.service import checks, drafts, submission
 from app.specifications.service import list_specifications
 from app.web import is_htmx, render
 
@@ -134,7 +134,7 @@ def _wizard_page(
     method_raw = str(values.get("method") or Method.SUPERPOSITION.value)
     method = Method(method_raw) if method_raw in {m.value for m in Method} else Method.SUPERPOSITION
     instruments = list_instruments(db, kind=None, due_before=None, limit=500, offset=0)
-    options, refused = _instrument_choices(instruments, service.INSTRUMENT_KIND_FOR_METHOD[method])
+    options, refused = _instrument_choices(instruments, checks.INSTRUMENT_KIND_FOR_METHOD[method])
     masters, masters_refused = _instrument_choices(instruments, InstrumentKind.RIGHT_ANGLE_MASTER)
     specs = list_specifications(db, include_inactive=False, limit=200, offset=0)
     values = dict(values)
@@ -187,7 +187,7 @@ def create_session(request: Request, db: Db, actor: Technician, fields: FormFiel
     if data.get("method") != Method.RIGHT_ANGLE_MASTER.value:
         data.pop("master_id", None)
     try:
-        session = service.create_session(db, actor, validate(SessionCreate, data))
+        session = drafts.create_session(db, actor, validate(SessionCreate, data))
     except InvalidInput as exc:
         discard_changes(db)
         return _wizard_page(
@@ -241,7 +241,7 @@ def session_detail(request: Request, db: Db, actor: Viewer, session_id: PathId) 
 @router.post("/{session_id}/submit")
 def submit_session(request: Request, db: Db, actor: Technician, session_id: PathId) -> Response:
     try:
-        service.submit_session(db, actor, session_id)
+        submission.submit_session(db, actor, session_id)
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
         message = "; ".join(e.message for e in exc.errors) if exc.errors else exc.detail

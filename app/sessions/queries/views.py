@@ -11,10 +11,10 @@ from sqlalchemy.orm import Session
 from app.cameras.models import CameraBody
 from app.instruments.models import Instrument, InstrumentCalibration
 from app.reductions.fiducial import Method
-from app.sessions import service
-from app.sessions.forms import SetKind, kind_of, kinds_for
 from app.sessions.models import CalibrationSession
-from app.sessions.queries import user_names
+from app.sessions.pages.forms import SetKind, kind_of, kinds_for
+from app.sessions.queries import records
+from app.sessions.queries.records import user_names
 from app.sessions.schemas import (
     EDITABLE_STATUSES,
     SUBMITTABLE_STATUSES,
@@ -76,9 +76,9 @@ def session_view(db: Session, session_id: int, *, with_history: bool = True) -> 
     """The session and its records; ``with_history=False`` leaves ``sets`` and ``names``
     empty, for fragments that show neither (the live preview, asked for at every
     keystroke, where loading every revision and every name would be most of its cost)."""
-    session = service.get_session(db, session_id)
+    session = records.get_session(db, session_id)
     method = Method(session.method)
-    history = service.reading_set_history(db, session_id) if with_history else []
+    history = records.reading_set_history(db, session_id) if with_history else []
     grouped: dict[int, list[ReadingSetRead]] = defaultdict(list)
     for revision in history:
         grouped[revision.set_number].append(revision)

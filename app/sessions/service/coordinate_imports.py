@@ -11,11 +11,11 @@ from app.cameras.fiducial_numbering import name_of
 from app.cameras.models import CameraBody
 from app.errors import FieldError, InvalidInput
 from app.reductions.fiducial import Method, ReadingUnit
-from app.sessions import service
 from app.sessions.comparator_csv import ComparatorFileError, parse_comparator_csv
 from app.sessions.conditions import Condition
 from app.sessions.schemas import ReadingSetCreate
-from app.sessions.service import WrittenSet
+from app.sessions.service import checks, drafts, reading_sets
+from app.sessions.statements import WrittenSet
 
 
 def _refused(errors: list[FieldError]) -> InvalidInput:
@@ -36,7 +36,7 @@ def import_coordinates(
 ) -> list[WrittenSet]:
     """Add the file's plate positions as reading sets, in the file's order, each of the
     given condition (as found or as left; None for a session of one condition)."""
-    session = service.lock_session(db, session_id)
+    session = drafts.lock_session(db, session_id)
     if Method(session.method) != Method.COMPARATOR:
         raise InvalidInput.on(
             "file", "comparator", f"a {session.method} session takes plate readings, not a file"
@@ -57,7 +57,7 @@ def import_coordinates(
             condition=None if condition is None else Condition(condition),
         )
         try:
-            service.check_marks(db, session, data)
+            checks.check_marks(db, session, data)
         except InvalidInput as exc:
             for e in exc.errors:
                 mark = e.field.rsplit(".", 1)[-1]
@@ -68,4 +68,4 @@ def import_coordinates(
         sets.append(data)
     if errors:
         raise _refused(errors)
-    return [service.add_reading_set(db, actor, session_id, data) for data in sets]
+    return [reading_sets.add_reading_set(db, actor, session_id, data) for data in sets]

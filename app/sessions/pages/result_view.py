@@ -12,15 +12,15 @@ from sqlalchemy.orm import Session
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.fiducial_numbering import number_of
 from app.reductions.conformity import DecisionRule
-from app.sessions import service
-from app.sessions.drawings import cross_svg, fiducial_result_svg, gauge_svg, times
-from app.sessions.queries import certificates_of, user_names
-from app.sessions.views import SessionView
+from app.sessions.pages.drawings import cross_svg, fiducial_result_svg, gauge_svg, times
+from app.sessions.queries import records
+from app.sessions.queries.records import certificates_of, user_names
+from app.sessions.queries.views import SessionView
 
 
 def result_context(db: Session, view: SessionView) -> dict[str, Any] | None:
     """The result page's template context, or None before the session has a result."""
-    results = service.results_of(db, view.session.id)
+    results = records.results_of(db, view.session.id)
     if not results:
         return None
     latest = results[-1]

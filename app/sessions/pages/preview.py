@@ -21,7 +21,8 @@ from app.calculations.fiducial_service import reduce_request
 from app.errors import InvalidInput
 from app.reductions.fiducial import CONTROL_ORIENTATIONS, MARKS, Method, Orientation
 from app.sessions.conditions import is_as_found
-from app.sessions.forms import (
+from app.sessions.models import CalibrationSession
+from app.sessions.pages.forms import (
     MODE_PAIR,
     MODE_SINGLE,
     ParsedSet,
@@ -31,8 +32,7 @@ from app.sessions.forms import (
     still_needed,
     value_field,
 )
-from app.sessions.models import CalibrationSession
-from app.sessions.reduction_inputs import numbered_reduction_request
+from app.sessions.queries.reduction_inputs import numbered_reduction_request
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,1 @@
+"""The reads of a calibration session (CONVENTIONS.md, Domain shape): nothing here writes."""

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from app.cross import times
 from app.display import number, plain
-from app.sessions.pages.drawings import times
 
 
 @pytest.mark.parametrize(

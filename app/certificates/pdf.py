@@ -33,7 +33,7 @@ from weasyprint import CSS, HTML, Attachment, Document, URLFetcher
 from weasyprint.text.fonts import FontConfiguration
 
 from app.certificates.content import CertificateContent
-from app.certificates.drawing import caption, cross_img, cross_svg
+from app.cross import caption, print_cross_img, print_cross_svg
 from app.web import templates
 
 PDF_VARIANT = "pdf/a-3b"
@@ -67,9 +67,9 @@ def qr_svg(url: str) -> str:
 def document_context(content: CertificateContent, *, for_print: bool = False) -> dict[str, Any]:
     """What document.html needs, for the PDF and the browser alike. The drawing is the
     same SVG in both; for print it comes as an image, which WeasyPrint takes in faster
-    (:func:`~app.certificates.drawing.cross_img`)."""
+    (:func:`~app.cross.print_cross_img`)."""
     results = content.results
-    drawing = cross_img if for_print else cross_svg
+    drawing = print_cross_img if for_print else print_cross_svg
     return {
         "c": content,
         "qr_svg": Markup(qr_svg(content.verify_url)),

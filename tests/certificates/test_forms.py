@@ -23,11 +23,13 @@ from app.certificates import numbering
 from app.certificates.content import add_months
 from app.certificates.csv_form import render_csv
 from app.certificates.dcc import CONFORMITY, DCC_NS, SI_NS, render_dcc, validate
-from app.certificates.drawing import CENTRE, cross_svg, exaggeration
 from app.certificates.issuing import CertificateNotIssuableError, render_forms
 from app.certificates.pdf import render_print_html
+from app.cross import PRINT_CENTRE as CENTRE
+from app.cross import exaggeration_for
+from app.cross import exaggeration_for as exaggeration
+from app.cross import print_cross_svg as cross_svg
 from app.reductions.angles import ARCSEC_PER_RAD
-from app.sessions.pages.drawings import exaggeration_for
 from tests.certificates.conftest import dcc_schema, pdf_text
 from tests.certificates.sample import sample_content
 

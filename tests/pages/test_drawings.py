@@ -7,6 +7,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from app import cross
+from app.reductions import plate
 from app.sessions.pages import drawings
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -14,31 +16,31 @@ SVG = "{http://www.w3.org/2000/svg}"
 
 def test_counterclockwise_directions_are_the_spec_table() -> None:
     # q1 at N along +y, q2 at W along −x, q3 at S along −y, q4 at E along +x.
-    assert drawings.ccw_direction("N") == (0.0, 1.0)
-    assert drawings.ccw_direction("W") == (-1.0, 0.0)
-    assert drawings.ccw_direction("S") == (0.0, -1.0)
-    assert drawings.ccw_direction("E") == (1.0, 0.0)
-    assert [drawings.reading_name(m) for m in "NWSE"] == ["q1", "q2", "q3", "q4"]
-    assert [drawings.towards(m) for m in "NWSE"] == ["W", "S", "E", "N"]
+    assert plate.ccw_direction("N") == (0.0, 1.0)
+    assert plate.ccw_direction("W") == (-1.0, 0.0)
+    assert plate.ccw_direction("S") == (0.0, -1.0)
+    assert plate.ccw_direction("E") == (1.0, 0.0)
+    assert [plate.reading_name(m) for m in "NWSE"] == ["q1", "q2", "q3", "q4"]
+    assert [plate.towards(m) for m in "NWSE"] == ["W", "S", "E", "N"]
 
 
 def test_marks_lie_counterclockwise_with_n_on_plus_x() -> None:
-    assert drawings.MARK_POSITION["N"] == (1.0, 0.0)
+    assert plate.MARK_POSITION["N"] == (1.0, 0.0)
     for mark in "NWSE":
-        x, y = drawings.MARK_POSITION[mark]
-        dx, dy = drawings.ccw_direction(mark)
+        x, y = plate.MARK_POSITION[mark]
+        dx, dy = plate.ccw_direction(mark)
         # The reading direction is the tangent of a counterclockwise turn: z of p × d > 0.
         assert x * dy - y * dx == 1.0
-        nx, ny = drawings.MARK_POSITION[drawings.towards(mark)]
+        nx, ny = plate.MARK_POSITION[plate.towards(mark)]
         assert (dx, dy) == (nx, ny)
 
 
 def test_positive_marks_after_a_counterclockwise_quarter_turn_follow_figure_3() -> None:
     # With positive E over negative N: positive N over W, W over S, S over E.
-    over = {m: drawings.positive_over("E", m) for m in "NWSE"}
+    over = {m: plate.positive_over("E", m) for m in "NWSE"}
     assert over == {"N": "E", "W": "N", "S": "W", "E": "S"}
-    assert {m: drawings.positive_over("N", m) for m in "NWSE"} == {m: m for m in "NWSE"}
-    assert drawings.positive_over("W", "N") == "W"
+    assert {m: plate.positive_over("N", m) for m in "NWSE"} == {m: m for m in "NWSE"}
+    assert plate.positive_over("W", "N") == "W"
 
 
 @pytest.mark.parametrize("mark", list("NWSE"))
@@ -49,12 +51,11 @@ def test_mark_guide_is_valid_svg_with_its_reading(mark: str) -> None:
     assert root.get("role") == "img"
     title = root.find(SVG + "title")
     assert (
-        title is not None
-        and title.text == f"Reading {drawings.reading_name(mark)} at negative {mark}"
+        title is not None and title.text == f"Reading {plate.reading_name(mark)} at negative {mark}"
     )
     texts = " ".join(t.text or "" for t in root.iter(SVG + "text"))
-    assert f"+ towards {drawings.towards(mark)}" in texts
-    assert f"− towards {drawings.clockwise_neighbour(mark)}" in texts
+    assert f"+ towards {plate.towards(mark)}" in texts
+    assert f"− towards {plate.clockwise_neighbour(mark)}" in texts
 
 
 def _positive_circle(mark: str, inverted: bool = False) -> tuple[float, float]:
@@ -70,7 +71,7 @@ def _positive_circle(mark: str, inverted: bool = False) -> tuple[float, float]:
 @pytest.mark.parametrize("mark", list("NWSE"))
 def test_positive_image_is_drawn_counterclockwise_of_the_negative(mark: str) -> None:
     dx, dy = _positive_circle(mark)
-    ex, ey = drawings.ccw_direction(mark)
+    ex, ey = plate.ccw_direction(mark)
     assert dx * ex + dy * ey > 0
     assert abs(dx * ey - dy * ex) < 1e-6
 
@@ -80,7 +81,7 @@ def test_an_inverted_microscope_shows_the_field_turned_through_180_degrees(mark:
     # In the eyepiece of an inverting microscope the plate's counterclockwise side
     # appears opposite: the sketch draws what the technician sees.
     dx, dy = _positive_circle(mark, inverted=True)
-    ex, ey = drawings.ccw_direction(mark)
+    ex, ey = plate.ccw_direction(mark)
     assert dx * ex + dy * ey < 0
     assert abs(dx * ey - dy * ex) < 1e-6
     svg = drawings.mark_guide_svg(mark, inverted=True)
@@ -88,7 +89,7 @@ def test_an_inverted_microscope_shows_the_field_turned_through_180_degrees(mark:
     desc = root.find(SVG + "desc")
     assert desc is not None and "inverted" in (desc.text or "")
     texts = " ".join(t.text or "" for t in root.iter(SVG + "text"))
-    assert f"+ towards {drawings.towards(mark)}" in texts
+    assert f"+ towards {plate.towards(mark)}" in texts
     # The frame overview is the plate itself: the ringed mark does not move.
     plain = ET.fromstring(drawings.mark_guide_svg(mark))
     ring = [c.attrib for c in plain.iter(SVG + "circle") if "field" not in (c.get("class") or "")]
@@ -99,7 +100,7 @@ def test_an_inverted_microscope_shows_the_field_turned_through_180_degrees(mark:
 
 def test_cross_leans_the_right_way() -> None:
     def w_end(theta: float) -> float:
-        root = ET.fromstring(drawings.cross_svg(theta, "x"))
+        root = ET.fromstring(cross.screen_cross_svg(theta, "x"))
         measured = next(
             line for line in root.iter(SVG + "line") if "measured" in (line.get("class") or "")
         )
@@ -111,10 +112,10 @@ def test_cross_leans_the_right_way() -> None:
 
 
 def test_exaggeration_is_a_round_factor() -> None:
-    assert drawings.exaggeration_for(6.2) == 5000
-    assert drawings.exaggeration_for(0.0) == 1
-    assert drawings.nice_factor(7.3) == 5
-    assert drawings.nice_factor(19.0) == 10
+    assert cross.exaggeration_for(6.2) == 5000
+    assert cross.exaggeration_for(0.0) == 1
+    assert cross.nice_factor(7.3) == 5
+    assert cross.nice_factor(19.0) == 10
 
 
 def test_history_chart_shows_every_session() -> None:

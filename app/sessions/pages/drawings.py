@@ -1,10 +1,11 @@
-"""SVG drawings for the session pages, computed from the geometry of spec/fiducial.md.
+"""SVG drawings for the session pages: the mark guides, the gauge, a camera's history and
+the fiducial frame (the measured cross is ``app.cross``, shared with the certificate).
 
 Pure functions: plain numbers in, an SVG string out; no database, no web framework.
 
-Plate coordinates are the spec's: x to the right, y up, marks N, W, S, E counterclockwise
-with N on +x. SVG's y axis points down, so every point goes through :func:`_svg` once,
-and nothing else flips signs.
+Plate coordinates are those of ``app.reductions.plate``: x to the right, y up, marks N, W,
+S, E counterclockwise with N on +x. SVG's y axis points down, so every point goes through
+:func:`_svg` once, and nothing else flips signs.
 """
 
 from __future__ import annotations
@@ -14,51 +15,16 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from html import escape
 
+from app.cross import nice_factor, times
 from app.reductions.fiducial import MARKS
-from app.reductions.number_text import whole
-
-Point = tuple[float, float]
-
-MARK_POSITION: dict[str, Point] = {
-    "N": (1.0, 0.0),
-    "W": (0.0, 1.0),
-    "S": (-1.0, 0.0),
-    "E": (0.0, -1.0),
-}
-"""Unit direction of each mark from the centre O of the frame (N on +x)."""
-
-
-def ccw_direction(mark: str) -> Point:
-    """The counterclockwise direction at ``mark``: its position turned by +90°.
-
-    This reproduces the spec's table: q1 at N along +y, q2 at W along −x, q3 at S along
-    −y, q4 at E along +x.
-    """
-    x, y = MARK_POSITION[mark]
-    return (-y, x)
-
-
-def reading_name(mark: str) -> str:
-    """``q1`` … ``q4``: the reading taken at negative ``mark``."""
-    return f"q{MARKS.index(mark) + 1}"
-
-
-def towards(mark: str) -> str:
-    """The neighbouring mark the counterclockwise direction at ``mark`` points to."""
-    return MARKS[(MARKS.index(mark) + 1) % 4]
-
-
-def clockwise_neighbour(mark: str) -> str:
-    return MARKS[(MARKS.index(mark) - 1) % 4]
-
-
-def positive_over(orientation: str, mark: str) -> str:
-    """Which positive mark lies over negative ``mark`` when positive ``orientation`` lies
-    over negative N. A turn of the plate keeps the marks' cyclic order, so the label moves
-    by the same number of places at every mark: with E over N (the counterclockwise
-    quarter turn) positive N lies over W, W over S and S over E, as in Barth's Figure 3.
-    """
-    return MARKS[(MARKS.index(mark) + MARKS.index(orientation)) % 4]
+from app.reductions.plate import (
+    MARK_POSITION,
+    Point,
+    ccw_direction,
+    clockwise_neighbour,
+    reading_name,
+    towards,
+)
 
 
 def _svg(p: Point, origin: Point, scale: float) -> Point:
@@ -279,79 +245,6 @@ def mark_guide_svg(mark: str, inverted: bool = False) -> str:
         f"negative.{seen}",
         body,
         f"guide guide-{mark}" + (" guide-inverted" if inverted else ""),
-    )
-
-
-def nice_factor(raw: float) -> float:
-    """The largest 1, 2 or 5 × 10ⁿ not above ``raw`` (at least 1): a readable scale."""
-    if raw <= 1:
-        return 1.0
-    exponent = math.floor(math.log10(raw))
-    for step in (5.0, 2.0, 1.0):
-        candidate = step * 10.0**exponent
-        if candidate <= raw:
-            return candidate
-    return 10.0**exponent
-
-
-CROSS_DEVIATION_DEG = 12.0
-"""How far the drawn W arm leaves the right angle: big enough to see, small enough to
-still read as a cross."""
-
-
-def exaggeration_for(theta_arcsec: float) -> float:
-    """How many times the drawn cross enlarges ϑ, on the result page and the certificate
-    alike: the largest 1-2-5 number that draws it no further than CROSS_DEVIATION_DEG
-    from the right angle (so between 4.8° and 12°); 1 when ϑ is zero."""
-    if abs(theta_arcsec) < 0.05:
-        return 1.0
-    return nice_factor(CROSS_DEVIATION_DEG * 3600.0 / abs(theta_arcsec))
-
-
-def times(factor: float) -> str:
-    """An exaggeration as printed everywhere: ``×5000``, ``×20 000`` (SI grouping)."""
-    return f"×{whole(factor)}"
-
-
-def cross_svg(theta_arcsec: float, first_quadrant: str) -> str:
-    """The measured fiducial cross, the deviation from 90° exaggerated so the eye sees it.
-
-    NS is drawn along x (N on +x); the W arm at ``90° − ϑ·X`` counterclockwise from N, E
-    opposite it, and the exact right angle dashed. ϑ > 0 closes the first quadrant N–O–W.
-    """
-    factor = exaggeration_for(theta_arcsec)
-    shown_deg = theta_arcsec * factor / 3600.0
-    o, arm = (170.0, 142.0), 116.0
-    w_angle = math.radians(90.0 - shown_deg)
-    w = (math.cos(w_angle), math.sin(w_angle))
-    body: list[str] = [
-        _line(_svg((-1, 0), o, arm), _svg((1, 0), o, arm), class_="arm"),
-        _line(_svg((0, -1), o, arm), _svg((0, 1), o, arm), class_="reference"),
-        _tag("path", {"d": _arc_path(o, 46.0, 0.0, 90.0 - shown_deg), "class": "quadrant"}),
-        _line(_svg((-w[0], -w[1]), o, arm), _svg(w, o, arm), class_="arm measured"),
-    ]
-    for name, p in (("N", (1.0, 0.0)), ("S", (-1.0, 0.0)), ("W", w), ("E", (-w[0], -w[1]))):
-        body.append(_circle(_svg(p, o, arm), 4.0, class_="mark"))
-        at = _svg(p, o, arm + 16)
-        body.append(_text(at[0], at[1] + 5, name, class_="label strong", text_anchor="middle"))
-    label_at = _svg((math.cos(w_angle / 2), math.sin(w_angle / 2)), o, 62)
-    body.append(_text(label_at[0], label_at[1], "90° − ϑ", class_="small strong"))
-    if factor > 1:
-        note = f"deviation drawn {times(factor)}: {shown_deg:+.1f}° on paper".replace("-", "−")
-    else:
-        note = "no deviation visible at any sensible scale"
-    body.append(_text(10, 304, f"first quadrant N–O–W = {first_quadrant}", class_="small"))
-    body.append(_text(10, 320, note, class_="small muted"))
-    body.append(_text(10, 336, "dashed: the exact right angle", class_="small muted"))
-    sense = "smaller" if theta_arcsec > 0 else "larger" if theta_arcsec < 0 else "equal to"
-    return _document(
-        340,
-        344,
-        "The measured fiducial cross",
-        f"The first quadrant N–O–W is {first_quadrant}, {sense} than 90°"
-        + (f"; the deviation is drawn {whole(factor)} times larger." if factor > 1 else "."),
-        body,
-        "cross",
     )
 
 

@@ -11,8 +11,9 @@ from sqlalchemy.orm import Session
 
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.fiducial_numbering import number_of
+from app.cross import screen_cross_svg, times
 from app.reductions.conformity import DecisionRule
-from app.sessions.pages.drawings import cross_svg, fiducial_result_svg, gauge_svg, times
+from app.sessions.pages.drawings import fiducial_result_svg, gauge_svg
 from app.sessions.queries import records
 from app.sessions.queries.records import certificates_of, user_names
 from app.sessions.queries.views import SessionView
@@ -32,7 +33,7 @@ def result_context(db: Session, view: SessionView) -> dict[str, Any] | None:
         "results": results,
         "r": detail,
         "names": names,
-        "cross": Markup(cross_svg(detail.theta_arcsec, detail.first_quadrant_dms)),
+        "cross": Markup(screen_cross_svg(detail.theta_arcsec, detail.first_quadrant_dms)),
         "gauge": Markup(
             gauge_svg(
                 detail.theta_arcsec,

@@ -24,17 +24,11 @@ from app.forms import FormFields, discard_changes, errors_by_field, query_fields
 from app.instruments.schemas import ImageOrientation
 from app.pagination import PathId
 from app.reductions.fiducial import MARKS
+from app.reductions.plate import clockwise_neighbour, positive_over, reading_name, towards
 from app.routing import api_router
 from app.sessions import comparator_csv
 from app.sessions.pages import forms
-from app.sessions.pages.drawings import (
-    clockwise_neighbour,
-    fiducial_frame_svg,
-    mark_guide_svg,
-    positive_over,
-    reading_name,
-    towards,
-)
+from app.sessions.pages.drawings import fiducial_frame_svg, mark_guide_svg
 from app.sessions.pages.forms import ORIENTATIONS, ParsedSet, SetKind
 from app.sessions.pages.preview import Preview, preview_typed
 from app.sessions.queries.views import SessionView, SetHistory, session_view

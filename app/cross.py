@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from app.reductions.number_text import whole
 from app.reductions.plate import Point, cross_angles_deg, on_circle
-from app.svg import as_img, attrs, document, num, tag, text
+from app.svg import arc_path, as_img, document, element, plate_point, tag, text
 
 CROSS_DEVIATION_DEG = 12.0
 """How far the drawn W arm leaves the right angle: big enough to see, small enough to
@@ -72,7 +72,7 @@ class CrossStyle:
     angle_text: Attrs
 
     def at(self, p: Point, radius: float) -> Point:
-        return (self.centre[0] + p[0] * radius, self.centre[1] - p[1] * radius)
+        return plate_point(p, self.centre, radius)
 
     def polar(self, angle_deg: float, radius: float) -> Point:
         return self.at(on_circle(angle_deg), radius)
@@ -129,22 +129,17 @@ _PRINT_ARC: Attrs = {"fill": "none", "stroke": _BLUE, "stroke_width": "1"}
 _PRINT_VALUE: Attrs = {"font_family": _FONT, "font_size": "10", "fill": _BLUE}
 
 
-def _element(name: str, values: Attrs) -> str:
-    return f"<{name}{attrs(values)}/>"
-
-
 def _line(style: CrossStyle, a: Point, b: Point, values: Attrs) -> str:
-    return _element("line", {**values, "x1": a[0], "y1": a[1], "x2": b[0], "y2": b[1]})
+    # The style's attributes first: tests/certificates/test_forms.py finds the W arm so.
+    return element("line", {**values, "x1": a[0], "y1": a[1], "x2": b[0], "y2": b[1]})
 
 
 def _arc(style: CrossStyle, start_deg: float, end_deg: float, radius: float, values: Attrs) -> str:
-    """An arc in plate angles (counterclockwise positive), drawn in SVG coordinates."""
-    x0, y0 = style.polar(start_deg, radius)
-    x1, y1 = style.polar(end_deg, radius)
-    large = 1 if abs(end_deg - start_deg) > 180 else 0
-    sweep = 0 if end_deg >= start_deg else 1  # SVG sweep 0 = counterclockwise on screen
-    d = f"M{num(x0)},{num(y0)} A{num(radius)},{num(radius)} 0 {large} {sweep} {num(x1)},{num(y1)}"
-    return _element("path", {**values, "d": d})
+    return element("path", {**values, "d": arc_path(style.centre, radius, start_deg, end_deg)})
+
+
+def _mark(style: CrossStyle, at: Point, values: Attrs) -> str:
+    return element("circle", {**values, "cx": at[0], "cy": at[1], "r": style.mark_radius})
 
 
 def _cross(style: CrossStyle, shown_deg: float, extra: list[str]) -> list[str]:
@@ -160,8 +155,7 @@ def _cross(style: CrossStyle, shown_deg: float, extra: list[str]) -> list[str]:
         *extra,
     ]
     for name in ("N", "W", "S", "E"):
-        cx, cy = style.polar(angles[name], arm)
-        body.append(_element("circle", {**style.mark, "cx": cx, "cy": cy, "r": style.mark_radius}))
+        body.append(_mark(style, style.polar(angles[name], arm), style.mark))
         x, y = style.polar(angles[name], arm + style.label_gap)
         body.append(text(x, y + style.label_dy, name, **style.label))
     angle, radius, dy = style.angle_label

@@ -15,6 +15,8 @@ from html import escape
 
 MINUS = "\u2212"
 
+Point = tuple[float, float]
+
 
 def num(value: float) -> str:
     """A coordinate to a tenth of a pixel: enough on any screen, and short."""
@@ -38,6 +40,58 @@ def tag(name: str, body: str | None = None, **values: str | float) -> str:
 
 def text(x: float, y: float, content: str, **values: str | float) -> str:
     return tag("text", escape(content), x=x, y=y, **values)
+
+
+def element(name: str, values: dict[str, str | float], body: str | None = None) -> str:
+    """:func:`tag` with its attributes as a dictionary (names as :func:`attrs` takes them)."""
+    if body is None:
+        return f"<{name}{attrs(values)}/>"
+    return f"<{name}{attrs(values)}>{body}</{name}>"
+
+
+def plate_point(p: Point, origin: Point, scale: float) -> Point:
+    """A point in plate coordinates (y up) at ``origin`` in SVG coordinates (y down): the
+    one place the sign of y flips."""
+    return (origin[0] + p[0] * scale, origin[1] - p[1] * scale)
+
+
+def line(a: Point, b: Point, **values: str | float) -> str:
+    return element("line", {"x1": a[0], "y1": a[1], "x2": b[0], "y2": b[1], **values})
+
+
+def circle(c: Point, r: float, **values: str | float) -> str:
+    return element("circle", {"cx": c[0], "cy": c[1], "r": r, **values})
+
+
+def arc_path(centre: Point, radius: float, start_deg: float, end_deg: float) -> str:
+    """An arc in plate angles (counterclockwise positive) about ``centre`` in SVG
+    coordinates, as a path's ``d``."""
+    a0, a1 = math.radians(start_deg), math.radians(end_deg)
+    x0, y0 = centre[0] + radius * math.cos(a0), centre[1] - radius * math.sin(a0)
+    x1, y1 = centre[0] + radius * math.cos(a1), centre[1] - radius * math.sin(a1)
+    large = 1 if abs(end_deg - start_deg) > 180 else 0
+    sweep = 0 if end_deg > start_deg else 1  # SVG sweep 0 = counterclockwise on screen
+    return (
+        f"M{num(x0)},{num(y0)} A{num(radius)},{num(radius)} 0 {large} {sweep} {num(x1)},{num(y1)}"
+    )
+
+
+def arrow_document(
+    width: int, height: int, title: str, desc: str, body: Iterable[str], css: str
+) -> str:
+    """An accessible inline SVG sized by the stylesheet, with an arrowhead marker that the
+    body names as ``url(#arrow)`` (made unique per drawing, as ids are per page)."""
+    ident = css.replace(" ", "-")
+    markup = "".join(body).replace("url(#arrow)", f"url(#{ident}-arrow)")
+    return (
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {width} {height}" '
+        f'class="drawing {escape(css)}" role="img" aria-labelledby="{ident}-t {ident}-d">'
+        f'<title id="{ident}-t">{escape(title)}</title><desc id="{ident}-d">{escape(desc)}</desc>'
+        f'<defs><marker id="{ident}-arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="9" '
+        'markerHeight="9" markerUnits="userSpaceOnUse" orient="auto-start-reverse">'
+        '<path d="M0,0 L10,5 L0,10 z" '
+        'fill="context-stroke"/></marker></defs>' + markup + "</svg>"
+    )
 
 
 def document(

@@ -26,7 +26,7 @@ from app.pagination import PathId
 from app.recalls.service import INTERVAL_SOURCE_TEXT, recall_of
 from app.routing import api_router
 from app.schemas import IdentifierText
-from app.sessions.pages.drawings import HistoryPoint, history_svg
+from app.sessions.pages.charts import HistoryPoint, history_svg
 from app.sessions.queries.records import HistoryRow, camera_history
 from app.web import render
 

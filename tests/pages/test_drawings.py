@@ -9,7 +9,7 @@ import pytest
 
 from app import cross
 from app.reductions import plate
-from app.sessions.pages import drawings
+from app.sessions.pages import charts, guides
 
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -45,7 +45,7 @@ def test_positive_marks_after_a_counterclockwise_quarter_turn_follow_figure_3() 
 
 @pytest.mark.parametrize("mark", list("NWSE"))
 def test_mark_guide_is_valid_svg_with_its_reading(mark: str) -> None:
-    svg = drawings.mark_guide_svg(mark)
+    svg = guides.mark_guide_svg(mark)
     root = ET.fromstring(svg)
     assert root.tag == SVG + "svg"
     assert root.get("role") == "img"
@@ -59,7 +59,7 @@ def test_mark_guide_is_valid_svg_with_its_reading(mark: str) -> None:
 
 
 def _positive_circle(mark: str, inverted: bool = False) -> tuple[float, float]:
-    root = ET.fromstring(drawings.mark_guide_svg(mark, inverted))
+    root = ET.fromstring(guides.mark_guide_svg(mark, inverted))
     circles = [c for c in root.iter(SVG + "circle") if "pos-ccw" in (c.get("class") or "")]
     negative = next(c for c in root.iter(SVG + "circle") if c.get("class") == "negative")
     (positive,) = circles
@@ -84,14 +84,14 @@ def test_an_inverted_microscope_shows_the_field_turned_through_180_degrees(mark:
     ex, ey = plate.ccw_direction(mark)
     assert dx * ex + dy * ey < 0
     assert abs(dx * ey - dy * ex) < 1e-6
-    svg = drawings.mark_guide_svg(mark, inverted=True)
+    svg = guides.mark_guide_svg(mark, inverted=True)
     root = ET.fromstring(svg)
     desc = root.find(SVG + "desc")
     assert desc is not None and "inverted" in (desc.text or "")
     texts = " ".join(t.text or "" for t in root.iter(SVG + "text"))
     assert f"+ towards {plate.towards(mark)}" in texts
     # The frame overview is the plate itself: the ringed mark does not move.
-    plain = ET.fromstring(drawings.mark_guide_svg(mark))
+    plain = ET.fromstring(guides.mark_guide_svg(mark))
     ring = [c.attrib for c in plain.iter(SVG + "circle") if "field" not in (c.get("class") or "")]
     assert ring[0] == next(
         c.attrib for c in root.iter(SVG + "circle") if "field" not in (c.get("class") or "")
@@ -120,20 +120,20 @@ def test_exaggeration_is_a_round_factor() -> None:
 
 def test_history_chart_shows_every_session() -> None:
     points = [
-        drawings.HistoryPoint("2024-01-10", 5.0, 3.0, 30.0, "pass"),
-        drawings.HistoryPoint("2025-02-11", -70.0, 5.0, 60.0, "fail"),
+        charts.HistoryPoint("2024-01-10", 5.0, 3.0, 30.0, "pass"),
+        charts.HistoryPoint("2025-02-11", -70.0, 5.0, 60.0, "fail"),
     ]
-    root = ET.fromstring(drawings.history_svg(points))
+    root = ET.fromstring(charts.history_svg(points))
     bands = [r for r in root.iter(SVG + "rect") if r.get("class") == "band"]
     assert len(bands) == 2
     # The 30″ band is narrower than the 60″ one.
     assert float(bands[0].get("height", 0)) < float(bands[1].get("height", 0))
     values = [c for c in root.iter(SVG + "circle") if "value" in (c.get("class") or "")]
     assert values[1].get("class") == "value fail"
-    assert ET.fromstring(drawings.history_svg([])).find(SVG + "title") is not None
+    assert ET.fromstring(charts.history_svg([])).find(SVG + "title") is not None
 
 
 def test_text_is_escaped() -> None:
-    svg = drawings.history_svg([drawings.HistoryPoint("<b>&", 1.0, 1.0, 60.0, "pass")])
+    svg = charts.history_svg([charts.HistoryPoint("<b>&", 1.0, 1.0, 60.0, "pass")])
     assert "<b>" not in svg
     ET.fromstring(svg)

@@ -13,7 +13,7 @@ from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.fiducial_numbering import number_of
 from app.cross import screen_cross_svg, times
 from app.reductions.conformity import DecisionRule
-from app.sessions.pages.drawings import fiducial_result_svg, gauge_svg
+from app.sessions.pages.charts import fiducial_result_svg, gauge_svg
 from app.sessions.queries import records
 from app.sessions.queries.records import certificates_of, user_names
 from app.sessions.queries.views import SessionView

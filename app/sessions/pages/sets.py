@@ -28,8 +28,9 @@ from app.reductions.plate import clockwise_neighbour, positive_over, reading_nam
 from app.routing import api_router
 from app.sessions import comparator_csv
 from app.sessions.pages import forms
-from app.sessions.pages.drawings import fiducial_frame_svg, mark_guide_svg
+from app.sessions.pages.charts import fiducial_frame_svg
 from app.sessions.pages.forms import ORIENTATIONS, ParsedSet, SetKind
+from app.sessions.pages.guides import mark_guide_svg
 from app.sessions.pages.preview import Preview, preview_typed
 from app.sessions.queries.views import SessionView, SetHistory, session_view
 from app.sessions.schemas import ReadingSetRevise

@@ -72,6 +72,9 @@ class Settings(BaseSettings):
     # one thread at a time, so more threads mostly fight over the interpreter lock:
     # measured on two cores, 4 gave PostgreSQL writes 45 % more throughput than 40.
     worker_threads: int = Field(default=4, ge=1, le=64)
+    # How often each worker process looks for flight imports whose worker stopped (their
+    # lease ran out), marks them interrupted and removes what they staged; 0: never.
+    import_sweep_s: float = Field(default=5.0, ge=0)
     # The lab's private signing keys live as files here, never in the database
     # (docs/signatures.md); relative to the working directory.
     key_dir: Path = Path("keys")

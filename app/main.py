@@ -40,6 +40,7 @@ from app.deps import Db
 from app.horizon.api import router as horizon_router
 from app.horizon.pages import router as horizon_pages
 from app.horizon.reductions_api import router as horizon_reductions_router
+from app.horizon.staging import Sweeper
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages
@@ -130,9 +131,12 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         # Read once per process (parsing an RSA key costs about a second, off the loop);
         # the ring reads the directory again when the key that should sign is missing.
         app.state.key_ring = key_ring or await to_thread.run_sync(KeyRing, settings.key_dir)
+        sweeper = Sweeper(database, settings.import_sweep_s)
+        sweeper.start()
         try:
             yield
         finally:
+            sweeper.stop()
             database.dispose()
 
     app = FastAPI(

@@ -4,7 +4,6 @@ under a camera body, flight imports, flights and their results (JSON and CSV).""
 from __future__ import annotations
 
 import datetime as dt
-import hashlib
 from typing import Annotated, Any
 
 from fastapi import File, Form, Query, Request, Response, UploadFile, status
@@ -12,7 +11,6 @@ from fastapi import File, Form, Query, Request, Response, UploadFile, status
 from app.auth.dependencies import Admin, Technician, Viewer
 from app.body_limits import accepts_upload
 from app.deps import Db
-from app.errors import InvalidInput
 from app.forms import validate
 from app.horizon import export, flights, importer, jobs, mounts, result_sets, service
 from app.horizon.schemas import (
@@ -155,16 +153,8 @@ def get_mount_calibration(
     return mounts.read_mount_calibration(record, camera.mount_calibration_id)
 
 
-def read_upload(file: UploadFile) -> tuple[bytes, str]:
-    """The file's bytes and SHA-256, refused past the size limit without reading it all."""
-    content = file.file.read(jobs.MAX_FILE_BYTES + 1)
-    if len(content) > jobs.MAX_FILE_BYTES:
-        raise InvalidInput.on("file", "max_size", f"at most {jobs.MAX_FILE_BYTES // 2**20} MB")
-    return content, hashlib.sha256(content).hexdigest()
-
-
 @router.post("/cameras/{camera_id}/horizon-flights", status_code=status.HTTP_202_ACCEPTED)
-@accepts_upload(jobs.MAX_FILE_BYTES)
+@accepts_upload(jobs.MAX_FLIGHT_FILE_BYTES)
 def import_flight(
     camera_id: PathId,
     request: Request,
@@ -199,18 +189,22 @@ def import_flight(
             "notes": notes,
         },
     )
-    content, sha256 = read_upload(file)
-    job = jobs.create_job(
-        db,
-        actor,
-        camera_id,
-        data,
-        filename=file.filename or "",
-        size_bytes=len(content),
-        sha256=sha256,
-        allow_duplicate=allow_duplicate,
-    )
-    importer.start_after_commit(db, request.app.state.database, job.id, content, actor)
+    upload = importer.spool(file.file, jobs.MAX_FLIGHT_FILE_BYTES)
+    try:
+        job = jobs.create_job(
+            db,
+            actor,
+            camera_id,
+            data,
+            filename=file.filename or "",
+            size_bytes=upload.size_bytes,
+            sha256=upload.sha256,
+            allow_duplicate=allow_duplicate,
+        )
+    except BaseException:
+        upload.discard()
+        raise
+    importer.start_after_commit(db, request.app.state.database, job.id, upload, actor)
     response.headers["Location"] = f"/api/v1/horizon-imports/{job.id}"
     return jobs.read_job(job)
 

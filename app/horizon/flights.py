@@ -14,6 +14,7 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from app.errors import NotFound
 from app.horizon.models import (
     HorizonCameraResult,
     HorizonExposure,
@@ -53,14 +54,18 @@ CAMERA_COLUMNS = (
 
 
 def get_flight(db: Session, flight_id: int) -> HorizonFlight:
-    return get_or_404(db, HorizonFlight, flight_id, "flight")
+    """A published flight: one an import is still staging does not exist yet."""
+    flight = get_or_404(db, HorizonFlight, flight_id, "flight")
+    if not flight.published:
+        raise NotFound(f"There is no flight with id {flight_id}.")
+    return flight
 
 
 def list_flights(db: Session, camera_id: int, *, limit: int, offset: int) -> list[HorizonFlight]:
     camera_body(db, camera_id)
     query = (
         select(HorizonFlight)
-        .where(HorizonFlight.camera_id == camera_id)
+        .where(HorizonFlight.camera_id == camera_id, HorizonFlight.published)
         .order_by(HorizonFlight.flown_on.desc(), HorizonFlight.id.desc())
     )
     return list(db.scalars(query.limit(limit).offset(offset)))

@@ -1,30 +1,49 @@
 """Running a flight import in a thread of the worker that accepted the upload.
 
-Parsing, checking and reducing happen outside any write transaction, so a long file
-never holds the database's write lock; the flight, its exposures and results are then
-written in one transaction (app.horizon.store), so that it is whole or absent. The
-progress lives in the job's row (app.horizon.jobs), never in this process.
+The file is spooled to disk as it is received, then read in chunks of rows: each chunk is
+parsed, checked, reduced and staged (app.horizon.store) in a short transaction of its
+own, so neither the memory nor the write lock grows with the file. The flight is
+published in one short transaction at the end, whole; a file with a problem anywhere is
+read to its end for every problem, and its staging discarded. The progress lives in the
+job's row (app.horizon.jobs), never in this process.
 """
 
 from __future__ import annotations
 
+import hashlib
+import io
 import logging
+import os
+import tempfile
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, BinaryIO
 
 from sqlalchemy import event
 from sqlalchemy.exc import SQLAlchemyError
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, SessionTransaction
 
 from app.auth.principal import Principal
 from app.calculations.horizon_service import check_finite
 from app.db import Database
 from app.errors import InvalidInput
-from app.horizon import jobs
-from app.horizon.flight_csv import FlightFile, FlightFileError, Problem, count_rows, parse_flight
+from app.horizon import jobs, staging
+from app.horizon.chunks import Chunk, chunks
+from app.horizon.flight_csv import (
+    FRAME,
+    MAX_PROBLEMS,
+    FlightFile,
+    FlightFileError,
+    Problem,
+    parse_flight,
+)
 from app.horizon.models import HorizonCamera, HorizonImportJob
 from app.horizon.service import list_horizon_cameras, reduction_camera
-from app.horizon.store import FlightDetails, store_flight
+from app.horizon.store import FlightDetails, Staging, begin_staging, publish, stage_chunk
 from app.reductions import horizon
 
 log = logging.getLogger(__name__)
@@ -32,15 +51,59 @@ log = logging.getLogger(__name__)
 # How often the progress is written: often enough for a smooth bar, rarely enough that
 # the small write transactions do not crowd other writers.
 PROGRESS_S = 0.5
+# Rows parsed, reduced and staged (in one write transaction) at a time: bounds the
+# import's memory and how long another writer waits for the lock (about 60 ms on SQLite;
+# bench/import_benchmark.py measures both).
+CHUNK_ROWS = 2_500
+SPOOL_BLOCK = 1 << 20
 
 
 class _JobLostError(Exception):
     """The job was marked interrupted meanwhile: its result must not be stored."""
 
 
+@dataclass(frozen=True)
+class Upload:
+    """An uploaded file spooled to disk, with its size and SHA-256."""
+
+    path: Path
+    size_bytes: int
+    sha256: str
+
+    def discard(self) -> None:
+        self.path.unlink(missing_ok=True)
+
+
+def spool(stream: IO[bytes], limit: int) -> Upload:
+    """Copy ``stream`` to a file of its own, hashing it on the way; refused (and
+    removed) past ``limit`` bytes without reading the rest."""
+    digest = hashlib.sha256()
+    size = 0
+    handle, name = tempfile.mkstemp(prefix="camcal-flight-", suffix=".csv")
+    with os.fdopen(handle, "wb") as out:
+        while block := stream.read(SPOOL_BLOCK):
+            size += len(block)
+            if size > limit:
+                out.close()
+                Path(name).unlink()
+                raise InvalidInput.on("file", "max_size", f"at most {limit // 2**20} MB")
+            digest.update(block)
+            out.write(block)
+    return Upload(Path(name), size, digest.hexdigest())
+
+
+def count_lines(path: Path) -> int:
+    """Roughly how many exposures a file holds, for a progress bar, without parsing it."""
+    lines = 0
+    with path.open("rb") as source:
+        while block := source.read(SPOOL_BLOCK):
+            lines += block.count(b"\n")
+    return max(lines - 1, 0)
+
+
 class _Ticker:
     """Writes the job's progress and renews its lease from a thread of its own, so that
-    the parse loop never waits on the database."""
+    the import never waits on the database for it."""
 
     def __init__(self, database: Database, job_id: int, rows_total: int) -> None:
         self.database = database
@@ -62,9 +125,6 @@ class _Ticker:
         self._stop.set()
         self._thread.join()
 
-    def rows(self, done: int) -> None:
-        self.rows_done = done
-
     def _run(self) -> None:
         written: tuple[str, int] | None = None
         renewed = 0.0
@@ -78,7 +138,7 @@ class _Ticker:
                     self.job_id,
                     phase=state[0],
                     rows_done=state[1],
-                    rows_total=self.rows_total,
+                    rows_total=max(self.rows_total, state[1]),
                 )
             except SQLAlchemyError:
                 # The database is away: if it stays away the lease runs out, as it should.
@@ -91,20 +151,40 @@ class _Ticker:
 
 
 def start_after_commit(
-    db: Session, database: Database, job_id: int, content: bytes, actor: Principal
+    db: Session, database: Database, job_id: int, upload: Upload, actor: Principal
 ) -> None:
     """Run the job once the request's transaction has committed its row (and never if it
-    rolls back): the thread must find the job it is given."""
+    rolls back, when the spooled file is removed): the thread must find its job."""
+    started = ended = False
 
     def start(_session: Session) -> None:
+        nonlocal started
+        started = True
         threading.Thread(
-            target=run_job,
-            args=(database, job_id, content, actor),
+            target=_run_and_discard,
+            args=(database, job_id, upload, actor),
             name=f"horizon-import-{job_id}",
             daemon=True,
         ).start()
 
+    def end(_session: Session, transaction: SessionTransaction) -> None:
+        # Savepoints end too; only the request's own transaction decides. A listener
+        # cannot remove itself while the event runs, so it stays, and does nothing.
+        nonlocal ended
+        if transaction.parent is None and not ended:
+            ended = True
+            if not started:
+                upload.discard()
+
     event.listen(db, "after_commit", start, once=True)
+    event.listen(db, "after_transaction_end", end)
+
+
+def _run_and_discard(database: Database, job_id: int, upload: Upload, actor: Principal) -> None:
+    try:
+        run_job(database, job_id, upload.path, actor)
+    finally:
+        upload.discard()
 
 
 def _load(database: Database, job_id: int) -> tuple[HorizonImportJob, list[HorizonCamera]]:
@@ -113,58 +193,96 @@ def _load(database: Database, job_id: int) -> tuple[HorizonImportJob, list[Horiz
         return job, list_horizon_cameras(db, job.camera_id)
 
 
-def run_job(database: Database, job_id: int, content: bytes, actor: Principal) -> None:
-    """Import ``content`` as job ``job_id``. Never raises: every outcome is in the row."""
-    parsed: FlightFile | None = None
+@contextmanager
+def _opened(source: bytes | Path) -> Iterator[BinaryIO]:
+    if isinstance(source, bytes):
+        yield io.BytesIO(source)
+        return
+    with source.open("rb") as stream:
+        yield stream
+
+
+class _Problems:
+    """Every problem of the file, the first MAX_PROBLEMS kept."""
+
+    def __init__(self) -> None:
+        self.kept: list[Problem] = []
+        self.total = 0
+        # A problem of the header or of the file as a whole: every chunk would repeat it.
+        self.whole_file = False
+
+    def add(
+        self,
+        problems: list[Problem] | tuple[Problem, ...],
+        total: int,
+        header_line: int | None = None,
+    ) -> None:
+        self.kept += problems[: MAX_PROBLEMS - len(self.kept)]
+        self.total += max(total, len(problems))
+        self.whole_file |= any(p.line is None or p.line == header_line for p in problems)
+
+
+def _details(job: HorizonImportJob) -> FlightDetails:
+    return FlightDetails(
+        camera_id=job.camera_id,
+        label=job.label,
+        flown_on=job.flown_on,
+        film_orientation=job.film_orientation,
+        point_u_mm=job.point_u_mm,
+        estimate_dip=job.estimate_dip,
+        source_filename=job.filename,
+        source_sha256=job.sha256,
+        notes=job.notes,
+    )
+
+
+def run_job(database: Database, job_id: int, source: bytes | Path, actor: Principal) -> None:
+    """Import ``source`` (the file, or its bytes) as job ``job_id``. Never raises: every
+    outcome is in the job's row; nothing of a file that fails stays stored."""
+    staged: Staging | None = None
     try:
         if not jobs.claim(database, job_id):
             return
         job, cameras = _load(database, job_id)
-        with _Ticker(database, job_id, count_rows(content)) as ticker:
-            parsed = parse_flight(content, [c.label for c in cameras], progress=ticker.rows)
-            ticker.rows_total = ticker.rows_done = len(parsed)
-            ticker.phase = "reducing"
-            used = [c for c in cameras if c.label in parsed.points_mm]
-            result = horizon.reduce_batch(
-                [reduction_camera(c) for c in used],
-                parsed.batch(),
-                job.film_orientation,
-                point_u_mm=job.point_u_mm,
-                estimate_dip=job.estimate_dip,
-            )
-            check_finite(result)
-        if ticker.lost or not jobs.renew(
-            database, job_id, jobs.write_lease(len(parsed)), phase="writing"
-        ):
-            return
-        details = FlightDetails(
-            camera_id=job.camera_id,
-            label=job.label,
-            flown_on=job.flown_on,
-            film_orientation=job.film_orientation,
-            point_u_mm=job.point_u_mm,
-            estimate_dip=job.estimate_dip,
-            source_filename=job.filename,
-            source_sha256=job.sha256,
-            notes=job.notes,
-        )
+        total = count_lines(source) if isinstance(source, Path) else source.count(b"\n") - 1
+        problems = _Problems()
+        with _Ticker(database, job_id, max(total, 0)) as ticker, _opened(source) as stream:
+            for chunk in chunks(stream, CHUNK_ROWS):
+                parsed = _parse(chunk, cameras, problems)
+                if parsed is None and problems.whole_file:
+                    break
+                if parsed is None or problems.total:
+                    continue
+                used = [c for c in cameras if c.label in parsed.points_mm]
+                result = _reduce(parsed, used, job, problems)
+                if result is None:
+                    continue
+                if staged is None:
+                    staged = _begin(database, job_id, actor, job, parsed, used, result)
+                    ticker.phase = "writing"
+                _check_duplicates(database, staged, parsed, problems)
+                if problems.total:
+                    continue
+                with database.transaction() as db:
+                    if not jobs.take_for_writing(db, job_id):
+                        raise _JobLostError
+                    stage_chunk(db, staged, parsed, used, result)
+                ticker.rows_done = staged.exposures
+            if problems.total:
+                raise FlightFileError(problems.kept, problems.total)
+            if ticker.lost:
+                raise _JobLostError
+        assert staged is not None
         with database.transaction() as db:
             if not jobs.take_for_writing(db, job_id):
                 raise _JobLostError
-            flight = store_flight(db, actor, details, parsed, used, result)
-            jobs.succeed(db, job_id, flight.id, len(parsed))
+            flight = publish(db, actor, staged)
+            jobs.succeed(db, job_id, flight.id, staged.exposures)
+        staged = None
     except _JobLostError:
         log.info("import job %s was interrupted meanwhile; its flight was not stored", job_id)
     except FlightFileError as exc:
         _fail(database, job_id, exc.problems, exc.total)
-    except horizon.HorizonInputError as exc:
-        assert parsed is not None
-        problems = [parsed.locate(field, message) for field, message in exc.errors]
-        _fail(database, job_id, problems, len(problems))
-    except InvalidInput as exc:
-        assert parsed is not None
-        problems = [parsed.locate(e.field, e.message) for e in exc.errors]
-        _fail(database, job_id, problems, len(problems))
     except Exception:
         log.exception("import job %s failed", job_id)
         problem = Problem(
@@ -175,6 +293,87 @@ def run_job(database: Database, job_id: int, content: bytes, actor: Principal) -
             "nothing of the file was stored",
         )
         _fail(database, job_id, [problem], 1)
+    finally:
+        if staged is not None:
+            _discard(database, job_id)
+
+
+def _discard(database: Database, job_id: int) -> None:
+    try:
+        staging.discard_for_job(database, job_id)
+    except SQLAlchemyError:
+        # The sweep (app.horizon.staging) finds the staging later and removes it.
+        log.exception("could not remove the staging of import job %s", job_id)
+
+
+def _parse(chunk: Chunk, cameras: list[HorizonCamera], problems: _Problems) -> FlightFile | None:
+    """The chunk's exposures, their lines the file's; None (problems noted) if bad."""
+    try:
+        parsed = parse_flight(chunk.content, [c.label for c in cameras])
+    except FlightFileError as exc:
+        problems.add([chunk.locate(p) for p in exc.problems], exc.total, chunk.header_line)
+        return None
+    parsed.lines = [chunk.file_line(line) for line in parsed.lines]
+    return parsed
+
+
+def _reduce(
+    parsed: FlightFile, used: list[HorizonCamera], job: HorizonImportJob, problems: _Problems
+) -> horizon.HorizonBatchResult | None:
+    try:
+        result = horizon.reduce_batch(
+            [reduction_camera(c) for c in used],
+            parsed.batch(),
+            job.film_orientation,
+            point_u_mm=job.point_u_mm,
+            estimate_dip=job.estimate_dip,
+        )
+        check_finite(result)
+    except horizon.HorizonInputError as exc:
+        found = [parsed.locate(field, message) for field, message in exc.errors]
+        problems.add(found, len(found))
+        return None
+    except InvalidInput as exc:
+        found = [parsed.locate(e.field, e.message) for e in exc.errors]
+        problems.add(found, len(found))
+        return None
+    return result
+
+
+def _begin(
+    database: Database,
+    job_id: int,
+    actor: Principal,
+    job: HorizonImportJob,
+    parsed: FlightFile,
+    used: list[HorizonCamera],
+    result: horizon.HorizonBatchResult,
+) -> Staging:
+    """The unpublished flight, named in the job's row in the same transaction, so that
+    whoever finds the job abandoned finds its staging too."""
+    with database.transaction() as db:
+        if not jobs.take_for_writing(db, job_id):
+            raise _JobLostError
+        staged = begin_staging(db, actor, _details(job), parsed.altitude_unit, used, result)
+        jobs.stage(db, job_id, staged.flight_id)
+        return staged
+
+
+def _check_duplicates(
+    database: Database, staged: Staging, parsed: FlightFile, problems: _Problems
+) -> None:
+    """A frame of this chunk that an earlier chunk had: the parser sees one chunk only."""
+    with database.transaction(write=False) as db:
+        earlier = staging.staged_frames(db, staged.flight_id, parsed.frames)
+    if not earlier:
+        return
+    column = parsed.header.index(FRAME) + 1
+    found = [
+        Problem(line, column, FRAME, f"frame {frame!r} already appears on line {earlier[frame]}")
+        for frame, line in zip(parsed.frames, parsed.lines, strict=True)
+        if frame in earlier
+    ]
+    problems.add(found, len(found))
 
 
 def _fail(

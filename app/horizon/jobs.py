@@ -35,16 +35,21 @@ UNFINISHED = ("queued", "running")
 HEARTBEAT_S = 2.0
 LEASE = dt.timedelta(seconds=10)
 QUEUED_LEASE = dt.timedelta(seconds=30)
+# A mount calibration's file is read whole into memory; a flight's is spooled to disk
+# and read in chunks, so its limit is only there to bound the disk a stranger can fill.
 MAX_FILE_BYTES = 64 * 1024 * 1024
+MAX_FLIGHT_FILE_BYTES = 256 * 1024 * 1024
 
-# Where the bar stands at the start of each phase (reading fills the first stretch).
+# Where the bar stands at the start of each phase. Reading the first chunk of rows is
+# short; then chunks are read, reduced and stored in turn ("writing"), and the bar moves
+# with the exposures stored (rows_done) up to PUBLISHING, where the flight is published.
 PHASE_START = {
     "queued": 0.0,
     "reading": 0.02,
-    "reducing": 0.6,
-    "writing": 0.7,
+    "writing": 0.05,
     "succeeded": 1.0,
 }
+PUBLISHING = 0.99
 INTERRUPTED = Problem(
     None,
     None,
@@ -55,10 +60,10 @@ INTERRUPTED = Problem(
 
 
 def write_lease(exposures: int) -> dt.timedelta:
-    """How long the single write transaction may take before the job counts as lost:
-    generous, since nothing can renew the lease while that transaction holds the write
-    lock. Measured: 0.04 ms (SQLite) and 0.2 ms (PostgreSQL) per exposure of two cameras
-    with three points each."""
+    """How long writing a whole flight in one transaction (``store.store_flight``) may
+    take before its job would count as lost. Imports no longer do that: they stage in
+    short transactions and renew the lease (LEASE) throughout. Measured: 0.04 ms
+    (SQLite) and 0.2 ms (PostgreSQL) per exposure of two cameras with three points each."""
     return dt.timedelta(seconds=30 + exposures / 1000)
 
 
@@ -73,9 +78,9 @@ def progress_of(job: HorizonImportJob, status: Status) -> float:
     if status == "succeeded":
         return 1.0
     start = PHASE_START.get(job.phase, 0.0)
-    if job.phase == "reading" and job.rows_total:
+    if job.phase == "writing" and job.rows_total:
         share = min(job.rows_done / job.rows_total, 1.0)
-        return start + share * (PHASE_START["reducing"] - start)
+        return start + share * (PUBLISHING - start)
     return start
 
 
@@ -157,8 +162,8 @@ def create_job(
         raise InvalidInput.on("file", "not_empty", "the file is empty")
     if (refused := text_problem(filename)) is not None:
         raise InvalidInput.on("file", "characters", f"the file's name {refused}")
-    if size_bytes > MAX_FILE_BYTES:
-        raise InvalidInput.on("file", "max_size", f"at most {MAX_FILE_BYTES // 2**20} MB")
+    if size_bytes > MAX_FLIGHT_FILE_BYTES:
+        raise InvalidInput.on("file", "max_size", f"at most {MAX_FLIGHT_FILE_BYTES // 2**20} MB")
     if not allow_duplicate:
         refuse_duplicate(db, camera_id, sha256)
     now = utcnow()
@@ -204,7 +209,11 @@ def create_job(
 def refuse_duplicate(db: Session, camera_id: int, sha256: str) -> None:
     earlier = db.scalars(
         select(HorizonFlight)
-        .where(HorizonFlight.camera_id == camera_id, HorizonFlight.source_sha256 == sha256)
+        .where(
+            HorizonFlight.camera_id == camera_id,
+            HorizonFlight.source_sha256 == sha256,
+            HorizonFlight.published,
+        )
         .order_by(HorizonFlight.id)
         .limit(1)
     ).first()
@@ -301,10 +310,16 @@ def renew(database: Database, job_id: int, lease: dt.timedelta = LEASE, **values
 
 
 def take_for_writing(db: Session, job_id: int) -> bool:
-    """First thing in the write transaction: lock the job's row until commit, and check
-    that it is still this worker's. Whoever would mark it interrupted now waits for the
-    commit, and then finds it finished."""
+    """First thing in each write transaction of an import: lock the job's row until
+    commit, and check that it is still this worker's. Whoever would mark it interrupted
+    now waits for the commit, and then finds it finished or its chunk stored (and
+    removes the staging)."""
     return _renew(db, job_id, None, phase="writing")
+
+
+def stage(db: Session, job_id: int, flight_id: int) -> None:
+    """Name the unpublished flight the job is writing, in the transaction that made it."""
+    _renew(db, job_id, None, staged_flight_id=flight_id)
 
 
 def succeed(db: Session, job_id: int, flight_id: int, exposures: int) -> None:
@@ -318,6 +333,7 @@ def succeed(db: Session, job_id: int, flight_id: int, exposures: int) -> None:
             rows_total=exposures,
             rows_done=exposures,
             flight_id=flight_id,
+            staged_flight_id=None,
             finished_at=now,
             heartbeat_at=now,
         )

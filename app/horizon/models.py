@@ -22,6 +22,7 @@ from sqlalchemy import (
     Text,
     UniqueConstraint,
     text,
+    true,
 )
 from sqlalchemy.orm import Mapped, mapped_column, relationship
 
@@ -202,6 +203,9 @@ class HorizonFlight(Base):
     notes: Mapped[str] = mapped_column(Text, default="")
     created_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
+    # False while an import stages it in many short transactions: no reader sees it, and
+    # its rows may still be deleted (migration 0013). Publishing is one short transaction.
+    published: Mapped[bool] = mapped_column(Boolean, default=True, server_default=true())
 
     @property
     def reference(self) -> str:
@@ -381,6 +385,9 @@ class HorizonImportJob(Base):
     errors: Mapped[list[dict[str, Any]] | None] = mapped_column(JSON)
     error_count: Mapped[int] = mapped_column(default=0)
     flight_id: Mapped[int | None] = mapped_column(ForeignKey("horizon_flight.id"))
+    # The unpublished flight it is writing, until it is published or discarded. No foreign
+    # key: a failed import's staged flight is deleted while the job row stays.
+    staged_flight_id: Mapped[int | None]
     # host:pid of the process that holds the lease, for whoever wonders where it runs.
     worker: Mapped[str | None] = mapped_column(String(100))
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)

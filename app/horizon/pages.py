@@ -6,7 +6,6 @@ only adds the live progress bar (it polls the progress block of the import's pag
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Mapping
 from typing import Annotated, Any
 
@@ -174,7 +173,7 @@ def import_form(request: Request, db: Db, actor: Technician, camera_id: PathId) 
 
 
 @router.post("/cameras/{camera_id}/horizon/import")
-@accepts_upload(jobs.MAX_FILE_BYTES)
+@accepts_upload(jobs.MAX_FLIGHT_FILE_BYTES)
 def start_import(
     request: Request,
     db: Db,
@@ -183,22 +182,27 @@ def start_import(
     fields: FormFields,
     file: Annotated[UploadFile | None, File()] = None,
 ) -> Response:
+    upload: importer.Upload | None = None
     try:
         data = forms.import_create(fields)
         if file is None or not file.filename:
             raise InvalidInput.on("file", "required", "choose the flight file to import")
-        content = file.file.read(jobs.MAX_FILE_BYTES + 1)
+        upload = importer.spool(file.file, jobs.MAX_FLIGHT_FILE_BYTES)
         job = jobs.create_job(
             db,
             actor,
             camera_id,
             data,
             filename=file.filename,
-            size_bytes=len(content),
-            sha256=hashlib.sha256(content).hexdigest(),
+            size_bytes=upload.size_bytes,
+            sha256=upload.sha256,
             allow_duplicate=checkbox(fields, "allow_duplicate"),
         )
-    except (InvalidInput, Conflict) as exc:
+    except BaseException as exc:
+        if upload is not None:
+            upload.discard()
+        if not isinstance(exc, InvalidInput | Conflict):
+            raise
         discard_changes(db)
         return _import_page(
             request,
@@ -209,7 +213,8 @@ def start_import(
             errors=errors_by_field(exc),
             status_code=exc.status,
         )
-    importer.start_after_commit(db, request.app.state.database, job.id, content, actor)
+    assert upload is not None
+    importer.start_after_commit(db, request.app.state.database, job.id, upload, actor)
     return RedirectResponse(f"/horizon/imports/{job.id}", status_code=303)
 
 

@@ -1,8 +1,11 @@
 """Writing a reduced flight: the flight, its exposures and points, the reduction with the
-mounts it used, and every result, in the caller's transaction, by bulk inserts.
+mounts it used, and every result, by bulk inserts.
 
-One transaction for all of it is what makes an import whole or absent: a server killed
-half-way leaves nothing, since nothing was committed.
+An import is whole or absent without holding the write lock for its length (on SQLite one
+long write transaction would stop every other writer of the lab): the flight is staged
+unpublished, chunk by chunk in short transactions (``begin_staging``, ``stage_chunk``),
+then published in one short transaction (``publish``). Readers see published flights
+only; a failed or abandoned import's staging is deleted (app.horizon.staging).
 """
 
 from __future__ import annotations
@@ -103,31 +106,70 @@ def reduction_inputs_sha256(
     return hashlib.sha256(canonical.encode()).hexdigest()
 
 
-def store_flight(
+@dataclass
+class Staging:
+    """A flight being written in chunks, unpublished: its rows are invisible to readers
+    (they reach exposures and results only through a published flight) and are deleted
+    should the import fail. ``exposures`` counts what is stored so far."""
+
+    flight_id: int
+    reduction_id: int
+    used: list[tuple[int, str]]
+    exposures: int = 0
+
+
+def begin_staging(
     db: Session,
     actor: Principal,
     details: FlightDetails,
-    parsed: FlightFile,
+    altitude_unit: str,
     cameras: Sequence[HorizonCamera],
     result: horizon.HorizonBatchResult,
-) -> HorizonFlight:
+) -> Staging:
+    """The unpublished flight and its first result set, without exposures yet; ``result``
+    (of the first chunk) gives the reduction's settings, the same for every chunk."""
     flight = HorizonFlight(
         camera_id=details.camera_id,
         label=details.label,
         flown_on=details.flown_on,
         film_orientation=details.film_orientation,
-        altitude_unit=parsed.altitude_unit,
-        exposure_count=len(parsed),
+        altitude_unit=altitude_unit,
+        exposure_count=0,
         source_filename=details.source_filename,
         source_sha256=details.source_sha256,
         notes=details.notes,
         created_by_id=actor.user_id,
+        published=False,
     )
     db.add(flight)
     db.flush()
-    exposure_ids = _insert_exposures(db, flight.id, parsed)
+    reduction, used = _new_reduction(db, actor, flight.id, 1, details, cameras, result)
+    return Staging(flight.id, reduction.id, [(u.id, u.label) for u in used])
+
+
+def stage_chunk(
+    db: Session,
+    staging: Staging,
+    parsed: FlightFile,
+    cameras: Sequence[HorizonCamera],
+    result: horizon.HorizonBatchResult,
+) -> None:
+    """The next exposures of a staged flight, with their points and results, in the
+    caller's (short) transaction; ``result`` is ``parsed`` reduced."""
+    exposure_ids = _insert_exposures(db, staging.flight_id, parsed, staging.exposures)
     _insert_points(db, parsed, cameras, exposure_ids)
-    reduction = store_reduction(db, actor, flight.id, 1, details, cameras, exposure_ids, result)
+    _insert_result_rows(db, staging.reduction_id, staging.used, exposure_ids, result)
+    staging.exposures += len(exposure_ids)
+
+
+def publish(db: Session, actor: Principal, staging: Staging) -> HorizonFlight:
+    """Make the staged flight visible, whole, in one short write; audited."""
+    flight = db.get(HorizonFlight, staging.flight_id)
+    reduction = db.get(HorizonReduction, staging.reduction_id)
+    assert flight is not None and reduction is not None and not flight.published
+    flight.exposure_count = staging.exposures
+    flight.published = True
+    db.flush()
     record_event(
         db,
         actor,
@@ -142,6 +184,20 @@ def store_flight(
         },
     )
     return flight
+
+
+def store_flight(
+    db: Session,
+    actor: Principal,
+    details: FlightDetails,
+    parsed: FlightFile,
+    cameras: Sequence[HorizonCamera],
+    result: horizon.HorizonBatchResult,
+) -> HorizonFlight:
+    """A whole flight in the caller's one transaction (small flights, tests)."""
+    staging = begin_staging(db, actor, details, parsed.altitude_unit, cameras, result)
+    stage_chunk(db, staging, parsed, cameras, result)
+    return publish(db, actor, staging)
 
 
 def store_reduction(
@@ -159,6 +215,26 @@ def store_reduction(
     """One result set of a flight: the reduction, the cameras as used (values and
     revision), and every exposure's result, in the caller's transaction. ``result`` is in
     the order of ``exposure_ids``, ``cameras`` in the order the reduction was given them."""
+    reduction, used = _new_reduction(
+        db, actor, flight_id, sequence, details, cameras, result, reason=reason
+    )
+    _insert_result_rows(
+        db, reduction.id, [(u.id, u.label) for u in used], list(exposure_ids), result
+    )
+    return reduction
+
+
+def _new_reduction(
+    db: Session,
+    actor: Principal,
+    flight_id: int,
+    sequence: int,
+    details: FlightDetails,
+    cameras: Sequence[HorizonCamera],
+    result: horizon.HorizonBatchResult,
+    *,
+    reason: str | None = None,
+) -> tuple[HorizonReduction, list[HorizonReductionCamera]]:
     thresholds = {k: float(v) for k, v in result.thresholds.items()}
     reduction = HorizonReduction(
         flight_id=flight_id,
@@ -190,10 +266,19 @@ def store_reduction(
     ]
     db.add_all(used)
     db.flush()
-    result_ids = _insert_results(db, reduction.id, list(exposure_ids), result)
+    return reduction, used
+
+
+def _insert_result_rows(
+    db: Session,
+    reduction_id: int,
+    used: Sequence[tuple[int, str]],
+    exposure_ids: list[int],
+    result: horizon.HorizonBatchResult,
+) -> None:
+    result_ids = _insert_results(db, reduction_id, exposure_ids, result)
     _insert_camera_results(db, result_ids, used, result)
     _insert_warnings(db, result_ids, result)
-    return reduction
 
 
 def _table(model: type[Base]) -> Table:
@@ -217,12 +302,15 @@ def _insert_columns(
     insert_rows(db, _table(model), names, zip(ids, *columns.values(), strict=True))
 
 
-def _insert_exposures(db: Session, flight_id: int, parsed: FlightFile) -> list[int]:
+def _insert_exposures(
+    db: Session, flight_id: int, parsed: FlightFile, before: int = 0
+) -> list[int]:
+    """``parsed``'s exposures, numbered on from the ``before`` already stored."""
     n = len(parsed)
     ids = allocate_ids(db, _table(HorizonExposure), n)
     columns: dict[str, Sequence[Any]] = {
         "flight_id": [flight_id] * n,
-        "sequence": range(1, n + 1),
+        "sequence": range(before + 1, before + n + 1),
         "frame_id": parsed.frames,
         "source_line": parsed.lines,
         "altitude": _nullable(parsed.altitude),
@@ -293,7 +381,7 @@ def _insert_results(
 def _insert_camera_results(
     db: Session,
     result_ids: list[int],
-    used: Sequence[HorizonReductionCamera],
+    used: Sequence[tuple[int, str]],
     result: horizon.HorizonBatchResult,
 ) -> None:
     columns: dict[str, list[Any]] = {
@@ -309,11 +397,11 @@ def _insert_camera_results(
         )
     }
     ids = np.asarray(result_ids)
-    for camera in used:
-        own = result.per_camera[camera.label]
+    for camera_id, label in used:
+        own = result.per_camera[label]
         present = np.flatnonzero(own.n_points > 0)
         columns["result_id"] += ids[present].tolist()
-        columns["reduction_camera_id"] += [camera.id] * len(present)
+        columns["reduction_camera_id"] += [camera_id] * len(present)
         columns["n_points"] += own.n_points[present].tolist()
         for name in CAMERA_RESULT_COLUMNS:
             columns[name] += _nullable(getattr(own, name)[present])

@@ -121,6 +121,8 @@ def make_lab(
     if issuing_key is not None:
         issuing_key.register(database.url)
         settings.setdefault("key_dir", issuing_key.directory)
+    # Tests that age an import's lease mark and sweep it themselves, deterministically.
+    settings.setdefault("import_sweep_s", 0)
     app = create_app(
         Settings(database_url=database.url, **settings),
         key_ring=issuing_key.ring if issuing_key is not None else None,

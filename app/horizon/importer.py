@@ -278,11 +278,12 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
                 raise _JobLostError
             flight = publish(db, actor, staged)
             jobs.succeed(db, job_id, flight.id, staged.exposures)
-        staged = None
     except _JobLostError:
         log.info("import job %s was interrupted meanwhile; its flight was not stored", job_id)
+        if staged is not None:
+            _discard(database, job_id)
     except FlightFileError as exc:
-        _fail(database, job_id, exc.problems, exc.total)
+        _fail(database, job_id, exc.problems, exc.total, staged)
     except Exception:
         log.exception("import job %s failed", job_id)
         problem = Problem(
@@ -292,10 +293,7 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
             "the import failed unexpectedly (the server log says why); "
             "nothing of the file was stored",
         )
-        _fail(database, job_id, [problem], 1)
-    finally:
-        if staged is not None:
-            _discard(database, job_id)
+        _fail(database, job_id, [problem], 1, staged)
 
 
 def _discard(database: Database, job_id: int) -> None:
@@ -377,9 +375,18 @@ def _check_duplicates(
 
 
 def _fail(
-    database: Database, job_id: int, problems: tuple[Problem, ...] | list[Problem], total: int
+    database: Database,
+    job_id: int,
+    problems: tuple[Problem, ...] | list[Problem],
+    total: int,
+    staged: Staging | None,
 ) -> None:
+    """Remove what was staged, then say the job failed: a job that reads failed has
+    left nothing. The lease is stretched for the removal, which nothing renews."""
     try:
+        if staged is not None:
+            jobs.renew(database, job_id, jobs.write_lease(staged.exposures))
+            _discard(database, job_id)
         jobs.fail(database, job_id, problems, total)
     except SQLAlchemyError:
         # Its lease will run out, and the job will read as interrupted.

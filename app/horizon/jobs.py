@@ -60,10 +60,10 @@ INTERRUPTED = Problem(
 
 
 def write_lease(exposures: int) -> dt.timedelta:
-    """How long writing a whole flight in one transaction (``store.store_flight``) may
-    take before its job would count as lost. Imports no longer do that: they stage in
-    short transactions and renew the lease (LEASE) throughout. Measured: 0.04 ms
-    (SQLite) and 0.2 ms (PostgreSQL) per exposure of two cameras with three points each."""
+    """How long removing a failed import's staging may take before its job counts as
+    lost (nothing renews the lease meanwhile; writing it renews it all along, LEASE).
+    Generous: writing took 0.04 ms (SQLite) and 0.2 ms (PostgreSQL) per exposure of two
+    cameras with three points each, and deleting takes a few times that."""
     return dt.timedelta(seconds=30 + exposures / 1000)
 
 

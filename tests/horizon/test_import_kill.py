@@ -78,7 +78,8 @@ def _check(database: Database, backend: str) -> dict[int, str]:
             assert db.execute(text("PRAGMA integrity_check")).scalar() == "ok"
             assert db.execute(text("PRAGMA foreign_key_check")).all() == []
         points = EXPOSURES * POINTS_PER_CAMERA * len(FORWARD_AFT)
-        for flight in db.scalars(select(HorizonFlight)):
+        # A flight still staged (unpublished) is no reader's: it is swept (see the end).
+        for flight in db.scalars(select(HorizonFlight).where(HorizonFlight.published)):
             assert flight.exposure_count == EXPOSURES
             exposures = select(func.count()).where(HorizonExposure.flight_id == flight.id)
             assert db.scalar(exposures) == EXPOSURES
@@ -107,8 +108,18 @@ def _check(database: Database, backend: str) -> dict[int, str]:
             )
             assert db.scalar(camera_results) == EXPOSURES * len(FORWARD_AFT)
         # Nothing belongs to no flight: every exposure's flight exists and is counted.
-        total = db.scalar(select(func.count()).select_from(HorizonExposure))
-        flights = db.scalar(select(func.count()).select_from(HorizonFlight)) or 0
+        total = db.scalar(
+            select(func.count())
+            .select_from(HorizonExposure)
+            .join(HorizonFlight, HorizonFlight.id == HorizonExposure.flight_id)
+            .where(HorizonFlight.published)
+        )
+        flights = (
+            db.scalar(
+                select(func.count()).select_from(HorizonFlight).where(HorizonFlight.published)
+            )
+            or 0
+        )
         assert total == flights * EXPOSURES
         outcome: dict[int, str] = {}
         for job in db.scalars(select(HorizonImportJob)):
@@ -124,6 +135,12 @@ def _check(database: Database, backend: str) -> dict[int, str]:
         succeeded = [j for j, s in outcome.items() if s == "succeeded"]
         assert len(succeeded) == flights
     return outcome
+
+
+def _staged(database: Database) -> int:
+    with database.transaction(write=False) as db:
+        unpublished = select(func.count()).select_from(HorizonFlight)
+        return db.scalar(unpublished.where(HorizonFlight.published.is_(False))) or 0
 
 
 def _job(server: LiveServer, location: str) -> dict[str, Any]:
@@ -221,6 +238,11 @@ def test_sigkill_during_imports_leaves_flights_whole_or_absent(live_server: Live
         done.set()
         other.join()
         outcome = _check(database, backend)
+        # What the killed imports staged is removed once their leases run out.
+        deadline = time.monotonic() + 120
+        while _staged(database) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert _staged(database) == 0
     finally:
         database.dispose()
     statuses = Counter(outcome.values())

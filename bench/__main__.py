@@ -2,17 +2,22 @@
 the figures go to the terminal and to bench/RESULTS.md with the date and the machine.
 
     python -m bench [--only NAME ...] [--quick]
+
+``BENCH_SCALE`` (an environment variable, e.g. ``BENCH_SCALE=0.05 make bench``) scales the
+sizes of the benchmarks that have a size goal (the flight import), for a quick check;
+the default, 1, is the goals' own sizes.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 from app.migrate import upgrade
-from bench import certificate_benchmark, horizon_benchmark, http_benchmarks
+from bench import certificate_benchmark, horizon_benchmark, http_benchmarks, import_benchmark
 from bench.harness import Row, machine, server, today
 from bench.postgres import postgres_database
 
@@ -72,12 +77,34 @@ def bench_horizon(directory: Path, quick: bool) -> list[Row]:
     return horizon_benchmark.horizon_batch(100_000 if quick else 1_000_000)
 
 
+def _scale(quick: bool) -> float:
+    return float(os.environ.get("BENCH_SCALE", "0.1" if quick else "1"))
+
+
+def bench_import(directory: Path, quick: bool) -> list[Row]:
+    """The flight import goal (#18), and re-reduction, on SQLite and PostgreSQL."""
+    n = max(1000, round(1_000_000 * _scale(quick)))
+    rows = []
+    url = _sqlite_url(directory, "import.db")
+    upgrade(url)
+    seeded = http_benchmarks.seed(url)
+    with server(url) as running:
+        rows += import_benchmark.import_flight(running, seeded, n, "SQLite")
+    with postgres_database("import") as pg_url:
+        upgrade(pg_url)
+        seeded = http_benchmarks.seed(pg_url)
+        with server(pg_url) as running:
+            rows += import_benchmark.import_flight(running, seeded, n, "PostgreSQL")
+    return rows
+
+
 BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
     "fiducial": bench_fiducial,
     "submit": bench_submit,
     "lists": bench_lists,
     "certificates": bench_certificates,
     "horizon": bench_horizon,
+    "import": bench_import,
 }
 
 

@@ -13,7 +13,9 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+import psycopg
 from sqlalchemy import Table, text
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 
@@ -51,9 +53,13 @@ def insert_rows(
         driver = connection.connection.driver_connection
         assert driver is not None
         statement = f"COPY {table.name} ({names}) FROM STDIN"
-        with driver.cursor() as cursor, cursor.copy(statement) as copy:
-            for row in rows:
-                copy.write_row(row)
+        try:
+            with driver.cursor() as cursor, cursor.copy(statement) as copy:
+                for row in rows:
+                    copy.write_row(row)
+        except psycopg.IntegrityError as exc:
+            # COPY runs on the driver's own cursor: say it as SQLAlchemy would.
+            raise IntegrityError(statement, None, exc) from exc
         return
     marks = ", ".join("?" for _ in columns)
     listed = list(rows)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import IO, BinaryIO
 
 from sqlalchemy import event
-from sqlalchemy.exc import SQLAlchemyError
+from sqlalchemy.exc import IntegrityError, SQLAlchemyError
 from sqlalchemy.orm import Session, SessionTransaction
 
 from app.auth.principal import Principal
@@ -52,9 +52,9 @@ log = logging.getLogger(__name__)
 # the small write transactions do not crowd other writers.
 PROGRESS_S = 0.5
 # Rows parsed, reduced and staged (in one write transaction) at a time: bounds the
-# import's memory and how long another writer waits for the lock (about 60 ms on SQLite;
-# bench/import_benchmark.py measures both).
-CHUNK_ROWS = 2_500
+# import's memory and how long another writer waits for the lock (about 25 ms on SQLite
+# on a quiet two-core machine, 10 rows an exposure; bench/import_benchmark.py measures).
+CHUNK_ROWS = 1_000
 SPOOL_BLOCK = 1 << 20
 
 
@@ -260,13 +260,18 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
                 if staged is None:
                     staged = _begin(database, job_id, actor, job, parsed, used, result)
                     ticker.phase = "writing"
-                _check_duplicates(database, staged, parsed, problems)
-                if problems.total:
+                try:
+                    with database.transaction() as db:
+                        if not jobs.take_for_writing(db, job_id):
+                            raise _JobLostError
+                        stage_chunk(db, staged, parsed, used, result)
+                except IntegrityError:
+                    # The flight's unique frames: a frame an earlier chunk had (the
+                    # parser sees one chunk only). Looked up only then, to say where.
+                    _check_duplicates(database, staged, parsed, problems)
+                    if not problems.total:
+                        raise
                     continue
-                with database.transaction() as db:
-                    if not jobs.take_for_writing(db, job_id):
-                        raise _JobLostError
-                    stage_chunk(db, staged, parsed, used, result)
                 ticker.rows_done = staged.exposures
             if problems.total:
                 raise FlightFileError(problems.kept, problems.total)
@@ -360,7 +365,7 @@ def _begin(
 def _check_duplicates(
     database: Database, staged: Staging, parsed: FlightFile, problems: _Problems
 ) -> None:
-    """A frame of this chunk that an earlier chunk had: the parser sees one chunk only."""
+    """The frames of this chunk that an earlier chunk had, with both lines."""
     with database.transaction(write=False) as db:
         earlier = staging.staged_frames(db, staged.flight_id, parsed.frames)
     if not earlier:

@@ -17,6 +17,7 @@ from collections.abc import Callable, Coroutine
 from typing import Any
 
 from fastapi import APIRouter, Request, Response
+from fastapi.dependencies.models import Dependant
 from fastapi.routing import APIRoute
 from starlette.concurrency import run_in_threadpool
 from starlette.routing import Match
@@ -63,6 +64,19 @@ def in_request_transaction(endpoint: Callable[..., Any]) -> Callable[..., Any]:
     return run
 
 
+def _plain_dependencies(dependant: Dependant) -> list[str]:
+    """The dependencies (however deep) that FastAPI would run in a worker thread."""
+    found = []
+    for dependency in dependant.dependencies:
+        call = dependency.call
+        if call is not None and not (
+            inspect.iscoroutinefunction(call) or inspect.isasyncgenfunction(call)
+        ):
+            found.append(getattr(call, "__qualname__", repr(call)))
+        found += _plain_dependencies(dependency)
+    return found
+
+
 class TransactionRoute(APIRoute):
     def __init__(self, path: str, endpoint: Callable[..., Any], **kwargs: Any) -> None:
         plain = not (
@@ -71,6 +85,16 @@ class TransactionRoute(APIRoute):
             or inspect.isasyncgenfunction(endpoint)
         )
         super().__init__(path, in_request_transaction(endpoint) if plain else endpoint, **kwargs)
+        # A short read uses the event loop's one connection on SQLite: a dependency in a
+        # worker thread would take it from there and wait, or fail after pool_timeout.
+        # Refused here, when the route is made, rather than left to a written rule.
+        if getattr(endpoint, "camcal_short_read", False) and (
+            threaded := _plain_dependencies(self.dependant)
+        ):
+            raise TypeError(
+                f"@short_read route {path} has dependencies that run in a worker thread "
+                f"({', '.join(threaded)}): make them async, or drop @short_read"
+            )
 
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
         handler = super().get_route_handler()

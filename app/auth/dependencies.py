@@ -237,8 +237,9 @@ def optional_principal(request: Request, db: Db) -> Principal | None:
     return authenticate(request, db)
 
 
-def public() -> None:
-    """Marks a route as open to anyone, by design."""
+async def public() -> None:
+    """Marks a route as open to anyone, by design. Async, as every dependency of a
+    ``short_read`` route must be (app.routing): a plain ``def`` would cost a thread hop."""
 
 
 public.camcal_access = "public"  # type: ignore[attr-defined]

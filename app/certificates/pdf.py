@@ -137,20 +137,31 @@ def _stylesheets() -> tuple[CSS, ...]:
     )
 
 
+def _item_bytes(item: object) -> bytes:
+    """A stream item's bytes as pydyf writes them (its serialiser is private, so the
+    rule is restated here as pydyf 0.13 has it)."""
+    if isinstance(item, bytes):
+        return item
+    if isinstance(item, float):
+        text = str(int(item)) if item.is_integer() else f"{item:f}".rstrip("0")
+        return text.encode("ascii")
+    if isinstance(item, pydyf.Object):
+        data: bytes = item.data
+        return data
+    return str(item).encode("ascii")
+
+
 def _compress_streams_once(document: Document, pdf: pydyf.PDF) -> None:
     """Compress every stream now, once, and store it compressed.
 
     pydyf serialises a stream each time its bytes are asked for, and the file identifier
     PDF/A requires is a hash of every object's bytes: so each stream used to be compressed
-    twice, at zlib's slowest level. The bytes written are those pydyf would write (its own
-    serialiser makes them), with the stream compressed at :data:`COMPRESSION_LEVEL`."""
-    serialise = getattr(pydyf, "_to_bytes", None)
-    if serialise is None:
-        return  # a pydyf without it: its own (slower) compression still makes the file
+    twice, at zlib's slowest level. The bytes written are those pydyf would write
+    (``_item_bytes``), with the stream compressed at :data:`COMPRESSION_LEVEL`."""
     for pdf_object in pdf.objects:
         if not isinstance(pdf_object, pydyf.Stream) or not pdf_object.compress:
             continue
-        raw = b"\n".join(serialise(item) for item in pdf_object.stream)
+        raw = b"\n".join(_item_bytes(item) for item in pdf_object.stream)
         pdf_object.stream = [zlib.compress(raw, COMPRESSION_LEVEL)]
         pdf_object.extra = {**pdf_object.extra, "Filter": "/FlateDecode"}
         pdf_object.compress = False

@@ -6,9 +6,10 @@ from __future__ import annotations
 import datetime as dt
 import threading
 from collections.abc import Iterator
+from typing import Annotated
 
 import pytest
-from fastapi import APIRouter, FastAPI, Request
+from fastapi import APIRouter, Depends, FastAPI, Request
 from fastapi.routing import APIRoute
 from fastapi.testclient import TestClient
 from pydantic import BaseModel, Field
@@ -163,3 +164,27 @@ def test_a_short_read_runs_on_the_event_loop_on_sqlite_only(
     else:
         assert seen["short_read_thread"] != loop_thread
         assert seen["short_read_bind"] is app.state.database.read_engine
+
+
+def plain_dependency() -> int:
+    return 1
+
+
+async def async_dependency() -> int:
+    return 1
+
+
+def test_a_short_read_with_a_dependency_in_a_thread_is_refused_when_made() -> None:
+    router = api_router()
+
+    @router.get("/fine", dependencies=[Public])
+    @short_read
+    def fine(db: Db, value: Annotated[int, Depends(async_dependency)]) -> int:
+        return value
+
+    with pytest.raises(TypeError, match="plain_dependency"):
+
+        @router.get("/broken", dependencies=[Public])
+        @short_read
+        def broken(db: Db, value: Annotated[int, Depends(plain_dependency)]) -> int:
+            return value

@@ -1,5 +1,5 @@
 """The horizon batch in-process: a million exposures with two horizon cameras, against
-the same reduction called one exposure at a time (sampled), with peak memory."""
+the same reduction called one exposure at a time (sampled), with its working memory."""
 
 from __future__ import annotations
 
@@ -90,12 +90,13 @@ def horizon_batch(n: int = 1_000_000, sample: int = 1000) -> list[Row]:
     loop_per_exposure_s = (time.perf_counter() - started) / sample
     speedup = loop_per_exposure_s * n / batch_s
 
-    memory_n = min(n, 200_000)
-    smaller = make_flight(memory_n, seed=8)
-    tracemalloc.start()
-    reduce_batch(CAMERAS, smaller)
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
+    # Working memory: the peak of what the reduction allocates beyond what it returns
+    # (the input is made before tracing starts). Measured at two sizes: the same figure at
+    # both is a fixed ceiling (the batch works in chunks), not a cost per exposure.
+    sizes = (min(n, 200_000), min(2 * n, 400_000))
+    working = [_working_bytes(m) for m in sizes]
+    ceiling = working[1] <= 1.1 * working[0]
+    per_exposure = working[1] / sizes[1]
     return [
         Row(
             f"horizon batch, {n:,} exposures × 2 cameras, in-process",
@@ -106,11 +107,22 @@ def horizon_batch(n: int = 1_000_000, sample: int = 1000) -> list[Row]:
             batch_s <= 1.0 and speedup >= 100,
         ),
         Row(
-            "horizon batch, peak memory per exposure",
-            f"{peak / memory_n:.0f} bytes ({peak / 2**20:.0f} MiB for {memory_n:,})",
-            "input arrays: 80 bytes a point",
-            peak / memory_n / 80,
-            "reported",
-            True,
+            "horizon batch, working memory beyond input and output",
+            f"{working[0] / 2**20:.0f} MiB at {sizes[0]:,}, {working[1] / 2**20:.0f} MiB at "
+            f"{sizes[1]:,} ({per_exposure:.0f} bytes an exposure)",
+            "output: 357 bytes an exposure",
+            per_exposure / 100,
+            "≤ 100 bytes an exposure, or a fixed ceiling",
+            per_exposure <= 100 or ceiling,
         ),
     ]
+
+
+def _working_bytes(n: int) -> int:
+    flight = make_flight(n, seed=8)
+    tracemalloc.start()
+    result = reduce_batch(CAMERAS, flight)
+    retained, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    del result
+    return peak - retained

@@ -11,13 +11,20 @@ the default, 1, is the goals' own sizes.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 from app.migrate import upgrade
-from bench import certificate_benchmark, horizon_benchmark, http_benchmarks, import_benchmark
+from bench import (
+    certificate_benchmark,
+    felt_latency,
+    horizon_benchmark,
+    http_benchmarks,
+    import_benchmark,
+)
 from bench.harness import Row, machine, server, today
 from bench.postgres import postgres_database
 
@@ -98,6 +105,22 @@ def bench_import(directory: Path, quick: bool) -> list[Row]:
     return rows
 
 
+def bench_felt(directory: Path, quick: bool) -> list[Row]:
+    """Felt latency (#18): the wizard while a flight imports and a certificate is
+    issued, on SQLite and PostgreSQL."""
+    n = max(1000, round(200_000 * _scale(quick)))
+    rows = []
+    with postgres_database("felt") as pg_url:
+        for url, label in ((_sqlite_url(directory, "felt.db"), "SQLite"), (pg_url, "PostgreSQL")):
+            upgrade(url)
+            seeded = http_benchmarks.seed(url)
+            key_dir = certificate_benchmark.signing_key(url, directory / f"keys-{label}")
+            with server(url, env={"CAMCAL_KEY_DIR": str(key_dir)}) as running:
+                produced = felt_latency.felt_latency(running, seeded, n, seconds=20.0)
+            rows += [dataclasses.replace(r, benchmark=f"{label}: {r.benchmark}") for r in produced]
+    return rows
+
+
 BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
     "fiducial": bench_fiducial,
     "submit": bench_submit,
@@ -105,6 +128,7 @@ BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
     "certificates": bench_certificates,
     "horizon": bench_horizon,
     "import": bench_import,
+    "felt": bench_felt,
 }
 
 

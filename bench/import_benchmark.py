@@ -46,7 +46,7 @@ def write_flight_file(n: int, directory: Path) -> Path:
     return path
 
 
-def _register(client: httpx.Client, camera_id: int) -> None:
+def register(client: httpx.Client, camera_id: int) -> None:
     for camera in CAMERAS:
         response = client.post(
             f"/api/v1/cameras/{camera_id}/horizon-cameras",
@@ -124,7 +124,7 @@ class _Writer:
 def import_flight(server: Server, seeded: Seeded, n: int, backend: str) -> list[Row]:
     headers = {"Authorization": f"Bearer {seeded.token}"}
     client = httpx.Client(base_url=server.url, headers=headers, timeout=600)
-    _register(client, seeded.camera_id)
+    register(client, seeded.camera_id)
     with tempfile.TemporaryDirectory(prefix="camcal-bench-flight-") as tmp:
         path = write_flight_file(n, Path(tmp))
         size_mb = path.stat().st_size / 1e6
@@ -142,7 +142,7 @@ def import_flight(server: Server, seeded: Seeded, n: int, backend: str) -> list[
                     data={"flown_on": "2026-05-01", "label": f"bench {n}"},
                 )
             assert response.status_code == 202, response.text
-            job = _wait(client, response.headers["location"])
+            job = wait(client, response.headers["location"])
             import_s = time.perf_counter() - started
         peak_mib = max(
             (_memory_kib(pid, "VmHWM") - idle[pid]) / 1024 for pid in pids if pid in idle
@@ -181,7 +181,7 @@ def import_flight(server: Server, seeded: Seeded, n: int, backend: str) -> list[
     return rows
 
 
-def _wait(client: httpx.Client, location: str) -> dict[str, Any]:
+def wait(client: httpx.Client, location: str) -> dict[str, Any]:
     while True:
         job: dict[str, Any] = client.get(location).json()
         if job["status"] not in ("queued", "running"):

@@ -60,7 +60,8 @@ def bench_submit(directory: Path, quick: bool) -> list[Row]:
 
 
 def bench_lists(directory: Path, quick: bool) -> list[Row]:
-    count = 10_000 if quick else 100_000
+    # The goal's 10⁶ sessions at BENCH_SCALE=1 (10⁴ with --quick).
+    count = max(1000, round(1_000_000 * _scale(quick) * (0.1 if quick else 1)))
     url = _sqlite_url(directory, "lists.db")
     upgrade(url)
     seeded = http_benchmarks.seed(url)

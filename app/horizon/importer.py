@@ -52,9 +52,9 @@ log = logging.getLogger(__name__)
 # the small write transactions do not crowd other writers.
 PROGRESS_S = 0.5
 # Rows parsed, reduced and staged (in one write transaction) at a time: bounds the
-# import's memory and how long another writer waits for the lock (about 25 ms on SQLite
+# import's memory and how long another writer waits for the lock (about 15 ms on SQLite
 # on a quiet two-core machine, 10 rows an exposure; bench/import_benchmark.py measures).
-CHUNK_ROWS = 1_000
+CHUNK_ROWS = 500
 SPOOL_BLOCK = 1 << 20
 
 

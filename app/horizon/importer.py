@@ -52,8 +52,9 @@ log = logging.getLogger(__name__)
 # the small write transactions do not crowd other writers.
 PROGRESS_S = 0.5
 # Rows parsed, reduced and staged (in one write transaction) at a time: bounds the
-# import's memory and how long another writer waits for the lock (about 15 ms on SQLite
-# on a quiet two-core machine, 10 rows an exposure; bench/import_benchmark.py measures).
+# import's memory and how long another writer waits for the lock. On SQLite, with a
+# busy two-core machine, another writer's p99 wait was 311 ms with 1000 rows and 160 ms
+# with 500 (bench/import_benchmark.py).
 CHUNK_ROWS = 500
 SPOOL_BLOCK = 1 << 20
 

@@ -12,7 +12,7 @@ from app.auth.dependencies import Admin, Technician, Viewer
 from app.body_limits import accepts_upload
 from app.deps import Db
 from app.forms import validate
-from app.horizon import export, flights, importer, jobs, mounts, result_sets, service
+from app.horizon import export, flights, importer, jobs, mounts, result_sets, service, uploads
 from app.horizon.schemas import (
     FlightPage,
     FlightRead,
@@ -189,7 +189,7 @@ def import_flight(
             "notes": notes,
         },
     )
-    upload = importer.spool(file.file, jobs.MAX_FLIGHT_FILE_BYTES)
+    upload = uploads.spool(file.file, jobs.MAX_FLIGHT_FILE_BYTES)
     try:
         job = jobs.create_job(
             db,

@@ -1,6 +1,7 @@
 """A flight file cut into chunks of whole rows, each a CSV of its own with the file's
 header, so that an import reads, checks, reduces and stores a file of any size in
-bounded memory. No database, no web framework.
+bounded memory; and the chunks prepared a little ahead in a thread of their own
+(``read_ahead``). No database, no web framework.
 
 Cuts fall only between records: a line that leaves a quoted cell open (an odd number of
 quote characters so far, since a quote inside a cell is written twice) never ends a
@@ -10,13 +11,16 @@ chunk.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator
+import threading
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass
-from typing import BinaryIO
+from queue import Full, Queue
+from typing import BinaryIO, TypeVar
 
 from app.horizon.flight_csv import Problem
 
 BOM = b"\xef\xbb\xbf"
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -80,3 +84,49 @@ def _chunk(first: bool, header: bytes, header_line: int, buffer: list[bytes], st
     if first:
         return Chunk(b"".join(buffer), header_line, None)
     return Chunk(header + b"".join(buffer), header_line, start)
+
+
+# How many chunks may be prepared ahead of the one being stored: the next chunk is
+# parsed and reduced while the database stores this one (both drivers let go of the
+# interpreter lock while they wait), and memory stays bounded.
+AHEAD = 2
+_DONE = object()
+
+
+def read_ahead(items: Iterator[T], depth: int = AHEAD) -> Generator[T, None, None]:
+    """``items``, made in a thread of their own up to ``depth`` ahead of the caller; an
+    exception there is raised here. Closing the iterator stops the thread."""
+    queue: Queue[tuple[object, BaseException | None]] = Queue(depth)
+    stop = threading.Event()
+
+    def put(entry: tuple[object, BaseException | None]) -> bool:
+        while not stop.is_set():
+            try:
+                queue.put(entry, timeout=0.1)
+                return True
+            except Full:
+                continue
+        return False
+
+    def produce() -> None:
+        try:
+            for item in items:
+                if not put((item, None)):
+                    return
+            put((_DONE, None))
+        except BaseException as exc:  # handed to the caller, who decides
+            put((_DONE, exc))
+
+    thread = threading.Thread(target=produce, name="horizon-import-reader", daemon=True)
+    thread.start()
+    try:
+        while True:
+            item, error = queue.get()
+            if error is not None:
+                raise error
+            if item is _DONE:
+                return
+            yield item  # type: ignore[misc]
+    finally:
+        stop.set()
+        thread.join()

@@ -10,18 +10,15 @@ job's row (app.horizon.jobs), never in this process.
 
 from __future__ import annotations
 
-import hashlib
 import io
 import logging
-import os
-import tempfile
 import threading
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import closing, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, BinaryIO
+from typing import BinaryIO
 
 from sqlalchemy import event
 from sqlalchemy.exc import IntegrityError, SQLAlchemyError
@@ -32,7 +29,7 @@ from app.calculations.horizon_service import check_finite
 from app.db import Database
 from app.errors import InvalidInput
 from app.horizon import jobs, staging
-from app.horizon.chunks import Chunk, chunks
+from app.horizon.chunks import Chunk, chunks, read_ahead
 from app.horizon.flight_csv import (
     FRAME,
     MAX_PROBLEMS,
@@ -44,6 +41,7 @@ from app.horizon.flight_csv import (
 from app.horizon.models import HorizonCamera, HorizonImportJob
 from app.horizon.service import list_horizon_cameras, reduction_camera
 from app.horizon.store import FlightDetails, Staging, begin_staging, publish, stage_chunk
+from app.horizon.uploads import Upload, count_lines
 from app.reductions import horizon
 
 log = logging.getLogger(__name__)
@@ -56,50 +54,10 @@ PROGRESS_S = 0.5
 # busy two-core machine, another writer's p99 wait was 311 ms with 1000 rows and 160 ms
 # with 500 (bench/import_benchmark.py).
 CHUNK_ROWS = 500
-SPOOL_BLOCK = 1 << 20
 
 
 class _JobLostError(Exception):
     """The job was marked interrupted meanwhile: its result must not be stored."""
-
-
-@dataclass(frozen=True)
-class Upload:
-    """An uploaded file spooled to disk, with its size and SHA-256."""
-
-    path: Path
-    size_bytes: int
-    sha256: str
-
-    def discard(self) -> None:
-        self.path.unlink(missing_ok=True)
-
-
-def spool(stream: IO[bytes], limit: int) -> Upload:
-    """Copy ``stream`` to a file of its own, hashing it on the way; refused (and
-    removed) past ``limit`` bytes without reading the rest."""
-    digest = hashlib.sha256()
-    size = 0
-    handle, name = tempfile.mkstemp(prefix="camcal-flight-", suffix=".csv")
-    with os.fdopen(handle, "wb") as out:
-        while block := stream.read(SPOOL_BLOCK):
-            size += len(block)
-            if size > limit:
-                out.close()
-                Path(name).unlink()
-                raise InvalidInput.on("file", "max_size", f"at most {limit // 2**20} MB")
-            digest.update(block)
-            out.write(block)
-    return Upload(Path(name), size, digest.hexdigest())
-
-
-def count_lines(path: Path) -> int:
-    """Roughly how many exposures a file holds, for a progress bar, without parsing it."""
-    lines = 0
-    with path.open("rb") as source:
-        while block := source.read(SPOOL_BLOCK):
-            lines += block.count(b"\n")
-    return max(lines - 1, 0)
 
 
 class _Ticker:
@@ -222,6 +180,10 @@ class _Problems:
         self.total += max(total, len(problems))
         self.whole_file |= any(p.line is None or p.line == header_line for p in problems)
 
+    def merge(self, other: _Problems) -> None:
+        self.add(other.kept, other.total)
+        self.whole_file |= other.whole_file
+
 
 def _details(job: HorizonImportJob) -> FlightDetails:
     return FlightDetails(
@@ -247,17 +209,16 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
         job, cameras = _load(database, job_id)
         total = count_lines(source) if isinstance(source, Path) else source.count(b"\n") - 1
         problems = _Problems()
-        with _Ticker(database, job_id, max(total, 0)) as ticker, _opened(source) as stream:
-            for chunk in chunks(stream, CHUNK_ROWS):
-                parsed = _parse(chunk, cameras, problems)
-                if parsed is None and problems.whole_file:
-                    break
-                if parsed is None or problems.total:
+        with (
+            _Ticker(database, job_id, max(total, 0)) as ticker,
+            _opened(source) as stream,
+            closing(read_ahead(_prepared(chunks(stream, CHUNK_ROWS), cameras, job))) as prepared,
+        ):
+            for ready in prepared:
+                problems.merge(ready.problems)
+                if problems.total or ready.parsed is None or ready.result is None:
                     continue
-                used = [c for c in cameras if c.label in parsed.points_mm]
-                result = _reduce(parsed, used, job, problems)
-                if result is None:
-                    continue
+                parsed, used, result = ready.parsed, ready.used, ready.result
                 if staged is None:
                     staged = _begin(database, job_id, actor, job, parsed, used, result)
                     ticker.phase = "writing"
@@ -308,6 +269,35 @@ def _discard(database: Database, job_id: int) -> None:
     except SQLAlchemyError:
         # The sweep (app.horizon.staging) finds the staging later and removes it.
         log.exception("could not remove the staging of import job %s", job_id)
+
+
+@dataclass
+class _Prepared:
+    """A chunk read, checked and reduced, or the problems that stopped it."""
+
+    parsed: FlightFile | None
+    used: list[HorizonCamera]
+    result: horizon.HorizonBatchResult | None
+    problems: _Problems
+
+
+def _prepared(
+    pieces: Iterator[Chunk], cameras: list[HorizonCamera], job: HorizonImportJob
+) -> Iterator[_Prepared]:
+    """Each chunk parsed and reduced; once one has a problem, the rest are only parsed
+    (for every problem of the file), and a problem of the whole file ends it."""
+    failed = False
+    for chunk in pieces:
+        problems = _Problems()
+        parsed = _parse(chunk, cameras, problems)
+        used = [c for c in cameras if parsed is not None and c.label in parsed.points_mm]
+        result = None
+        if parsed is not None and not failed:
+            result = _reduce(parsed, used, job, problems)
+        failed |= problems.total > 0
+        yield _Prepared(parsed, used, result, problems)
+        if problems.whole_file:
+            return
 
 
 def _parse(chunk: Chunk, cameras: list[HorizonCamera], problems: _Problems) -> FlightFile | None:

@@ -21,7 +21,7 @@ from app.db import utcnow
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, checkbox, discard_changes, errors_by_field, validate
-from app.horizon import flights, forms, importer, jobs, mounts, plots, result_sets, service
+from app.horizon import flights, forms, importer, jobs, mounts, plots, result_sets, service, uploads
 from app.horizon.models import HorizonCamera
 from app.horizon.schemas import HorizonCameraRetire, ReductionCreate
 from app.pagination import Offset, PathId
@@ -182,12 +182,12 @@ def start_import(
     fields: FormFields,
     file: Annotated[UploadFile | None, File()] = None,
 ) -> Response:
-    upload: importer.Upload | None = None
+    upload: uploads.Upload | None = None
     try:
         data = forms.import_create(fields)
         if file is None or not file.filename:
             raise InvalidInput.on("file", "required", "choose the flight file to import")
-        upload = importer.spool(file.file, jobs.MAX_FLIGHT_FILE_BYTES)
+        upload = uploads.spool(file.file, jobs.MAX_FLIGHT_FILE_BYTES)
         job = jobs.create_job(
             db,
             actor,

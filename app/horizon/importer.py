@@ -54,6 +54,10 @@ PROGRESS_S = 0.5
 # busy two-core machine, another writer's p99 wait was 311 ms with 1000 rows and 160 ms
 # with 500 (bench/import_benchmark.py).
 CHUNK_ROWS = 500
+# SQLite has one write lock, and the import would take it again the moment it let go,
+# before a writer polling for it (every 2 ms at most, app.sqlite_write_lock) noticed: it
+# lets go for this long after each chunk. PostgreSQL locks rows; it needs no pause.
+SQLITE_PAUSE_S = 0.004
 
 
 class _JobLostError(Exception):
@@ -209,6 +213,7 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
         job, cameras = _load(database, job_id)
         total = count_lines(source) if isinstance(source, Path) else source.count(b"\n") - 1
         problems = _Problems()
+        pause_s = SQLITE_PAUSE_S if database.dialect == "sqlite" else 0.0
         with (
             _Ticker(database, job_id, max(total, 0)) as ticker,
             _opened(source) as stream,
@@ -235,6 +240,8 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
                         raise
                     continue
                 ticker.rows_done = staged.exposures
+                if pause_s:
+                    time.sleep(pause_s)
             if problems.total:
                 raise FlightFileError(problems.kept, problems.total)
             if ticker.lost:

@@ -17,6 +17,7 @@ from typing import Any
 
 import httpx
 import numpy as np
+from sqlalchemy import create_engine, text
 
 from bench.harness import Row, Server
 from bench.horizon_benchmark import CAMERAS, make_flight
@@ -61,6 +62,19 @@ def register(client: httpx.Client, camera_id: int) -> None:
             },
         )
         assert response.status_code == 201, response.text
+
+
+def database_bytes(url: str) -> int:
+    """The database's size on disk (SQLite: the file and its write-ahead log)."""
+    if url.startswith("sqlite"):
+        path = Path(url.split("///", 1)[1])
+        return sum(p.stat().st_size for p in (path, Path(f"{path}-wal")) if p.exists())
+    engine = create_engine(url)
+    try:
+        with engine.connect() as connection:
+            return int(connection.scalar(text("SELECT pg_database_size(current_database())")))
+    finally:
+        engine.dispose()
 
 
 def _group(pgid: int) -> list[int]:
@@ -131,6 +145,7 @@ def import_flight(server: Server, seeded: Seeded, n: int, backend: str) -> list[
         with _Writer(server, seeded.token) as alone:
             time.sleep(BASELINE_S)
         assert server.process.process is not None
+        size_before = database_bytes(server.database_url)
         pids = _group(server.process.process.pid)
         idle = {pid: _memory_kib(pid, "VmRSS") for pid in pids}
         with _Writer(server, seeded.token) as writer:
@@ -148,6 +163,7 @@ def import_flight(server: Server, seeded: Seeded, n: int, backend: str) -> list[
             (_memory_kib(pid, "VmHWM") - idle[pid]) / 1024 for pid in pids if pid in idle
         )
     ok = job["status"] == "succeeded"
+    per_exposure = (database_bytes(server.database_url) - size_before) / n
     rows = [
         Row(
             f"flight import on {backend}, {n:,} exposures × 2 cameras ({size_mb:.0f} MB), "
@@ -175,6 +191,17 @@ def import_flight(server: Server, seeded: Seeded, n: int, backend: str) -> list[
             writer.p99() <= GOAL_WAIT_MS and writer.errors == 0,
         ),
     ]
+    rows.append(
+        Row(
+            f"flight import on {backend}: database size an exposure (2 cameras × 2 points, "
+            "its result and each camera's)",
+            f"{per_exposure:.0f} bytes",
+            f"{size_mb * 1e6 / n:.0f} bytes of CSV",
+            per_exposure / (size_mb * 1e6 / n),
+            "reported",
+            True,
+        )
+    )
     if ok:
         rows.append(_reduce_again(client, job["flight_id"], n, backend))
     client.close()

@@ -2,17 +2,29 @@
 the figures go to the terminal and to bench/RESULTS.md with the date and the machine.
 
     python -m bench [--only NAME ...] [--quick]
+
+``BENCH_SCALE`` (an environment variable, e.g. ``BENCH_SCALE=0.05 make bench``) scales the
+sizes of the benchmarks that have a size goal (the flight import), for a quick check;
+the default, 1, is the goals' own sizes.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import os
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 from app.migrate import upgrade
-from bench import certificate_benchmark, horizon_benchmark, http_benchmarks
+from bench import (
+    certificate_benchmark,
+    felt_latency,
+    horizon_benchmark,
+    http_benchmarks,
+    import_benchmark,
+)
 from bench.harness import Row, machine, server, today
 from bench.postgres import postgres_database
 
@@ -48,7 +60,8 @@ def bench_submit(directory: Path, quick: bool) -> list[Row]:
 
 
 def bench_lists(directory: Path, quick: bool) -> list[Row]:
-    count = 10_000 if quick else 100_000
+    # The goal's 10⁶ sessions at BENCH_SCALE=1 (10⁴ with --quick).
+    count = max(1000, round(1_000_000 * _scale(quick) * (0.1 if quick else 1)))
     url = _sqlite_url(directory, "lists.db")
     upgrade(url)
     seeded = http_benchmarks.seed(url)
@@ -72,12 +85,51 @@ def bench_horizon(directory: Path, quick: bool) -> list[Row]:
     return horizon_benchmark.horizon_batch(100_000 if quick else 1_000_000)
 
 
+def _scale(quick: bool) -> float:
+    return float(os.environ.get("BENCH_SCALE", "0.1" if quick else "1"))
+
+
+def bench_import(directory: Path, quick: bool) -> list[Row]:
+    """The flight import goal (#18), and re-reduction, on SQLite and PostgreSQL."""
+    n = max(1000, round(1_000_000 * _scale(quick)))
+    rows = []
+    url = _sqlite_url(directory, "import.db")
+    upgrade(url)
+    seeded = http_benchmarks.seed(url)
+    with server(url) as running:
+        rows += import_benchmark.import_flight(running, seeded, n, "SQLite")
+    with postgres_database("import") as pg_url:
+        upgrade(pg_url)
+        seeded = http_benchmarks.seed(pg_url)
+        with server(pg_url) as running:
+            rows += import_benchmark.import_flight(running, seeded, n, "PostgreSQL")
+    return rows
+
+
+def bench_felt(directory: Path, quick: bool) -> list[Row]:
+    """Felt latency (#18): the wizard while a flight imports and a certificate is
+    issued, on SQLite and PostgreSQL."""
+    n = max(1000, round(200_000 * _scale(quick)))
+    rows = []
+    with postgres_database("felt") as pg_url:
+        for url, label in ((_sqlite_url(directory, "felt.db"), "SQLite"), (pg_url, "PostgreSQL")):
+            upgrade(url)
+            seeded = http_benchmarks.seed(url)
+            key_dir = certificate_benchmark.signing_key(url, directory / f"keys-{label}")
+            with server(url, env={"CAMCAL_KEY_DIR": str(key_dir)}) as running:
+                produced = felt_latency.felt_latency(running, seeded, n, seconds=20.0)
+            rows += [dataclasses.replace(r, benchmark=f"{label}: {r.benchmark}") for r in produced]
+    return rows
+
+
 BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
     "fiducial": bench_fiducial,
     "submit": bench_submit,
     "lists": bench_lists,
     "certificates": bench_certificates,
     "horizon": bench_horizon,
+    "import": bench_import,
+    "felt": bench_felt,
 }
 
 

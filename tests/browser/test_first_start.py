@@ -22,7 +22,7 @@ import pytest
 from app.auth.roles import Role
 from bench.live_server import STARTUP_S, free_port
 from bench.seed import add_user
-from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING, _password_hash
+from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING, PASSWORD, _password_hash
 from tests.browser.conftest import Server, Shots, new_page, sign_in
 from tests.certificates.conftest import pdf_text
 
@@ -174,7 +174,9 @@ def test_from_an_empty_database_to_a_certificate_of_this_laboratory(
     # Before the laboratory is set the reviewer is told why nothing can be issued.
     reviewer = new_page(browser)
     sign_in(reviewer, records, "reviewer")
-    reviewer.goto(server.url + "/reviews")
+    reviewer.goto(server.url + f"/reviews/{session_id}")
+    reviewer.get_by_label(re.compile("I reviewed this result")).check()
+    reviewer.get_by_label("Your password, to sign the approval").fill(PASSWORD)
     reviewer.get_by_role("button", name="Approve and issue").click()
     reviewer.locator("#lab-incomplete").wait_for()
     assert "Ask an admin" in reviewer.locator("#lab-incomplete").inner_text()
@@ -208,7 +210,9 @@ def test_from_an_empty_database_to_a_certificate_of_this_laboratory(
     assert LAB_NAME in admin.locator("table").inner_text(), "the key's certificate names the lab"
     shot(admin, "signing-key-made")
 
-    reviewer.goto(server.url + "/reviews")
+    reviewer.goto(server.url + f"/reviews/{session_id}")
+    reviewer.get_by_label(re.compile("I reviewed this result")).check()
+    reviewer.get_by_label("Your password, to sign the approval").fill(PASSWORD)
     reviewer.get_by_role("button", name="Approve and issue").click()
     # Issuing renders the PDF and the DCC: the first render of a fresh server process
     # takes seconds on a busy machine. The deadline only stops a hang.

@@ -32,7 +32,7 @@ FIRST = {
     "certificate": "CAL-WL-2026",
     "calibrated_on": (TODAY - dt.timedelta(days=100)).isoformat(),
     "due_on": (TODAY + dt.timedelta(days=265)).isoformat(),
-    "constant": "k = 0.0454 mm per division, u(k) = 0.00005 mm",
+    "constant": "k = 0.0454 mm per division, u(k) = 0.000 05 mm",
 }
 PERFORMED_ON = (TODAY - dt.timedelta(days=2)).isoformat()
 RECALIBRATION = {

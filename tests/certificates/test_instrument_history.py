@@ -80,7 +80,7 @@ def test_a_recalibration_after_the_measurement_changes_nothing(lab: Lab, tmp_pat
         assert "CAL-M1-2027" not in form
         assert "0.0454" in form and "0.0461" not in form
     assert first[0]["calibrated_on"] in dcc and first[0]["due_on"] in dcc
-    assert " ".join(pdf.split()).count("k = 0.0454 mm per division, u(k) = 0.00005 mm") == 1
+    assert " ".join(pdf.split()).count("k = 0.0454 mm per division, u(k) = 0.000 05 mm") == 1
 
 
 def test_a_session_uses_the_calibration_valid_on_its_day(lab: Lab) -> None:

@@ -92,7 +92,7 @@ def _stage_half(lab: Lab, camera_id: int, content: bytes, job_id: int) -> store.
     )
     assert jobs.claim(lab.database, job_id)
     with lab.database.transaction() as db:
-        staged = store.begin_staging(db, _actor(lab), details, "ft", cameras, result)
+        staged = store.begin_staging(db, _actor(lab), details, parsed, cameras, result)
         jobs.stage(db, job_id, staged.flight_id)
     with lab.database.transaction() as db:
         store.stage_chunk(db, staged, parsed, cameras, result)

@@ -26,6 +26,7 @@ CAMERA_FIELDS = (
     "label",
     "serial",
     "focal_length_mm",
+    "focal_length_u_mm",
     "mount_azimuth_deg",
     "mount_elevation_deg",
     "mount_roll_deg",
@@ -39,6 +40,7 @@ CAMERA_LABELS = {
     "label": "Label",
     "serial": "Serial number",
     "focal_length_mm": "Focal length",
+    "focal_length_u_mm": "u(focal length)",
     "mount_azimuth_deg": "Mount azimuth α",
     "mount_elevation_deg": "Mount elevation ω",
     "mount_roll_deg": "Mount roll κ",
@@ -92,6 +94,7 @@ class HorizonCameraForm(InputSchema):
     label: str
     serial: str | None = None
     focal_length_mm: float
+    focal_length_u_mm: float | None = None
     mount_azimuth_deg: float
     mount_elevation_deg: float
     mount_roll_deg: float
@@ -111,6 +114,7 @@ class HorizonCameraForm(InputSchema):
             "label": self.label,
             "serial": self.serial,
             "focal_length_mm": self.focal_length_mm,
+            "focal_length_u_mm": self.focal_length_u_mm,
             "mount_deg": {
                 "azimuth": self.mount_azimuth_deg,
                 "elevation": self.mount_elevation_deg,

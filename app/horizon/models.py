@@ -53,6 +53,8 @@ class HorizonCamera(Base):
     label: Mapped[str] = mapped_column(String(40))
     serial: Mapped[str | None] = mapped_column(String(100))
     focal_length_mm: Mapped[float] = mapped_column(Float)
+    # The standard uncertainty of the focal length (None: not stated), for the budget.
+    focal_length_u_mm: Mapped[float | None] = mapped_column(Float)
     mount_azimuth_deg: Mapped[float] = mapped_column(Float)
     mount_elevation_deg: Mapped[float] = mapped_column(Float)
     mount_roll_deg: Mapped[float] = mapped_column(Float)
@@ -90,6 +92,8 @@ class HorizonCameraRevision(Base):
     label: Mapped[str] = mapped_column(String(40))
     serial: Mapped[str | None] = mapped_column(String(100))
     focal_length_mm: Mapped[float] = mapped_column(Float)
+    # The standard uncertainty of the focal length (None: not stated), for the budget.
+    focal_length_u_mm: Mapped[float | None] = mapped_column(Float)
     mount_azimuth_deg: Mapped[float] = mapped_column(Float)
     mount_elevation_deg: Mapped[float] = mapped_column(Float)
     mount_roll_deg: Mapped[float] = mapped_column(Float)

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from sqlalchemy import ClauseElement, func, select
+from sqlalchemy import ClauseElement, func, or_, select
 from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
@@ -27,6 +27,7 @@ from app.errors import Conflict, NotFound
 from app.horizon.flights import get_flight
 from app.horizon.models import (
     HorizonCamera,
+    HorizonCameraRevision,
     HorizonExposure,
     HorizonFlight,
     HorizonPoint,
@@ -294,11 +295,38 @@ def _used_differs(used: HorizonReductionCamera, now: HorizonCamera, with_u: bool
     )
 
 
+def _focal_u_used(db: Session, reduction: HorizonReduction) -> dict[int, float | None]:
+    """Each camera's u(focal length) in the revision the set used: the set's own camera
+    rows do not keep it, the revision it names does."""
+    named = [
+        (c.horizon_camera_id, c.camera_revision)
+        for c in reduction.cameras
+        if c.camera_revision is not None
+    ]
+    if not named:
+        return {}
+    rows = db.execute(
+        select(
+            HorizonCameraRevision.horizon_camera_id, HorizonCameraRevision.focal_length_u_mm
+        ).where(
+            or_(
+                *(
+                    (HorizonCameraRevision.horizon_camera_id == i)
+                    & (HorizonCameraRevision.revision == r)
+                    for i, r in named
+                )
+            )
+        )
+    )
+    return {i: u for i, u in rows}
+
+
 def changed_since(db: Session, reduction: HorizonReduction) -> list[str]:
     """What is in force now that the set was not reduced with: a newer mount calibration,
     a corrected camera, a newer algorithm (empty when nothing has changed)."""
     ids = [c.horizon_camera_id for c in reduction.cameras]
     now = {c.id: c for c in db.scalars(select(HorizonCamera).where(HorizonCamera.id.in_(ids)))}
+    focal_u = _focal_u_used(db, reduction)
     out: list[str] = []
     for used in reduction.cameras:
         camera = now[used.horizon_camera_id]
@@ -312,7 +340,10 @@ def changed_since(db: Session, reduction: HorizonReduction) -> list[str]:
                 f"{used.label}: mount calibration {camera.mount_calibration_id} is newer "
                 f"than this set's ({then})"
             )
-        elif _used_differs(used, camera, reduction.coverage_factor is not None):
+        elif _used_differs(used, camera, reduction.coverage_factor is not None) or (
+            used.camera_revision is not None
+            and focal_u.get(used.horizon_camera_id) != camera.focal_length_u_mm
+        ):
             out.append(
                 f"{used.label}: corrected since (now revision {camera.revision}, this set "
                 f"used {used.camera_revision or 'the values before revisions'})"

@@ -47,6 +47,13 @@ class HorizonCameraCreate(InputSchema):
     label: CameraLabel = Field(description="Names the camera in flight files: forward.x1_mm …")
     serial: Serial | None = None
     focal_length_mm: float = Field(ge=MIN_FOCAL_LENGTH_MM, lt=1000.0)
+    focal_length_u_mm: float | None = Field(
+        default=None,
+        ge=0.0,
+        lt=10.0,
+        description="Standard uncertainty of the focal length, for the uncertainty budget; "
+        "null: not stated.",
+    )
     mount_deg: MountDeg = Field(
         description="The mount as known now (nominal, or from elsewhere) until a mount "
         "calibration replaces it."
@@ -70,6 +77,13 @@ class HorizonCameraUpdate(InputSchema):
     label: CameraLabel | None = None
     serial: Serial | None = None
     focal_length_mm: float | None = Field(default=None, gt=0.0, lt=1000.0)
+    focal_length_u_mm: float | None = Field(
+        default=None,
+        ge=0.0,
+        lt=10.0,
+        description="Standard uncertainty of the focal length, for the uncertainty budget; "
+        "null: not stated.",
+    )
     mount_deg: MountDeg | None = None
     mount_u_arcsec: MountUncertainty | None = None
     mount_determined_on: dt.date | None = None
@@ -89,6 +103,7 @@ class HorizonCameraRead(BaseModel):
     label: str
     serial: str | None
     focal_length_mm: float
+    focal_length_u_mm: float | None
     mount_deg: MountOut
     mount_u_arcsec: MountOut
     mount_determined_on: dt.date | None
@@ -110,6 +125,7 @@ class HorizonCameraRevisionRead(ReadSchema):
     label: str
     serial: str | None
     focal_length_mm: float
+    focal_length_u_mm: float | None
     mount_azimuth_deg: float
     mount_elevation_deg: float
     mount_roll_deg: float

@@ -29,6 +29,7 @@ REVISED = (
     "label",
     "serial",
     "focal_length_mm",
+    "focal_length_u_mm",
     "mount_azimuth_deg",
     "mount_elevation_deg",
     "mount_roll_deg",
@@ -75,6 +76,7 @@ def create_horizon_camera(
         label=data.label,
         serial=data.serial,
         focal_length_mm=data.focal_length_mm,
+        focal_length_u_mm=data.focal_length_u_mm,
         mount_azimuth_deg=data.mount_deg.azimuth,
         mount_elevation_deg=data.mount_deg.elevation,
         mount_roll_deg=data.mount_deg.roll,
@@ -138,7 +140,14 @@ def update_horizon_camera(
     given = data.model_fields_set - {"reason", "retired"}
     changes: dict[str, Any] = {
         name: getattr(data, name)
-        for name in ("label", "serial", "focal_length_mm", "mount_determined_on", "notes")
+        for name in (
+            "label",
+            "serial",
+            "focal_length_mm",
+            "focal_length_u_mm",
+            "mount_determined_on",
+            "notes",
+        )
         if name in given
     }
     if "notes" in changes and changes["notes"] is None:
@@ -225,6 +234,7 @@ def reduction_camera(camera: HorizonCamera) -> horizon.HorizonCamera:
             camera.mount_elevation_u_arcsec,
             camera.mount_roll_u_arcsec,
         ),
+        focal_length_u_mm=camera.focal_length_u_mm,
     )
 
 
@@ -235,6 +245,7 @@ def read_horizon_camera(camera: HorizonCamera) -> HorizonCameraRead:
         label=camera.label,
         serial=camera.serial,
         focal_length_mm=camera.focal_length_mm,
+        focal_length_u_mm=camera.focal_length_u_mm,
         mount_deg=MountOut(
             azimuth=camera.mount_azimuth_deg,
             elevation=camera.mount_elevation_deg,

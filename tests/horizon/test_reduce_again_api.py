@@ -184,3 +184,76 @@ def test_refusals_leave_no_set(lab: Lab) -> None:
     assert clash.status_code == 409
     assert "share the label 'forward'" in clash.json()["detail"]
     assert [s["sequence"] for s in lab.get(path).json()["items"]] == [1]
+
+
+def test_a_stated_focal_length_uncertainty_enters_the_budget(lab: Lab) -> None:
+    """u(f) stated on a stored camera (a correction, so a revision) reaches a reduction of
+    the stored flight: its budget's focal line is a number, the stateless API's."""
+    flight = simulate_flight(np.random.default_rng(21), 6, FORWARD_AFT, points=(2, 3))
+    camera = lab.camera()
+    cameras = register(lab, camera["id"], FORWARD_AFT)
+    job = import_flight(lab, camera["id"], flight_csv(flight, FORWARD_AFT))
+    flight_id = job["flight_id"]
+
+    def focal_lines(items: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        return [
+            next(
+                line
+                for line in e["result"]["uncertainty"]["lines"]
+                if line["source"] == "focal_length"
+            )
+            for e in items
+        ]
+
+    first = _all_results(lab, flight_id)
+    assert all(line["stated"] is False for line in focal_lines(first["items"]))
+    for made, u_mm in zip(cameras, (0.01, 0.02), strict=True):
+        base = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{made['id']}"
+        response = lab.patch(base, {"focal_length_u_mm": u_mm, "reason": "u(f) from the report"})
+        assert response.status_code == 200, response.text
+        assert response.json()["focal_length_u_mm"] == u_mm
+        assert response.json()["revision"] == 2
+        revisions = lab.get(f"{base}/revisions").json()["items"]
+        assert [r["focal_length_u_mm"] for r in revisions] == [u_mm, None]
+    stale = _all_results(lab, flight_id)["changed_since"]
+    assert len(stale) == 2 and all("corrected since" in s for s in stale)
+
+    path = f"/api/v1/horizon-flights/{flight_id}/reductions"
+    response = lab.post(path, {"reason": "focal-length uncertainties stated"})
+    assert response.status_code == 201, response.text
+    second = _all_results(lab, flight_id)
+    assert second["set"] == 2 and second["changed_since"] == []
+    lines = focal_lines(second["items"])
+    assert all(line["stated"] is True for line in lines)
+    assert all(isinstance(line["roll_arcsec"], float) for line in lines)
+    assert any(line["roll_arcsec"] > 0.0 for line in lines)
+
+    stated = lab.get(f"/api/v1/cameras/{camera['id']}/horizon-cameras").json()["items"]
+    request = {
+        "horizon_cameras": [
+            {
+                "label": c["label"],
+                "focal_length_mm": c["focal_length_mm"],
+                "focal_length_u_mm": c["focal_length_u_mm"],
+                "mount_deg": c["mount_deg"],
+            }
+            for c in stated
+        ],
+        "exposures": [
+            {
+                "id": e["id"],
+                "altitude_ft": e["altitude_ft"],
+                "heading_deg": e["heading_deg"],
+                "points_mm": e["points_mm"],
+            }
+            for e in second["items"]
+        ],
+    }
+    stateless = lab.post("/api/v1/reductions/horizon", request)
+    assert stateless.status_code == 200, stateless.text
+    theirs = [
+        next(line for line in e["uncertainty"]["lines"] if line["source"] == "focal_length")
+        for e in stateless.json()["exposures"]
+    ]
+    assert_close(lines, theirs)
+    assert_close([e["result"] for e in second["items"]], stateless.json()["exposures"])

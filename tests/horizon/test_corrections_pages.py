@@ -103,3 +103,24 @@ def test_reduce_a_flight_again_from_its_page(
     assert "Result set 1 of 2" in old.text and "A newer result set exists" in old.text
     assert "Since this set was reduced" in old.text
     assert technician.get(f"{path}?set=9").status_code == 404
+
+
+def test_the_focal_length_uncertainty_on_the_forms(page_lab: Lab, technician: Browser) -> None:
+    camera = page_lab.camera()
+    forward = register(page_lab, camera["id"], FORWARD_AFT[:1])[0]
+    path = f"/cameras/{camera['id']}/horizon/cameras/{forward['id']}"
+    api = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{forward['id']}"
+    assert 'name="focal_length_u_mm"' in technician.get(path).text
+    refused = technician.post(path, _form(forward, focal_length_u_mm="-1", reason="u(f)"))
+    assert refused.status_code == 422 and 'id="err-focal_length_u_mm"' in refused.text
+    done = technician.post(path, _form(forward, focal_length_u_mm="0.005", reason="u(f)"))
+    assert done.status_code == 303
+    now = page_lab.get(api).json()
+    assert (now["focal_length_u_mm"], now["revision"]) == (0.005, 2)
+    assert "u 0.005 mm" in technician.get(path).text
+    # Registered with one from the start.
+    listing = f"/cameras/{camera['id']}/horizon/cameras"
+    second = _form(forward, label="aft", focal_length_u_mm="0.01")
+    assert technician.post(listing, second).status_code == 303
+    listed = page_lab.get(f"/api/v1/cameras/{camera['id']}/horizon-cameras").json()["items"]
+    assert {c["label"]: c["focal_length_u_mm"] for c in listed} == {"aft": 0.01, "forward": 0.005}

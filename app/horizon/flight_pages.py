@@ -1,0 +1,183 @@
+"""A flight in the browser: one result set with its plot, summary, uncertainty and
+exposures, and reducing the flight again.
+
+The reduce-again form posts and answers with a 303 redirect, so it works without
+JavaScript.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Any
+
+from fastapi import Query, Request
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from markupsafe import Markup
+
+from app import display  # noqa: F401  (registers the template filters)
+from app.auth.dependencies import Technician, Viewer
+from app.auth.principal import Principal
+from app.deps import Db
+from app.errors import Conflict, InvalidInput
+from app.forms import FormFields, discard_changes, validate
+from app.horizon import (
+    exposure_views,
+    flight_plot,
+    flight_series,
+    flights,
+    forms,
+    mount_reviews,
+    plots,
+    reports,
+    result_sets,
+    service,
+)
+from app.horizon.schemas import ReductionCreate
+from app.pagination import Offset, PathId
+from app.routing import api_router
+from app.schemas import IdentifierText
+from app.web import render
+
+router = api_router(include_in_schema=False)
+
+RESULTS_PER_PAGE = 100
+
+
+@dataclass(frozen=True)
+class FlightView:
+    """What the flight page was asked to show: the plot's range, cameras and tolerance,
+    and the exposures' filter."""
+
+    offset: int = 0
+    set_: int | None = None
+    first: int | None = None
+    last: int | None = None
+    cameras: bool = False
+    tolerance_deg: float = flight_series.DEFAULT_TILT_TOLERANCE_DEG
+    warning: str | None = None
+    frame: str | None = None
+
+
+def flight_page_with(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    flight_id: int,
+    *,
+    view: FlightView | None = None,
+    reduced: bool = False,
+    reduce_error: str | None = None,
+    report_error: str | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    view = view or FlightView()
+    flight = flights.get_flight(db, flight_id)
+    reduction = result_sets.get_result_set(db, flight_id, view.set_)
+    newest = result_sets.newest_sequence(db, flight_id)
+    report_list = [reports.read_report(db, r) for r in reports.list_reports(db, flight_id)]
+    report_people: set[int | None] = {r.created_by_id for r in report_list}
+    report_people |= {r.approved_by_id for r in report_list}
+    listing = exposure_views.listing(
+        db, flight, reduction, view.offset, RESULTS_PER_PAGE, view.warning, view.frame
+    )
+    context: dict[str, Any] = {
+        "flight": flight,
+        "camera": service.camera_body(db, flight.camera_id),
+        "reduction": reduction,
+        "newest_set": newest,
+        "sets": result_sets.list_result_sets(db, flight_id),
+        "set_query": ""
+        if reduction is None or reduction.sequence == newest
+        else f"&set={reduction.sequence}",
+        "reduced": reduced,
+        "reduce_error": reduce_error,
+        "report_error": report_error,
+        "view": view,
+        "listing": listing,
+        "offset": listing.offset,
+        "per_page": RESULTS_PER_PAGE,
+        "advice": forms.WARNING_ADVICE,
+        "rows": listing.rows,
+        "reports": report_list,
+        "people": mount_reviews.people(db, report_people),
+    }
+    if reduction is not None:
+        s = flights.series(db, reduction)
+        series = flight_series.load_series(db, reduction, per_camera=view.cameras)
+        context |= {
+            "changed_since": result_sets.changed_since(db, reduction),
+            "flight_plot": Markup(
+                flight_plot.flight_plot_svg(
+                    series,
+                    view.tolerance_deg,
+                    first=view.first,
+                    last=view.last,
+                    cameras=view.cameras,
+                    title=f"{flight.reference}: attitude",
+                )
+            ),
+            "summary": flight_series.summarise(series, view.tolerance_deg),
+            "disagreement_plot": Markup(
+                plots.disagreement_svg(s.sequence, s.frames, s.disagreement_deg)
+            ),
+            "disagreement": flights.disagreement(s.disagreement_deg),
+            "computed": sum(1 for v in s.roll_deg if v is not None),
+            "warning_counts": flights.warning_counts(db, reduction),
+            "per_camera": flights.per_camera_summary(db, reduction),
+            "uncertainty": flights.uncertainty_summary(db, reduction),
+        }
+    return render(
+        request,
+        "horizon/flight.html",
+        context,
+        principal=actor,
+        block="results",
+        status_code=status_code,
+    )
+
+
+@router.get("/horizon/flights/{flight_id}")
+def flight_page(
+    request: Request,
+    db: Db,
+    actor: Viewer,
+    flight_id: PathId,
+    offset: Offset = 0,
+    set_: Annotated[int | None, Query(alias="set", ge=1)] = None,
+    reduced: bool = False,
+    first: Annotated[int | None, Query(ge=1)] = None,
+    last: Annotated[int | None, Query(ge=1)] = None,
+    cameras: bool = False,
+    tolerance_deg: Annotated[float, Query(gt=0, le=45)] = flight_series.DEFAULT_TILT_TOLERANCE_DEG,
+    warning: Annotated[IdentifierText | None, Query(max_length=40)] = None,
+    frame: Annotated[IdentifierText | None, Query(max_length=40)] = None,
+) -> HTMLResponse:
+    """The flight with one result set: the newest, or set N with ``?set=N``; the plot of
+    exposures ``first`` … ``last``, with each camera's own traces with ``cameras``; the
+    exposures with one ``warning``, or the page holding ``frame``."""
+    view = FlightView(
+        offset, set_, first, last, cameras, tolerance_deg, warning or None, frame or None
+    )
+    return flight_page_with(request, db, actor, flight_id, view=view, reduced=reduced)
+
+
+@router.post("/horizon/flights/{flight_id}/reductions")
+def reduce_flight_again(
+    request: Request, db: Db, actor: Technician, flight_id: PathId, fields: FormFields
+) -> Response:
+    """Reduce the flight again with the cameras and mounts in force now (a new set)."""
+    try:
+        data = validate(ReductionCreate, {"reason": fields.get("reason", "")})
+        computed = result_sets.compute_again(request.app.state.database, flight_id, data)
+        result_sets.store_again(db, actor, computed, data.reason)
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        message = (
+            "Say why the flight is reduced again."
+            if isinstance(exc, InvalidInput) and exc.errors and exc.errors[0].field == "reason"
+            else exc.detail
+        )
+        return flight_page_with(
+            request, db, actor, flight_id, reduce_error=message, status_code=422
+        )
+    return RedirectResponse(f"/horizon/flights/{flight_id}?reduced=1", status_code=303)

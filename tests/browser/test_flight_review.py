@@ -20,13 +20,47 @@ from tests.reductions.horizon_simulation import simulate_flight
 
 pytestmark = pytest.mark.browser
 
-NO_SIDEWAYS_SCROLL = (
-    "Array.from(document.querySelectorAll('section.card'))"
-    ".filter(c => c.scrollWidth > c.clientWidth + 1).map(c => c.id || c.textContent.slice(0, 40))"
-)
+# What sticks out sideways: a card that scrolls, a table wider than its card, or a cell
+# whose content spills over its neighbours (a card that clips would hide that one).
+NO_SIDEWAYS_SCROLL = """
+Array.from(document.querySelectorAll('section.card')).flatMap(card => {
+  const name = (card.id || card.textContent.trim()).slice(0, 40);
+  const right = card.getBoundingClientRect().right;
+  const out = [];
+  if (card.scrollWidth > card.clientWidth + 1) {
+    out.push(`card ${name}: ${card.scrollWidth} > ${card.clientWidth}`);
+  }
+  card.querySelectorAll('table').forEach(t => {
+    if (t.getBoundingClientRect().right > right + 1) out.push(`table in ${name}`);
+  });
+  card.querySelectorAll('td, th').forEach(c => {
+    if (c.scrollWidth > c.clientWidth + 1) {
+      out.push(`cell in ${name}: ${c.textContent.trim().slice(0, 40)}`);
+    }
+  });
+  return out;
+})
+"""
 
 
-def _setup(server: Server) -> tuple[dict[str, Any], list[dict[str, Any]], int]:
+def _with_extra_columns(content: str) -> str:
+    """time, strip and photo-number columns around the others, as a logger writes them."""
+    out: list[str] = []
+    for line in content.splitlines():
+        if line.startswith("#"):
+            out.append(line)
+        elif line.startswith("frame"):
+            out.append("time," + line + ",strip,photo no,operator note")
+        else:
+            i = len(out)
+            note = "re-flown after a cloud over the lake" if i % 7 == 0 else ""
+            out.append(f"10:{i // 60:02d}:{i % 60:02d},{line},S{1 + i // 10},{100 + i},{note}")
+    return "\n".join(out) + "\n"
+
+
+def _setup(
+    server: Server, *, extra_columns: bool = False
+) -> tuple[dict[str, Any], list[dict[str, Any]], int]:
     customer = server.api("POST", "/api/v1/customers", {"name": server.unique("Aerokart")})
     camera = server.camera()
     server.api("PATCH", f"/api/v1/cameras/{camera['id']}", {"customer_id": customer["id"]})
@@ -48,11 +82,14 @@ def _setup(server: Server) -> tuple[dict[str, Any], list[dict[str, Any]], int]:
     ]
     rng = np.random.default_rng(4)
     flight = simulate_flight(rng, 400, FORWARD_AFT, points=(2, 4), noise_mm=0.002)
+    content = flight_csv(flight, FORWARD_AFT)
+    if extra_columns:
+        content = _with_extra_columns(content)
     headers = {"Authorization": f"Bearer {server.token}"}
     response = httpx.post(
         f"{server.url}/api/v1/cameras/{camera['id']}/horizon-flights",
         headers=headers,
-        files={"file": ("strip7.csv", flight_csv(flight, FORWARD_AFT).encode(), "text/csv")},
+        files={"file": ("strip7.csv", content.encode(), "text/csv")},
         data={"flown_on": "2026-05-14", "label": "Strip 7"},
         timeout=10,
     )
@@ -147,3 +184,57 @@ def test_find_check_and_report_a_flight(browser: Any, server: Server, shot: Shot
         f"{server.url}{base}/{made['id']}",
         headers={"Authorization": f"Bearer {server.tokens[Role.VIEWER]}"},
     ).json()["current"]
+
+
+def test_every_horizon_table_fits_its_card_at_1280(
+    browser: Any, server: Server, shot: Shots
+) -> None:
+    """The flight (with extra columns and each camera's roll and pitch), the flights
+    search, the cameras, one camera's history, a refused import and the reports: no
+    card scrolls sideways and no cell spills over at 1280 × 900."""
+    camera, cameras, flight_id = _setup(server, extra_columns=True)
+    base = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{cameras[0]['id']}"
+    server.api(
+        "PATCH",
+        base,
+        {"focal_length_u_mm": 0.005, "reason": "u(f) from the manufacturer's report"},
+    )
+    page = new_page(browser)
+    sign_in(page, server, "technician")
+
+    def fits(path: str, name: str) -> None:
+        page.goto(server.url + path)
+        assert page.evaluate(NO_SIDEWAYS_SCROLL) == [], path
+        shot(page, name)
+
+    fits(f"/horizon/flights/{flight_id}", "flight-with-extra-columns")
+    page.locator("#exposures").scroll_into_view_if_needed()
+    assert "operator note" in page.locator("#exposures thead").inner_text()
+    shot(page, "exposures-table")
+    fits(f"/horizon/flights/{flight_id}?cameras=true&warning=residuals_high", "flight-filtered")
+    fits("/horizon/flights", "flights-search")
+    fits(f"/cameras/{camera['id']}/horizon", "horizon-cameras")
+    fits(f"/cameras/{camera['id']}/horizon/cameras/{cameras[0]['id']}", "camera-history")
+
+    page.goto(f"{server.url}/cameras/{camera['id']}/horizon/import")
+    page.get_by_label("Flown on").fill("2026-05-15")
+    page.get_by_label("Name of the flight").fill("A file of problems")
+    bad = "frame,altitude_ft,forward.x1_mm,forward.y1_mm\n" + "".join(
+        f"F{k:05d}-{'x' * 30},abc,1;2,\n" for k in range(8)
+    )
+    page.set_input_files(
+        "input[type=file]",
+        files=[{"name": "bad.csv", "mimeType": "text/csv", "buffer": bad.encode()}],
+    )
+    page.get_by_role("button", name=re.compile("Import")).click()
+    page.wait_for_url(re.compile(r"/horizon/imports/\d+"))
+    page.get_by_text("The file was not imported").wait_for()
+    assert page.evaluate(NO_SIDEWAYS_SCROLL) == []
+    shot(page, "import-refused")
+
+    page.goto(f"{server.url}/horizon/flights/{flight_id}#reports")
+    page.get_by_role("button", name=re.compile(r"Prepare a report of set 1")).click()
+    page.wait_for_url(re.compile(r"report=1"))
+    assert page.evaluate(NO_SIDEWAYS_SCROLL) == []
+    page.locator("#report-1").scroll_into_view_if_needed()
+    shot(page, "reports")

@@ -39,9 +39,7 @@ from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
 from app.horizon.api import router as horizon_router
-from app.horizon.camera_pages import router as horizon_camera_pages
-from app.horizon.flight_pages import router as horizon_flight_pages
-from app.horizon.import_pages import router as horizon_import_pages
+from app.horizon.pages import router as horizon_pages
 from app.horizon.reductions_api import router as horizon_reductions_router
 from app.horizon.review_api import router as horizon_review_router
 from app.horizon.review_pages import router as horizon_review_pages
@@ -192,9 +190,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         certificate_pages,
         horizon_review_pages,
         review_pages,
-        horizon_camera_pages,
-        horizon_import_pages,
-        horizon_flight_pages,
+        horizon_pages,
         api_docs_pages,
         laboratory_pages,
         setup_pages,

@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from app.calculations.horizon_schemas import MAX_ALTITUDE_FT, MAX_EXPOSURES
 from app.calculations.limits import MAX_FILM_MM
 from app.characters import text_problem
-from app.horizon.file_cells import count_rows, decode_text, is_blank_or_comment, number_cell
 from app.horizon.flight_dialect import (
     DELIMITERS,
     decimal_comma,
@@ -27,25 +27,9 @@ from app.horizon.flight_dialect import (
     sniff_delimiter,
     time_column,
 )
-from app.horizon.flight_file import (
-    MAX_PROBLEMS,
-    FlightFile,
-    FlightFileError,
-    PointColumns,
-    Problem,
-)
 from app.reductions import horizon
 
-# What a file is read into and its cells live in flight_file and file_cells; the names
-# are kept here too for the modules that import them from the parser.
-__all__ = [
-    "MAX_PROBLEMS",
-    "FlightFile",
-    "FlightFileError",
-    "Problem",
-    "count_rows",
-    "parse_flight",
-]
+FloatArray = NDArray[np.float64]
 
 FRAME = "frame"
 ALTITUDE_COLUMNS: dict[str, Literal["ft", "m"]] = {"altitude_ft": "ft", "altitude_m": "m"}
@@ -57,6 +41,9 @@ EXTRA_COLUMN = re.compile(r"^[A-Za-z][A-Za-z0-9 _()/#.:-]{0,39}$")
 RESERVED = re.compile(r"^(altitude|heading|asp_)|(_mm|mm|_deg|_ft|_arcsec)$", re.IGNORECASE)
 MAX_EXTRA_LENGTH = 100
 POINT_COLUMN = re.compile(r"^(?P<label>[A-Za-z0-9_-]+)\.(?P<axis>[xy])(?P<k>[1-9][0-9]?)_mm$")
+# Plain decimal numbers only: float() would also take "1_000", "nan" and "infinity".
+NUMBER = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
+MAX_PROBLEMS = 50
 MAX_FRAME_LENGTH = 40
 PROGRESS_EVERY = 1000
 RANGES = {
@@ -67,6 +54,134 @@ RANGES = {
     "altitude_u_ft": (0.0, MAX_ALTITUDE_FT),
     "altitude_u_m": (0.0, MAX_ALTITUDE_FT * horizon.METRES_PER_FOOT),
 }
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Where a file is wrong: line and column from 1 (None: the whole file, or row)."""
+
+    line: int | None
+    column: int | None
+    column_name: str | None
+    message: str
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "line": self.line,
+            "column": self.column,
+            "column_name": self.column_name,
+            "message": self.message,
+        }
+
+
+class FlightFileError(ValueError):
+    def __init__(self, problems: Sequence[Problem], total: int | None = None) -> None:
+        self.problems = tuple(problems[:MAX_PROBLEMS])
+        self.total = max(total or len(problems), len(self.problems))
+        first = self.problems[0] if self.problems else Problem(None, None, None, "invalid file")
+        super().__init__(_describe(first))
+
+
+def _describe(problem: Problem) -> str:
+    where = []
+    if problem.line is not None:
+        where.append(f"line {problem.line}")
+    if problem.column is not None:
+        where.append(f"column {problem.column} ({problem.column_name})")
+    return (", ".join(where) + ": " if where else "") + problem.message
+
+
+@dataclass(frozen=True)
+class PointColumns:
+    label: str
+    index: int
+    x: int
+    y: int
+
+
+@dataclass
+class FlightFile:
+    """The exposures of a flight file, as arrays over exposures (NaN: not given)."""
+
+    altitude_unit: Literal["ft", "m"]
+    header: list[str]
+    frames: list[str]
+    lines: list[int]
+    altitude: FloatArray
+    heading_deg: FloatArray
+    asp_kappa_deg: FloatArray
+    points_mm: dict[str, FloatArray]
+    point_columns: list[PointColumns] = field(default_factory=list)
+    # The flying height's standard uncertainty (altitude unit; NaN: not stated).
+    altitude_u: FloatArray = field(default_factory=lambda: np.zeros(0))
+    # The other columns, kept per exposure as text ({name: cell}), and their names.
+    extra_columns: list[str] = field(default_factory=list)
+    extra: list[dict[str, str]] = field(default_factory=list)
+    time_column: str | None = None
+    delimiter: str = ","
+    decimal_mark: str = "."
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def batch(self) -> horizon.ExposureBatch:
+        scale = horizon.METRES_PER_FOOT if self.altitude_unit == "ft" else 1.0
+        altitude_u = self.altitude_u if len(self.altitude_u) == len(self) else None
+        return horizon.ExposureBatch(
+            ids=tuple(self.frames),
+            altitude_m=self.altitude * scale,
+            heading_deg=self.heading_deg,
+            asp_kappa_deg=self.asp_kappa_deg,
+            points_mm=self.points_mm,
+            altitude_u_m=None if altitude_u is None else altitude_u * scale,
+        )
+
+    def read_as(self) -> str:
+        """How the file was read, in words."""
+        return f"{DELIMITERS[self.delimiter]}-separated, decimal {decimal_name(self.decimal_mark)}"
+
+    def locate(self, field_path: str, message: str) -> Problem:
+        """The line and column of a field the reduction names (``exposures[3]…``)."""
+        match = re.match(r"^exposures\[(\d+)\]\.(\w+)(?:\.([^\[]+)\[(\d+)\])?", field_path)
+        if match is None or int(match[1]) >= len(self.lines):
+            return Problem(None, None, None, f"{field_path}: {message}")
+        line = self.lines[int(match[1])]
+        name = match[2]
+        if name == "points_mm" and match[3] is not None:
+            for pc in self.point_columns:
+                if pc.label == match[3] and pc.index == int(match[4]):
+                    return Problem(line, pc.x + 1, self.header[pc.x], message)
+        if name == "altitude_m":
+            name = f"altitude_{self.altitude_unit}"
+        if name == "points_mm":
+            return Problem(line, None, None, message)
+        if name in self.header:
+            column = self.header.index(name)
+            return Problem(line, column + 1, name, message)
+        return Problem(line, None, None, message)
+
+
+def decode_text(content: bytes) -> str:
+    try:
+        text = content.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = content.count(b"\n", 0, exc.start) + 1
+        raise FlightFileError(
+            [Problem(line, None, None, "is not UTF-8 text: save the file as UTF-8 CSV")]
+        ) from exc
+    if "\x00" in text:
+        line = text.count("\n", 0, text.index("\x00")) + 1
+        raise FlightFileError([Problem(line, None, None, "contains a NUL character")])
+    return text
+
+
+def is_blank_or_comment(row: list[str]) -> bool:
+    return not row or all(not cell.strip() for cell in row) or row[0].lstrip().startswith("#")
+
+
+def count_rows(content: bytes) -> int:
+    """Roughly how many exposures a file holds, for a progress bar, without parsing it."""
+    return max(content.count(b"\n") - 1, 0)
 
 
 @dataclass
@@ -297,6 +412,35 @@ def parse_flight(
         delimiter=delimiter,
         decimal_mark=decimal,
     )
+
+
+def number_cell(
+    cell: str,
+    line: int,
+    column: int,
+    name: str,
+    bounds: tuple[float, float],
+    decimal: str = ".",
+) -> float | Problem:
+    text = cell.strip()
+    if not text:
+        return math.nan
+    plain = text
+    if decimal == ",":
+        plain = text.replace(",", ".") if "." not in text else "?"
+    if not NUMBER.match(plain):
+        if decimal == "," and "." in text:
+            hint = "; this file writes decimals with commas, and this one has a point"
+        elif "," in text:
+            hint = "; use a point for decimals (or a semicolon-separated file for commas)"
+        else:
+            hint = ""
+        return Problem(line, column + 1, name, f"{text!r} is not a number{hint}")
+    value = float(plain)
+    low, high = bounds
+    if not low <= value <= high:
+        return Problem(line, column + 1, name, f"{text} is outside {low:g} … {high:g}")
+    return value
 
 
 def _row_values(

@@ -10,7 +10,7 @@ from pydantic import ValidationError
 
 from app.errors import FieldError, InvalidInput, field_path
 from app.forms import FORM_ERROR, checkbox, filled, plain_message, validate
-from app.horizon.flight_file import FlightFileError, Problem
+from app.horizon.flight_csv import FlightFileError, Problem
 from app.horizon.models import HorizonCamera
 from app.horizon.mount_csv import StandFile, parse_stand
 from app.horizon.schemas import (

@@ -16,8 +16,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from app.calculations.limits import MAX_FILM_MM
-from app.horizon.file_cells import decode_text, is_blank_or_comment, number_cell
-from app.horizon.flight_file import FlightFileError, Problem
+from app.horizon.flight_csv import (
+    FlightFileError,
+    Problem,
+    decode_text,
+    is_blank_or_comment,
+    number_cell,
+)
 
 SCALARS = ("altitude_ft", "altitude_m", "roll_deg", "pitch_deg")
 VERTICAL = ("vertical_x", "vertical_y", "vertical_z")

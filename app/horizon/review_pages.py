@@ -15,9 +15,8 @@ from app.deps import Db
 from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
 from app.forms import FormFields, discard_changes, validate
 from app.horizon import flight_plot, flight_search, flight_series, mount_reviews, reports
-from app.horizon.camera_pages import cameras_page
-from app.horizon.flight_pages import flight_page_with
 from app.horizon.flights import get_flight
+from app.horizon.pages import cameras_page, flight_page_with
 from app.horizon.report_schemas import FlightReportCreate, MountReinstate
 from app.horizon.result_sets import get_result_set
 from app.pagination import PathId

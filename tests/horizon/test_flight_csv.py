@@ -5,8 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.horizon.flight_csv import parse_flight
-from app.horizon.flight_file import MAX_PROBLEMS, FlightFileError
+from app.horizon.flight_csv import MAX_PROBLEMS, FlightFileError, parse_flight
 
 LABELS = ["forward", "aft"]
 HEADER = "frame,altitude_m,forward.x1_mm,forward.y1_mm,forward.x2_mm,forward.y2_mm"

@@ -275,6 +275,7 @@ def _new_reduction(
             azimuth_u_arcsec=c.mount_azimuth_u_arcsec,
             elevation_u_arcsec=c.mount_elevation_u_arcsec,
             roll_u_arcsec=c.mount_roll_u_arcsec,
+            focal_length_u_mm=c.focal_length_u_mm,
             mount_calibration_id=c.mount_calibration_id,
             camera_revision=c.revision,
         )

@@ -1,8 +1,8 @@
 """A horizon camera's stated standard uncertainty of its focal length, kept in each of
 its revisions, so that a stored flight's budget has a focal-length line.
 
-Revision ID: 0021_horizon_focal_u
-Revises: 0020_horizon_budget
+Revision ID: 0022_horizon_focal_u
+Revises: 0021_staged_flight_imports
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import sqlalchemy as sa
 from alembic import op
 
-revision: str = "0021_horizon_focal_u"
-down_revision: str | None = "0020_horizon_budget"
+revision: str = "0022_horizon_focal_u"
+down_revision: str | None = "0021_staged_flight_imports"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 

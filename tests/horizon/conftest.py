@@ -162,3 +162,25 @@ def accept_calibration(lab: Lab, base: str, calibration_id: int) -> dict[str, An
     assert response.status_code == 200, response.text
     accepted: dict[str, Any] = response.json()
     return accepted
+
+
+def _number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def as_spreadsheet(content: str, delimiter: str, decimal_comma: bool) -> str:
+    """The comma file rewritten with another delimiter (and decimal commas), as a
+    spreadsheet in a European locale saves it."""
+    rows = list(csv.reader(io.StringIO(content)))
+    out = io.StringIO()
+    writer = csv.writer(out, delimiter=delimiter, lineterminator="\r\n")
+    for row in rows:
+        if row and row[0].startswith("#"):
+            out.write(row[0] + "\r\n")
+            continue
+        writer.writerow([c.replace(".", ",") if decimal_comma and _number(c) else c for c in row])
+    return out.getvalue()

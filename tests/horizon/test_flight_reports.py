@@ -10,6 +10,7 @@ import io
 import math
 
 import numpy as np
+import pytest
 from pypdf import PdfReader
 from sqlalchemy import text
 
@@ -19,6 +20,7 @@ from tests.api.conftest import Lab
 from tests.horizon.conftest import (
     FORWARD_AFT,
     accept_calibration,
+    as_spreadsheet,
     flight_csv,
     register,
     stand,
@@ -220,15 +222,22 @@ def test_a_mount_calibration_is_current_only_once_a_second_person_accepts_it(lab
     assert sorted(kinds) == ["accept", "accept", "create", "create", "reinstate"]
 
 
-def test_a_report_of_a_set_reduced_again_after_an_accepted_calibration(lab: Lab) -> None:
-    """Imported with a nominal mount, calibrated, accepted, reduced again, reported: the
+@pytest.mark.parametrize("spreadsheet", [False, True], ids=["comma", "semicolon"])
+def test_a_report_of_a_set_reduced_again_after_an_accepted_calibration(
+    lab: Lab, spreadsheet: bool
+) -> None:
+    """Imported with a nominal mount (as a comma file, or as a European spreadsheet saves
+    it: semicolons and decimal commas), calibrated, accepted, reduced again, reported: the
     report states the stateless reduction's figures with the calibrated mount."""
     rng = np.random.default_rng(33)
     flight = simulate_flight(rng, 50, FORWARD_AFT, points=(2, 3), noise_mm=0.002)
     camera = lab.camera()
     forward_nominal = SimCamera("forward", 100.0, 90.0, 0.0, 0.0)
     forward, _aft = register(lab, camera["id"], [forward_nominal, FORWARD_AFT[1]])
-    response = upload(lab, camera["id"], flight_csv(flight, FORWARD_AFT, unit="m"))
+    content = flight_csv(flight, FORWARD_AFT, unit="m")
+    response = upload(
+        lab, camera["id"], as_spreadsheet(content, ";", True) if spreadsheet else content
+    )
     job = wait_for(lab, response.headers["location"])
     flight_id = job["flight_id"]
     base = f"/api/v1/cameras/{camera['id']}/horizon-cameras/{forward['id']}"

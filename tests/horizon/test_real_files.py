@@ -12,29 +12,14 @@ import numpy as np
 from app.auth.roles import Role
 from app.horizon import flights
 from tests.api.conftest import Lab
-from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register
+from tests.horizon.conftest import (
+    FORWARD_AFT,
+    as_spreadsheet,
+    flight_csv,
+    import_flight,
+    register,
+)
 from tests.reductions.horizon_simulation import simulate_flight
-
-
-def _number(cell: str) -> bool:
-    try:
-        float(cell)
-    except ValueError:
-        return False
-    return True
-
-
-def _as_spreadsheet(content: str, delimiter: str, decimal_comma: bool) -> str:
-    """The comma file rewritten with another delimiter (and decimal commas)."""
-    rows = list(csv.reader(io.StringIO(content)))
-    out = io.StringIO()
-    writer = csv.writer(out, delimiter=delimiter, lineterminator="\r\n")
-    for row in rows:
-        if row and row[0].startswith("#"):
-            out.write(row[0] + "\r\n")
-            continue
-        writer.writerow([c.replace(".", ",") if decimal_comma and _number(c) else c for c in row])
-    return out.getvalue()
 
 
 def _with_extra_columns(content: str) -> str:
@@ -67,7 +52,7 @@ def test_semicolons_with_decimal_commas_and_tabs_read_as_commas_do(lab: Lab) -> 
     plain = flight_csv(flight, FORWARD_AFT, unit="m")
     reference = _results(lab, import_flight(lab, camera["id"], plain)["flight_id"])
     for delimiter, comma in ((";", True), ("\t", False), (";", False)):
-        content = _as_spreadsheet(plain, delimiter, comma)
+        content = as_spreadsheet(plain, delimiter, comma)
         job = import_flight(lab, camera["id"], content, allow_duplicate="true")
         assert job["status"] == "succeeded", job["errors"]
         items = _results(lab, job["flight_id"])
@@ -99,7 +84,7 @@ def test_extra_columns_are_kept_shown_and_exported(lab: Lab) -> None:
     camera = lab.camera()
     register(lab, camera["id"], FORWARD_AFT)
     content = _with_extra_columns(flight_csv(flight, FORWARD_AFT, comment=None))
-    job = import_flight(lab, camera["id"], _as_spreadsheet(content, ";", True))
+    job = import_flight(lab, camera["id"], as_spreadsheet(content, ";", True))
     assert job["status"] == "succeeded", job["errors"]
     record = lab.get(f"/api/v1/horizon-flights/{job['flight_id']}").json()
     assert record["extra_columns"] == ["time", "strip", "photo no"]

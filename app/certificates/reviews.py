@@ -134,6 +134,14 @@ def approve_session(
         "confirmed_by": "password" if signed_with_password else actor.via,
     }
     under_way = open_correction_of(db, session.id)
+    if under_way is not None and _same_inputs(db, under_way[1].result_id, result):
+        # An amendment that corrects nothing would still be signed and supersede a valid
+        # certificate: the correction is returned to be made, or withdrawn by the lab.
+        raise Conflict(
+            f"{session.reference} is submitted as a correction of {under_way[1].number}, but "
+            "its result is the certified one: no reading was revised. Return it to the "
+            "technician to make the correction."
+        )
     _review(db, actor, session, result, ReviewDecision.APPROVED, comment, signature=signature)
     if under_way is not None:
         # A certified session's correction: the approval amends the certificate it
@@ -143,6 +151,13 @@ def approve_session(
             db, actor, certificate.number, correction.reason, lab, ring, reviewed_correction=True
         )
     return service.issue_certificate(db, actor, session, result, lab, ring)
+
+
+def _same_inputs(db: Session, certified_result_id: int, result: Result) -> bool:
+    """Whether ``result`` was reduced from exactly the inputs of the certified result (a
+    resubmission makes a new result even when no reading changed)."""
+    certified = db.get(Result, certified_result_id)
+    return certified is not None and certified.inputs_sha256 == result.inputs_sha256
 
 
 def return_session(db: Session, actor: Principal, session_id: int, comment: str) -> SessionReview:

@@ -148,3 +148,17 @@ def test_only_a_certified_session_is_reopened(lab: Lab) -> None:
     refused = lab.post(f"/api/v1/sessions/{sid}/corrections", {"reason": "too early"})
     assert refused.status_code == 409, refused.text
     assert approval(lab, sid)["result_id"]
+
+
+def test_a_correction_that_revised_nothing_is_not_approved(lab: Lab) -> None:
+    """An amendment that corrects nothing would still be signed and supersede a valid
+    certificate: its approval is refused until a reading is revised."""
+    sid, old = _certified_with_a_misread_set(lab)
+    opened = lab.post(f"/api/v1/sessions/{sid}/corrections", {"reason": "plate read again"})
+    assert opened.status_code == 201, opened.text
+    assert lab.post(f"/api/v1/sessions/{sid}/submit", {}).status_code == 200
+    refused = lab.post(f"/api/v1/sessions/{sid}/approve", approval(lab, sid), role=Role.REVIEWER)
+    assert refused.status_code == 409, refused.text
+    assert "no reading was revised" in refused.json()["detail"]
+    assert lab.get(f"/api/v1/certificates/{old['number']}").json()["status"] == "valid"
+    assert lab.get(f"/api/v1/sessions/{sid}").json()["status"] == "submitted"

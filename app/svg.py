@@ -1,4 +1,4 @@
-"""The small SVG toolkit of camcal's drawings (issue #12 asks for one): elements with
+"""The one small SVG toolkit of camcal's drawings (screen and print alike): elements with
 escaped attributes, the accessible document around them, round axis ticks, and the same
 drawing as an ``<img>`` for the PDFs. Pure functions: strings in, strings out.
 

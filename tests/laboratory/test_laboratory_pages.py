@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from app.auth.roles import Role
-from tests.api.conftest import Lab, make_lab
+from tests.api.conftest import PASSWORD, Lab, make_lab
 from tests.certificates.conftest import approve, pdf_text, submitted_session
 from tests.certificates.test_pages import signed_approval
 from tests.conftest import DatabaseUnderTest, IssuingKey
@@ -159,7 +159,8 @@ def test_an_amendment_refused_in_the_browser_says_why(page_lab: Lab) -> None:
     assert admin.post("/laboratory", _form(public_base_url="")).status_code == 303
 
     refused = sign_in(page_lab, Role.REVIEWER).post(
-        f"/certificates/{number}/amend", {"reason": "Customer's address corrected"}
+        f"/certificates/{number}/amend",
+        {"reason": "Customer's address corrected", "password": PASSWORD},
     )
 
     assert refused.status_code == 409

@@ -58,6 +58,11 @@ def test_a_certified_session_is_corrected_to_an_amended_certificate(
     assert opened.status_code == 201, opened.text
     assert opened.json()["certificate"] == old["number"]
     assert lab.get(f"/api/v1/sessions/{sid}").json()["status"] == "correcting"
+    page = lab.client.get(
+        f"/sessions/{sid}", headers={"accept": "text/html", **lab.auth(Role.TECHNICIAN)}
+    ).text
+    notice = page.split('id="correction-notice"', 1)[1].split("</div>", 1)[0]
+    assert "opened by Technician Person" in notice and reason in notice
     again = lab.post(f"/api/v1/sessions/{sid}/corrections", {"reason": reason})
     assert again.status_code == 409, "one correction at a time"
     # The certificate stands while its correction is under way.

@@ -209,6 +209,8 @@ def test_a_return_needs_a_comment_which_the_technician_sees(sqlite_lab: Lab) -> 
     session_page = technician.get(f"/sessions/{sid}", headers=HTML).text
     notice = session_page.split('id="returned-comment"', 1)[1].split("</div>", 1)[0]
     assert "The humidity at the start is missing." in notice
+    # Who returned it, by name as the rest of the page names people, not by e-mail.
+    assert "by Reviewer Person" in notice and "reviewer@lab.test" not in notice
 
 
 def test_technicians_see_no_approval_and_reviewers_no_corrections(sqlite_lab: Lab) -> None:

@@ -207,6 +207,8 @@ def _session_page(
 ) -> HTMLResponse:
     view = session_view(db, session_id)
     trail = trail_of(db, "calibration_session", session_id)
+    # People by name, as everywhere on the page; the audit trail keeps their e-mail.
+    actors = user_names(db, (e.actor_user_id for e in trail if e.actor_user_id is not None))
     return render(
         request,
         "sessions/detail.html",
@@ -219,6 +221,7 @@ def _session_page(
             "correction_opened": next((e for e in trail if e.action == "open_correction"), None)
             if view.status is SessionStatus.CORRECTING
             else None,
+            "actors": actors,
             "v": view,
             "preview": preview_stored(db, view.session),
             "error": error,

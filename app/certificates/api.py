@@ -298,6 +298,13 @@ def amend_certificate(
 def revoke_certificate(
     number: IdentifierText, data: RevokeRequest, request: Request, db: Db, actor: Reviewer
 ) -> CertificateRead:
+    """Withdraw the certificate. With a token here; in a browser on the certificate's
+    page, which asks for the reviewer's password (a signed-in browser is refused, 403)."""
+    if actor.via == "cookie":
+        raise PermissionDenied(
+            f"In the browser, revoke on the certificate's page (/certificates/{number}), which "
+            "asks for your password; the API revokes with a token."
+        )
     certificate = service.revoke_certificate(db, actor, number, data.reason)
     return read_one(db, certificate, lab_identity(request, db))
 

@@ -163,7 +163,7 @@ def amend(
     # An amended certificate carries the reviewer's signature as an approval does, so it
     # is given the same way: with the password, checked and throttled like a sign-in.
     if len(reason.strip()) >= 3:
-        refused = _password_refused(request, db, actor, number, password)
+        refused = _password_refused(request, db, actor, number, password, "amend")
         if refused is not None:
             return refused
 
@@ -176,16 +176,12 @@ def amend(
 
 
 def _password_refused(
-    request: Request, db: Db, actor: Principal, number: str, password: str
+    request: Request, db: Db, actor: Principal, number: str, password: str, act: str
 ) -> Response | None:
     if not password:
+        what = "sign the amended certificate" if act == "amend" else "revoke the certificate"
         return _certificate_page(
-            request,
-            db,
-            actor,
-            number,
-            error="Enter your password to sign the amended certificate.",
-            status_code=422,
+            request, db, actor, number, error=f"Enter your password to {what}.", status_code=422
         )
     checked = confirm_password(
         db,
@@ -193,7 +189,7 @@ def _password_refused(
         password,
         client_address(request),
         policy=policy_from(request.app.state.settings),
-        purpose=f"amend certificate {number}",
+        purpose=f"{act} certificate {number}",
     )
     if checked.ok:
         return None
@@ -217,7 +213,15 @@ def revoke(
     db: Db,
     actor: Reviewer,
     reason: Annotated[Text, Form(max_length=2000)] = "",
+    password: Annotated[str, Form(max_length=1024)] = "",
 ) -> Response:
+    # Withdrawing a certificate a customer relies on is as weighty as issuing one: a
+    # browser left signed in must not be enough for it either.
+    if len(reason.strip()) >= 3:
+        refused = _password_refused(request, db, actor, number, password, "revoke")
+        if refused is not None:
+            return refused
+
     def act() -> str:
         return service.revoke_certificate(db, actor, number, reason.strip()).number
 

@@ -158,9 +158,23 @@ def test_amend_and_revoke_from_the_certificate_page(sqlite_lab: Lab) -> None:
     assert "Superseded" in old.text and f'href="/certificates/{number}-R1"' in old.text
     assert "Issue amended certificate" not in old.text
 
-    revoked = browser.post(
+    unsigned = browser.post(
         f"/certificates/{number}-R1/revoke",
         data={"csrf_token": token, "reason": "Wrong item."},
+        headers=HTML,
+    )
+    assert unsigned.status_code == 422
+    assert "Enter your password to revoke the certificate." in unsigned.text
+    assert lab.get(f"/api/v1/certificates/{number}-R1").json()["status"] == "valid"
+    via_api = browser.post(
+        f"/api/v1/certificates/{number}-R1/revoke",
+        json={"reason": "Wrong item."},
+        headers={"X-CSRF-Token": token},
+    )
+    assert via_api.status_code == 403, via_api.text
+    revoked = browser.post(
+        f"/certificates/{number}-R1/revoke",
+        data={"csrf_token": token, "reason": "Wrong item.", "password": PASSWORD},
         headers=HTML,
     )
     assert revoked.status_code == 200

@@ -34,6 +34,16 @@ class Reauthentication:
     def ok(self) -> bool:
         return self.error is None
 
+    @property
+    def status_code(self) -> int:
+        """What the refusing form answers: 429 while the throttle makes the person wait,
+        else 422 (the field is wrong)."""
+        return 429 if self.retry_after_s else 422
+
+    @property
+    def headers(self) -> dict[str, str]:
+        return {"Retry-After": str(self.retry_after_s)} if self.retry_after_s else {}
+
 
 def confirm_password(
     db: Session,

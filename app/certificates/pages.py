@@ -199,10 +199,9 @@ def _password_refused(
         actor,
         number,
         error=checked.error,
-        status_code=429 if checked.retry_after_s else 422,
+        status_code=checked.status_code,
     )
-    if checked.retry_after_s:
-        page.headers["Retry-After"] = str(checked.retry_after_s)
+    page.headers.update(checked.headers)
     return page
 
 

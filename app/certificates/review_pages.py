@@ -179,10 +179,9 @@ def approve(
             session_id,
             field_errors={"password": checked.error or ""},
             values=values,
-            status_code=429 if checked.retry_after_s else 422,
+            status_code=checked.status_code,
         )
-        if checked.retry_after_s:
-            page.headers["Retry-After"] = str(checked.retry_after_s)
+        page.headers.update(checked.headers)
         return page
 
     def act() -> Response:

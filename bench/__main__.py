@@ -133,7 +133,13 @@ BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
 }
 
 
-def render(rows: list[Row], quick: bool) -> str:
+def load_average() -> float:
+    """The one-minute load average: how busy the machine was, beside every figure (tails
+    and absolute times mean little on a shared machine)."""
+    return float(Path("/proc/loadavg").read_text().split()[0])
+
+
+def render(rows: list[Row], quick: bool, loads: dict[str, tuple[float, float]]) -> str:
     lines = [
         "# Benchmark results",
         "",
@@ -150,6 +156,9 @@ def render(rows: list[Row], quick: bool) -> str:
             f"| {row.benchmark} | {row.measured} | {row.baseline} | {row.ratio:.2f} | "
             f"{row.target} | {'yes' if row.met else 'NO'} |"
         )
+    if loads:
+        spans = ", ".join(f"{name} {a:.1f} → {b:.1f}" for name, (a, b) in loads.items())
+        lines += ["", f"Load average (one minute) before → after each benchmark: {spans}."]
     return "\n".join([*lines, "", HOW_TO_READ]) + "\n"
 
 
@@ -173,10 +182,13 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
     args = parser.parse_args()
     rows: list[Row] = []
+    loads: dict[str, tuple[float, float]] = {}
     with tempfile.TemporaryDirectory(prefix="camcal-bench-") as tmp:
         for name in args.only or BENCHMARKS:
             print(f"== {name}", flush=True)
+            before = load_average()
             produced = BENCHMARKS[name](Path(tmp), args.quick)
+            loads[name] = (before, load_average())
             for row in produced:
                 print(
                     f"  {row.benchmark}: {row.measured} vs {row.baseline} "
@@ -184,7 +196,7 @@ def main() -> int:
                     flush=True,
                 )
             rows += produced
-    text = render(rows, args.quick)
+    text = render(rows, args.quick, loads)
     if not args.only:
         RESULTS.write_text(text)
         print(f"\nwritten to {RESULTS}")

@@ -38,12 +38,12 @@ from app.customers.pages import router as customer_pages
 from app.dashboard.pages import router as dashboard_pages
 from app.db import Database
 from app.deps import Db
-from app.horizon.api import router as horizon_router
-from app.horizon.pages import router as horizon_pages
-from app.horizon.reductions_api import router as horizon_reductions_router
-from app.horizon.review_api import router as horizon_review_router
-from app.horizon.review_pages import router as horizon_review_pages
-from app.horizon.staging import Sweeper
+from app.horizon.api.records import router as horizon_router
+from app.horizon.api.reductions import router as horizon_reductions_router
+from app.horizon.api.reviews import router as horizon_review_router
+from app.horizon.pages.flights import router as horizon_pages
+from app.horizon.pages.reviews import router as horizon_review_pages
+from app.horizon.service.staging import Sweeper
 from app.idempotency.middleware import install_idempotency
 from app.instruments.api import router as instruments_router
 from app.instruments.pages import router as instrument_pages

@@ -12,23 +12,25 @@ from app.certificates.models import (
 )
 from app.customers.models import Customer
 from app.db import Base
-from app.horizon.models import (
+from app.horizon.models.cameras import (
     HorizonCamera,
-    HorizonCameraResult,
     HorizonCameraRevision,
-    HorizonExposure,
-    HorizonFlight,
-    HorizonImportJob,
     HorizonMountCalibration,
     HorizonMountExposure,
     HorizonMountPoint,
+)
+from app.horizon.models.flights import (
+    HorizonCameraResult,
+    HorizonExposure,
+    HorizonFlight,
     HorizonPoint,
     HorizonReduction,
     HorizonReductionCamera,
     HorizonResult,
     HorizonResultWarning,
 )
-from app.horizon.report_models import HorizonFlightReport, HorizonMountAcceptance
+from app.horizon.models.imports import HorizonImportJob
+from app.horizon.models.reviews import HorizonFlightReport, HorizonMountAcceptance
 from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument, InstrumentCalibration, InstrumentCalibrationFile
 from app.laboratory.models import Laboratory

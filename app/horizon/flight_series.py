@@ -17,8 +17,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.horizon.flight_dialect import time_column
-from app.horizon.flights import CameraDisagreement, disagreement
-from app.horizon.models import (
+from app.horizon.models.flights import (
     HorizonCameraResult,
     HorizonExposure,
     HorizonFlight,
@@ -26,6 +25,7 @@ from app.horizon.models import (
     HorizonResult,
     HorizonResultWarning,
 )
+from app.horizon.queries.flights import CameraDisagreement, disagreement
 
 FloatArray = NDArray[np.float64]
 

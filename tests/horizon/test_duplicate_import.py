@@ -10,7 +10,8 @@ import numpy as np
 from sqlalchemy import func, select
 
 from app.auth.roles import Role
-from app.horizon.models import HorizonFlight, HorizonImportJob
+from app.horizon.models.flights import HorizonFlight
+from app.horizon.models.imports import HorizonImportJob
 from tests.api.conftest import Lab
 from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register, upload
 from tests.reductions.horizon_simulation import simulate_flight

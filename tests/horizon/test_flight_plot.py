@@ -8,9 +8,9 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from app.horizon import flight_plot
-from app.horizon.flight_plot import PANEL_H, PLOT_W, flight_plot_svg
 from app.horizon.flight_series import FlightSeries, summarise
+from app.horizon.pages import flight_plot
+from app.horizon.pages.flight_plot import PANEL_H, PLOT_W, flight_plot_svg
 
 NS = {"s": "http://www.w3.org/2000/svg"}
 

@@ -15,7 +15,7 @@ from pypdf import PdfReader
 from sqlalchemy import text
 
 from app.auth.roles import Role
-from app.horizon.flight_plot import fmt
+from app.horizon.pages.flight_plot import fmt
 from tests.api.conftest import Lab
 from tests.horizon.conftest import (
     FORWARD_AFT,

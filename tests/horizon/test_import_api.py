@@ -14,7 +14,7 @@ from sqlalchemy import func, select
 
 from app.audit.models import AuditEvent
 from app.auth.roles import Role
-from app.horizon.models import (
+from app.horizon.models.flights import (
     HorizonCameraResult,
     HorizonExposure,
     HorizonFlight,

@@ -17,15 +17,15 @@ import pytest
 from sqlalchemy import func, select, text
 
 from app.db import Database
-from app.horizon import jobs
-from app.horizon.models import (
+from app.horizon.models.flights import (
     HorizonCameraResult,
     HorizonExposure,
     HorizonFlight,
-    HorizonImportJob,
     HorizonPoint,
     HorizonResult,
 )
+from app.horizon.models.imports import HorizonImportJob
+from app.horizon.service import jobs
 from tests.horizon.conftest import FORWARD_AFT, flight_csv
 from tests.reductions.horizon_simulation import simulate_flight
 from tests.reliability.conftest import LiveServer

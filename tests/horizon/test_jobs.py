@@ -10,10 +10,11 @@ from sqlalchemy import func, select, update
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.db import utcnow
-from app.horizon import jobs
-from app.horizon.importer import run_job
-from app.horizon.models import HorizonFlight, HorizonImportJob
-from app.horizon.schemas import ImportCreate
+from app.horizon.models.flights import HorizonFlight
+from app.horizon.models.imports import HorizonImportJob
+from app.horizon.schemas.imports import ImportCreate
+from app.horizon.service import jobs
+from app.horizon.service.importer import run_job
 from tests.api.conftest import Lab
 from tests.horizon.conftest import FORWARD_AFT, register
 

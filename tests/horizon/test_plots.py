@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 import xml.etree.ElementTree as ET
 
-from app.horizon import plots
+from app.horizon.pages import plots
 
 
 def _attitude(

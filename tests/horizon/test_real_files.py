@@ -10,7 +10,7 @@ import io
 import numpy as np
 
 from app.auth.roles import Role
-from app.horizon import flights
+from app.horizon.queries import flights
 from tests.api.conftest import Lab
 from tests.horizon.conftest import (
     FORWARD_AFT,

@@ -13,19 +13,19 @@ from sqlalchemy import func, select, text, update
 from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.db import utcnow
-from app.horizon import importer, jobs, staging, store
 from app.horizon.flight_csv import parse_flight
-from app.horizon.models import (
+from app.horizon.models.flights import (
     HorizonCameraResult,
     HorizonExposure,
     HorizonFlight,
-    HorizonImportJob,
     HorizonPoint,
     HorizonReduction,
     HorizonResult,
 )
-from app.horizon.schemas import ImportCreate
-from app.horizon.service import list_horizon_cameras, reduction_camera
+from app.horizon.models.imports import HorizonImportJob
+from app.horizon.schemas.imports import ImportCreate
+from app.horizon.service import importer, jobs, staging, store
+from app.horizon.service.cameras import list_horizon_cameras, reduction_camera
 from app.reductions import horizon
 from tests.api.conftest import Lab
 from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register

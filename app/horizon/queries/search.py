@@ -11,9 +11,9 @@ from sqlalchemy.orm import Session
 
 from app.cameras.models import CameraBody
 from app.customers.models import Customer
-from app.horizon.models import HorizonFlight
-from app.horizon.report_models import HorizonFlightReport
-from app.horizon.reports import DRAFT
+from app.horizon.models.flights import HorizonFlight
+from app.horizon.models.reviews import HorizonFlightReport
+from app.horizon.service.reports import DRAFT
 
 LIMIT = 200
 

@@ -19,8 +19,9 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from app.db import Database, utcnow
-from app.horizon import jobs
-from app.horizon.models import HorizonExposure, HorizonImportJob, HorizonReduction
+from app.horizon.models.flights import HorizonExposure, HorizonReduction
+from app.horizon.models.imports import HorizonImportJob
+from app.horizon.service import jobs
 
 log = logging.getLogger(__name__)
 

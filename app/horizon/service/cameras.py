@@ -14,8 +14,8 @@ from app.auth.principal import Principal
 from app.cameras.models import CameraBody
 from app.db import utcnow
 from app.errors import Conflict, NotFound
-from app.horizon.models import HorizonCamera, HorizonCameraRevision
-from app.horizon.schemas import (
+from app.horizon.models.cameras import HorizonCamera, HorizonCameraRevision
+from app.horizon.schemas.cameras import (
     HorizonCameraCreate,
     HorizonCameraRead,
     HorizonCameraUpdate,

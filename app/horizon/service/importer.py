@@ -28,7 +28,6 @@ from app.auth.principal import Principal
 from app.calculations.horizon_service import check_finite
 from app.db import Database
 from app.errors import InvalidInput
-from app.horizon import jobs, staging
 from app.horizon.chunks import Chunk, chunks, read_ahead
 from app.horizon.flight_csv import (
     FRAME,
@@ -38,9 +37,11 @@ from app.horizon.flight_csv import (
     Problem,
     parse_flight,
 )
-from app.horizon.models import HorizonCamera, HorizonImportJob
-from app.horizon.service import list_horizon_cameras, reduction_camera
-from app.horizon.store import FlightDetails, Staging, begin_staging, publish, stage_chunk
+from app.horizon.models.cameras import HorizonCamera
+from app.horizon.models.imports import HorizonImportJob
+from app.horizon.service import jobs, staging
+from app.horizon.service.cameras import list_horizon_cameras, reduction_camera
+from app.horizon.service.store import FlightDetails, Staging, begin_staging, publish, stage_chunk
 from app.horizon.uploads import Upload, count_lines
 from app.reductions import horizon
 

@@ -8,8 +8,8 @@ from typing import Any
 from sqlalchemy.orm import Session
 
 from app.calculations.horizon_records import BUDGET_SOURCES
-from app.horizon.flights import CAMERA_COLUMNS, RESULT_COLUMNS, exposures
-from app.horizon.models import HorizonFlight, HorizonReduction
+from app.horizon.models.flights import HorizonFlight, HorizonReduction
+from app.horizon.queries.flights import CAMERA_COLUMNS, RESULT_COLUMNS, exposures
 from app.spreadsheet_csv import SpreadsheetWriter
 
 # Exposures read per query: bounded memory per step, few round trips.

@@ -9,8 +9,9 @@ from fastapi import Request, Response, status
 
 from app.auth.dependencies import Reviewer, Technician, Viewer
 from app.deps import Db
-from app.horizon import mount_reviews, mounts, report_document, reports, service
-from app.horizon.report_schemas import (
+from app.horizon.pages import report_document
+from app.horizon.schemas.cameras import HorizonCameraRead, MountCalibrationRead
+from app.horizon.schemas.reviews import (
     FlightReportApprove,
     FlightReportCreate,
     FlightReportList,
@@ -18,7 +19,7 @@ from app.horizon.report_schemas import (
     MountAcceptanceCreate,
     MountReinstate,
 )
-from app.horizon.schemas import HorizonCameraRead, MountCalibrationRead
+from app.horizon.service import cameras, mount_reviews, mounts, reports
 from app.laboratory.service import effective_laboratory
 from app.pagination import PathId
 from app.routing import api_router
@@ -69,7 +70,7 @@ def reinstate_mount_calibration(
     camera = mount_reviews.reinstate_mount_calibration(
         db, actor, camera_id, horizon_camera_id, calibration_id, data.reason
     )
-    return service.read_horizon_camera(camera)
+    return cameras.read_horizon_camera(camera)
 
 
 @router.post(REPORTS, status_code=status.HTTP_201_CREATED)

@@ -17,7 +17,7 @@ from sqlalchemy.orm import Session
 from app.calculations.horizon_records import BUDGET_SOURCES, uncertainty_record
 from app.errors import NotFound
 from app.horizon.flight_dialect import time_column
-from app.horizon.models import (
+from app.horizon.models.flights import (
     HorizonCameraResult,
     HorizonExposure,
     HorizonFlight,
@@ -26,8 +26,8 @@ from app.horizon.models import (
     HorizonResult,
     HorizonResultWarning,
 )
-from app.horizon.schemas import FlightRead, ReductionRead
-from app.horizon.service import camera_body
+from app.horizon.schemas.flights import FlightRead, ReductionRead
+from app.horizon.service.cameras import camera_body
 from app.records import get_or_404
 
 RESULT_COLUMNS = (

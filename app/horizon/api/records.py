@@ -12,21 +12,9 @@ from app.auth.dependencies import Admin, Technician, Viewer
 from app.body_limits import accepts_upload
 from app.deps import Db
 from app.forms import validate
-from app.horizon import (
-    export,
-    flights,
-    importer,
-    jobs,
-    mount_reviews,
-    mounts,
-    result_sets,
-    service,
-    uploads,
-)
-from app.horizon.schemas import (
-    FlightPage,
-    FlightRead,
-    FlightResultsPage,
+from app.horizon import uploads
+from app.horizon.queries import export, flights
+from app.horizon.schemas.cameras import (
     HorizonCameraCreate,
     HorizonCameraList,
     HorizonCameraRead,
@@ -34,15 +22,20 @@ from app.horizon.schemas import (
     HorizonCameraRevisionList,
     HorizonCameraRevisionRead,
     HorizonCameraUpdate,
-    ImportCreate,
-    ImportJobRead,
     MountCalibrationCreate,
     MountCalibrationList,
     MountCalibrationRead,
+)
+from app.horizon.schemas.flights import (
+    FlightPage,
+    FlightRead,
+    FlightResultsPage,
     ReductionCreate,
     ReductionList,
     ReductionRead,
 )
+from app.horizon.schemas.imports import ImportCreate, ImportJobRead
+from app.horizon.service import cameras, importer, jobs, mount_reviews, mounts, result_sets
 from app.pagination import Limit, Offset, PathId
 from app.reductions.horizon import FilmOrientation
 from app.routing import api_router
@@ -64,21 +57,21 @@ def create_horizon_camera(
     camera_id: PathId, data: HorizonCameraCreate, db: Db, actor: Technician
 ) -> HorizonCameraRead:
     """Register a horizon camera on a camera body, with its mount as known now."""
-    camera = service.create_horizon_camera(db, actor, camera_id, data)
-    return service.read_horizon_camera(camera)
+    camera = cameras.create_horizon_camera(db, actor, camera_id, data)
+    return cameras.read_horizon_camera(camera)
 
 
 @router.get("/cameras/{camera_id}/horizon-cameras")
 def list_horizon_cameras(camera_id: PathId, db: Db, _: Viewer) -> HorizonCameraList:
-    cameras = service.list_horizon_cameras(db, camera_id, include_retired=True)
-    return HorizonCameraList(items=[service.read_horizon_camera(c) for c in cameras])
+    listed = cameras.list_horizon_cameras(db, camera_id, include_retired=True)
+    return HorizonCameraList(items=[cameras.read_horizon_camera(c) for c in listed])
 
 
 @router.get("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}")
 def get_horizon_camera(
     camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
 ) -> HorizonCameraRead:
-    return service.read_horizon_camera(service.get_horizon_camera(db, camera_id, horizon_camera_id))
+    return cameras.read_horizon_camera(cameras.get_horizon_camera(db, camera_id, horizon_camera_id))
 
 
 @router.patch("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}")
@@ -92,8 +85,8 @@ def update_horizon_camera(
     """Correct a horizon camera (the fields given), with the reason why: a new revision,
     the old ones kept. Flights keep the values they were reduced with; reduce a flight
     again to use the correction. ``retired: true`` retires the camera."""
-    camera = service.update_horizon_camera(db, actor, camera_id, horizon_camera_id, data)
-    return service.read_horizon_camera(camera)
+    camera = cameras.update_horizon_camera(db, actor, camera_id, horizon_camera_id, data)
+    return cameras.read_horizon_camera(camera)
 
 
 @router.post("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/retire")
@@ -106,8 +99,8 @@ def retire_horizon_camera(
 ) -> HorizonCameraRead:
     """Take a horizon camera out of service: offered for no new import, its label free
     for a new camera; the flights that used it keep it."""
-    camera = service.retire_horizon_camera(db, actor, camera_id, horizon_camera_id, data.reason)
-    return service.read_horizon_camera(camera)
+    camera = cameras.retire_horizon_camera(db, actor, camera_id, horizon_camera_id, data.reason)
+    return cameras.read_horizon_camera(camera)
 
 
 @router.get("/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/revisions")
@@ -115,7 +108,7 @@ def list_horizon_camera_revisions(
     camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
 ) -> HorizonCameraRevisionList:
     """Every state the camera has had, newest first, with who changed it and why."""
-    revisions = service.list_revisions(db, camera_id, horizon_camera_id)
+    revisions = cameras.list_revisions(db, camera_id, horizon_camera_id)
     return HorizonCameraRevisionList(
         items=[HorizonCameraRevisionRead.model_validate(r) for r in revisions]
     )
@@ -138,7 +131,7 @@ def create_mount_calibration(
 
     Admin only: like an instrument's calibration, a mount feeds every later reduction.
     """
-    camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
+    camera = cameras.get_horizon_camera(db, camera_id, horizon_camera_id)
     record = mounts.create_mount_calibration(db, actor, camera_id, horizon_camera_id, data)
     return mounts.read_mount_calibration(record, camera.mount_calibration_id)
 
@@ -147,7 +140,7 @@ def create_mount_calibration(
 def list_mount_calibrations(
     camera_id: PathId, horizon_camera_id: PathId, db: Db, _: Viewer
 ) -> MountCalibrationList:
-    camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
+    camera = cameras.get_horizon_camera(db, camera_id, horizon_camera_id)
     records = mounts.list_mount_calibrations(db, camera_id, horizon_camera_id)
     accepted = mount_reviews.acceptances(db, [r.id for r in records])
     return MountCalibrationList(
@@ -164,7 +157,7 @@ def list_mount_calibrations(
 def get_mount_calibration(
     camera_id: PathId, horizon_camera_id: PathId, calibration_id: PathId, db: Db, _: Viewer
 ) -> MountCalibrationRead:
-    camera = service.get_horizon_camera(db, camera_id, horizon_camera_id)
+    camera = cameras.get_horizon_camera(db, camera_id, horizon_camera_id)
     record = mounts.get_mount_calibration(db, camera_id, horizon_camera_id, calibration_id)
     acceptance = mount_reviews.acceptance_of(db, record.id)
     return mounts.read_mount_calibration(record, camera.mount_calibration_id, acceptance)

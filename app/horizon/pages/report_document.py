@@ -20,7 +20,6 @@ from app.auth.models import User
 from app.cameras.models import CameraBody
 from app.certificates.pdf import RenderedPdf, render_lab_document
 from app.customers.models import Customer
-from app.horizon.flight_plot import flight_plot_svg, fmt, summary_lines
 from app.horizon.flight_series import (
     COVERAGE_K,
     FlightSeries,
@@ -29,18 +28,19 @@ from app.horizon.flight_series import (
     over_tolerance,
     summarise,
 )
-from app.horizon.flights import get_flight
-from app.horizon.models import (
+from app.horizon.models.cameras import HorizonMountCalibration
+from app.horizon.models.flights import (
     HorizonExposure,
     HorizonFlight,
-    HorizonMountCalibration,
     HorizonReduction,
     HorizonResult,
     HorizonResultWarning,
 )
-from app.horizon.mount_reviews import acceptances
-from app.horizon.report_models import HorizonFlightReport
-from app.horizon.reports import APPROVED, reduction_of
+from app.horizon.models.reviews import HorizonFlightReport
+from app.horizon.pages.flight_plot import flight_plot_svg, fmt, summary_lines
+from app.horizon.queries.flights import get_flight
+from app.horizon.service.mount_reviews import acceptances
+from app.horizon.service.reports import APPROVED, reduction_of
 from app.spreadsheet_csv import SpreadsheetWriter
 from app.web import templates
 

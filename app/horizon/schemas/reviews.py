@@ -8,7 +8,7 @@ from typing import Annotated
 from pydantic import BaseModel, Field
 
 from app.horizon.flight_series import DEFAULT_TILT_TOLERANCE_DEG
-from app.horizon.schemas import Notes, Reason
+from app.horizon.schemas.cameras import Notes, Reason
 from app.schemas import InputSchema, ReadSchema
 
 Comment = Annotated[str, Field(max_length=2000)]

@@ -23,9 +23,10 @@ from app.characters import text_problem
 from app.db import Database, utcnow
 from app.errors import Conflict, FieldError, InvalidInput, NotFound
 from app.horizon.flight_csv import Problem
-from app.horizon.models import HorizonFlight, HorizonImportJob
-from app.horizon.schemas import ImportCreate, ImportErrorOut, ImportJobRead
-from app.horizon.service import camera_body, list_horizon_cameras
+from app.horizon.models.flights import HorizonFlight
+from app.horizon.models.imports import HorizonImportJob
+from app.horizon.schemas.imports import ImportCreate, ImportErrorOut, ImportJobRead
+from app.horizon.service.cameras import camera_body, list_horizon_cameras
 
 Status = Literal["queued", "running", "succeeded", "failed", "interrupted"]
 UNFINISHED = ("queued", "running")

@@ -14,11 +14,14 @@ from app.auth.dependencies import Reviewer, Technician, Viewer
 from app.deps import Db
 from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
 from app.forms import FormFields, discard_changes, validate
-from app.horizon import flight_plot, flight_search, flight_series, mount_reviews, reports
-from app.horizon.flights import get_flight
-from app.horizon.pages import cameras_page, flight_page_with
-from app.horizon.report_schemas import FlightReportCreate, MountReinstate
-from app.horizon.result_sets import get_result_set
+from app.horizon import flight_series
+from app.horizon.pages import flight_plot
+from app.horizon.pages.flights import cameras_page, flight_page_with
+from app.horizon.queries import search
+from app.horizon.queries.flights import get_flight
+from app.horizon.schemas.reviews import FlightReportCreate, MountReinstate
+from app.horizon.service import mount_reviews, reports
+from app.horizon.service.result_sets import get_result_set
 from app.pagination import PathId
 from app.routing import api_router
 from app.schemas import Text
@@ -184,12 +187,12 @@ def flights_search(
 ) -> HTMLResponse:
     """Flights of every camera, newest first, found by camera, customer and date; with
     ``draft_report`` only those with a report awaiting approval."""
-    query, errors = flight_search.parse(camera, customer, flown_from, flown_to, draft_report)
-    found = [] if errors else flight_search.search(db, query)
+    query, errors = search.parse(camera, customer, flown_from, flown_to, draft_report)
+    found = [] if errors else search.search(db, query)
     return render(
         request,
         "horizon/flights.html",
-        {"query": query, "errors": errors, "found": found, "limit": flight_search.LIMIT},
+        {"query": query, "errors": errors, "found": found, "limit": search.LIMIT},
         principal=actor,
         status_code=422 if errors else 200,
     )

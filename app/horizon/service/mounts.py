@@ -18,20 +18,20 @@ from app.audit.service import record_event, snapshot
 from app.auth.principal import Principal
 from app.calculations.horizon_service import invalid_input
 from app.errors import Conflict, FieldError, InvalidInput, NotFound
-from app.horizon.models import (
+from app.horizon.models.cameras import (
     HorizonCamera,
     HorizonMountCalibration,
     HorizonMountExposure,
     HorizonMountPoint,
 )
-from app.horizon.report_models import HorizonMountAcceptance
-from app.horizon.schemas import (
+from app.horizon.models.reviews import HorizonMountAcceptance
+from app.horizon.schemas.cameras import (
     MountCalibrationCreate,
     MountCalibrationRead,
     MountExposureOut,
     MountOut,
 )
-from app.horizon.service import get_horizon_camera
+from app.horizon.service.cameras import get_horizon_camera
 from app.reductions import horizon
 
 FloatArray = NDArray[np.float64]

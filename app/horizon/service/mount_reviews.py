@@ -16,10 +16,10 @@ from app.audit.service import record_event
 from app.auth.models import User
 from app.auth.principal import Principal
 from app.errors import Conflict, PermissionDenied
-from app.horizon.models import HorizonCamera, HorizonMountCalibration
-from app.horizon.mounts import get_mount_calibration
-from app.horizon.report_models import HorizonMountAcceptance
-from app.horizon.service import get_horizon_camera, revise_horizon_camera
+from app.horizon.models.cameras import HorizonCamera, HorizonMountCalibration
+from app.horizon.models.reviews import HorizonMountAcceptance
+from app.horizon.service.cameras import get_horizon_camera, revise_horizon_camera
+from app.horizon.service.mounts import get_mount_calibration
 from app.records import flush_or_conflict
 
 

@@ -26,10 +26,9 @@ from sqlalchemy.orm import Session
 from app.audit.service import record_event, snapshot
 from app.auth.principal import Principal
 from app.db import Base
-from app.horizon.bulk import allocate_ids, insert_rows
 from app.horizon.flight_csv import FlightFile
-from app.horizon.models import (
-    HorizonCamera,
+from app.horizon.models.cameras import HorizonCamera
+from app.horizon.models.flights import (
     HorizonCameraResult,
     HorizonExposure,
     HorizonFlight,
@@ -39,6 +38,7 @@ from app.horizon.models import (
     HorizonResult,
     HorizonResultWarning,
 )
+from app.horizon.service.bulk import allocate_ids, insert_rows
 from app.records import flush_or_conflict
 from app.reductions import horizon
 

@@ -24,19 +24,18 @@ from app.auth.principal import Principal
 from app.calculations.horizon_service import invalid_input
 from app.db import Database
 from app.errors import Conflict, NotFound
-from app.horizon.flights import get_flight
-from app.horizon.models import (
-    HorizonCamera,
-    HorizonCameraRevision,
+from app.horizon.models.cameras import HorizonCamera, HorizonCameraRevision
+from app.horizon.models.flights import (
     HorizonExposure,
     HorizonFlight,
     HorizonPoint,
     HorizonReduction,
     HorizonReductionCamera,
 )
-from app.horizon.schemas import ReductionCreate
-from app.horizon.service import reduction_camera
-from app.horizon.store import FlightDetails, store_reduction
+from app.horizon.queries.flights import get_flight
+from app.horizon.schemas.flights import ReductionCreate
+from app.horizon.service.cameras import reduction_camera
+from app.horizon.service.store import FlightDetails, store_reduction
 from app.reductions import horizon
 
 

@@ -9,14 +9,14 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.horizon.flights import exposures
-from app.horizon.models import (
+from app.horizon.models.flights import (
     HorizonExposure,
     HorizonFlight,
     HorizonReduction,
     HorizonResult,
     HorizonResultWarning,
 )
+from app.horizon.queries.flights import exposures
 
 
 @dataclass(frozen=True)

@@ -22,24 +22,14 @@ from app.db import utcnow
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, checkbox, discard_changes, errors_by_field, validate
-from app.horizon import (
-    exposure_views,
-    flight_plot,
-    flight_series,
-    flights,
-    forms,
-    importer,
-    jobs,
-    mount_reviews,
-    mounts,
-    plots,
-    reports,
-    result_sets,
-    service,
-    uploads,
-)
-from app.horizon.models import HorizonCamera
-from app.horizon.schemas import HorizonCameraRetire, ReductionCreate
+from app.horizon import flight_series, uploads
+from app.horizon.models.cameras import HorizonCamera
+from app.horizon.pages import flight_plot, forms, plots
+from app.horizon.queries import exposures, flights
+from app.horizon.schemas.cameras import HorizonCameraRetire
+from app.horizon.schemas.flights import ReductionCreate
+from app.horizon.service import cameras as service
+from app.horizon.service import importer, jobs, mount_reviews, mounts, reports, result_sets
 from app.pagination import Offset, PathId
 from app.reductions.horizon import FilmOrientation
 from app.routing import api_router
@@ -391,7 +381,7 @@ def flight_page_with(
     report_list = [reports.read_report(db, r) for r in reports.list_reports(db, flight_id)]
     report_people: set[int | None] = {r.created_by_id for r in report_list}
     report_people |= {r.approved_by_id for r in report_list}
-    listing = exposure_views.listing(
+    listing = exposures.listing(
         db, flight, reduction, view.offset, RESULTS_PER_PAGE, view.warning, view.frame
     )
     context: dict[str, Any] = {

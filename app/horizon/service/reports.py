@@ -14,11 +14,11 @@ from app.audit.service import record_event, snapshot
 from app.auth.principal import Principal
 from app.db import utcnow
 from app.errors import Conflict, NotFound, PermissionDenied
-from app.horizon.flights import get_flight
-from app.horizon.models import HorizonReduction
-from app.horizon.report_models import HorizonFlightReport
-from app.horizon.report_schemas import FlightReportCreate, FlightReportRead
-from app.horizon.result_sets import get_result_set
+from app.horizon.models.flights import HorizonReduction
+from app.horizon.models.reviews import HorizonFlightReport
+from app.horizon.queries.flights import get_flight
+from app.horizon.schemas.reviews import FlightReportCreate, FlightReportRead
+from app.horizon.service.result_sets import get_result_set
 from app.records import flush_or_conflict
 
 DRAFT = "draft"

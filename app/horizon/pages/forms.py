@@ -11,14 +11,14 @@ from pydantic import ValidationError
 from app.errors import FieldError, InvalidInput, field_path
 from app.forms import FORM_ERROR, checkbox, filled, plain_message, validate
 from app.horizon.flight_csv import FlightFileError, Problem
-from app.horizon.models import HorizonCamera
+from app.horizon.models.cameras import HorizonCamera
 from app.horizon.mount_csv import StandFile, parse_stand
-from app.horizon.schemas import (
+from app.horizon.schemas.cameras import (
     HorizonCameraCreate,
     HorizonCameraUpdate,
-    ImportCreate,
     MountCalibrationCreate,
 )
+from app.horizon.schemas.imports import ImportCreate
 from app.reductions.horizon import FilmOrientation
 from app.schemas import InputSchema
 

@@ -17,9 +17,10 @@ what a horizon can and cannot give); mount calibration by Wahba's problem (Kabsc
 The package: ``types`` (cameras, exposures, results), ``checks`` (input checks, every
 problem in one pass), ``warnings`` (codes, texts, flags), ``geometry`` (rotations, dip,
 up vectors), ``fit`` (the weighted Gauss–Newton fit of the vertical), ``layout`` (the
-kernel's working arrays), ``kernel`` (one chunk in named steps), ``batch`` (the entry
-point: chunks on threads), ``mount`` (mount calibration). The API's JSON shaping of a
-result is not here: it lives with the API (``app.calculations.horizon_records``).
+kernel's working arrays), ``kernel`` (one chunk in named steps: ``dip``, ``combined_fit``,
+``asp``, ``per_camera``, then the budget), ``batch`` (the entry point: chunks on
+threads), ``mount`` (mount calibration). The API's JSON shaping of a result is not here:
+it lives with the API (``app.calculations.horizon_records``).
 """
 
 from __future__ import annotations

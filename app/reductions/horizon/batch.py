@@ -12,9 +12,10 @@ import numpy as np
 
 from app.reductions.horizon.budget import BUDGET_SOURCES, CONSISTENCY_CHI2, mount_derivatives
 from app.reductions.horizon.checks import check_batch, check_cameras, check_settings
+from app.reductions.horizon.combined_fit import DIP_SIGMA_LIMIT_ARCSEC
 from app.reductions.horizon.errors import HorizonInputError
 from app.reductions.horizon.geometry import ARCSEC_PER_RAD
-from app.reductions.horizon.kernel import DIP_SIGMA_LIMIT_ARCSEC, reduce_chunk
+from app.reductions.horizon.kernel import reduce_chunk
 from app.reductions.horizon.layout import CameraSetup, Outputs, Settings
 from app.reductions.horizon.types import (
     COVERAGE_FACTOR,

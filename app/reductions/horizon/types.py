@@ -23,6 +23,8 @@ COVERAGE_FACTOR = 2.0
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
+# A direction as its three components, each over the exposures of a chunk.
+Vector = tuple[FloatArray, FloatArray, FloatArray]
 
 
 class FilmOrientation(StrEnum):

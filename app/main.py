@@ -30,8 +30,8 @@ from app.cameras.api import router as cameras_router
 from app.cameras.pages import router as camera_pages
 from app.certificates.api import reviews_router, verify_router
 from app.certificates.api import router as certificates_router
-from app.certificates.pages import router as certificate_pages
-from app.certificates.review_pages import router as review_pages
+from app.certificates.pages.certificates import router as certificate_pages
+from app.certificates.pages.reviews import router as review_pages
 from app.config import Settings, get_settings
 from app.customers.api import router as customers_router
 from app.customers.pages import router as customer_pages

@@ -14,9 +14,9 @@ from sqlalchemy.orm import Session
 
 from app.auth.dependencies import Public, Reviewer, Technician, Viewer
 from app.body_limits import accepts_upload
-from app.certificates import corrections, reviews, service
-from app.certificates.assemble import LabIdentity
+from app.certificates.content.assembly import LabIdentity
 from app.certificates.models import Certificate
+from app.certificates.queries import records
 from app.certificates.schemas import (
     AmendRequest,
     ApproveRequest,
@@ -33,6 +33,7 @@ from app.certificates.schemas import (
     SignatureRead,
     VerificationRead,
 )
+from app.certificates.service import corrections, reviews
 from app.deps import Db, read_only, short_read
 from app.errors import InvalidInput, PermissionDenied
 from app.laboratory.service import DEFAULT_COUNTRY, effective_laboratory
@@ -92,7 +93,7 @@ def to_read(
         number=certificate.number,
         base_number=certificate.base_number,
         revision=certificate.revision,
-        status=service.status_of(certificate),
+        status=records.status_of(certificate),
         status_reason=change.reason if change else None,
         status_changed_at=change.changed_at if change else None,
         supersedes=numbers.get(certificate.supersedes_id) if certificate.supersedes_id else None,
@@ -129,12 +130,12 @@ def linked_numbers(db: Session, certificates: Sequence[Certificate]) -> dict[int
             ids.add(certificate.supersedes_id)
         if certificate.status_change and certificate.status_change.superseded_by_id:
             ids.add(certificate.status_change.superseded_by_id)
-    return service.numbers_by_id(db, ids)
+    return records.numbers_by_id(db, ids)
 
 
 def read_one(db: Session, certificate: Certificate, lab: LabIdentity) -> CertificateRead:
     numbers = linked_numbers(db, [certificate])
-    return to_read(certificate, service.result_of(db, certificate), numbers, lab)
+    return to_read(certificate, records.result_of(db, certificate), numbers, lab)
 
 
 @reviews_router.post("/{session_id}/approve", status_code=status.HTTP_201_CREATED)
@@ -210,7 +211,7 @@ def list_certificates(
 ) -> CertificatePage:
     """Certificates by the camera serial they certify and the date range of issue (UTC,
     both ends inclusive), newest first."""
-    rows = service.list_certificates(
+    rows = records.list_certificates(
         db,
         camera_serial=camera_serial,
         issued_from=issued_from,
@@ -226,7 +227,7 @@ def list_certificates(
 
 @router.get("/{number}")
 def get_certificate(number: IdentifierText, request: Request, db: Db, _: Viewer) -> CertificateRead:
-    return read_one(db, service.get_certificate(db, number), lab_identity(request, db))
+    return read_one(db, records.get_certificate(db, number), lab_identity(request, db))
 
 
 def form_responses(media_type: str) -> dict[int | str, dict[str, Any]]:
@@ -242,7 +243,7 @@ def form_responses(media_type: str) -> dict[int | str, dict[str, Any]]:
 def download(request: Request, db: Session, number: str, form: CertificateForm) -> Response:
     """The stored bytes, as issued. Their hash is the ETag: a client holding a copy can ask
     whether it is still the issued one, and gets 304 without the body."""
-    data, sha = service.form_bytes(db, number, form)
+    data, sha = records.form_bytes(db, number, form)
     etag = f'"{sha}"'
     headers = {
         "ETag": etag,
@@ -252,7 +253,7 @@ def download(request: Request, db: Session, number: str, form: CertificateForm) 
     }
     if request.headers.get("if-none-match") == etag:
         return Response(status_code=304, headers=headers)
-    return Response(data, media_type=service.MEDIA_TYPES[form], headers=headers)
+    return Response(data, media_type=records.MEDIA_TYPES[form], headers=headers)
 
 
 @router.get("/{number}/pdf", response_class=Response, responses=form_responses("application/pdf"))
@@ -290,7 +291,7 @@ def amend_certificate(
             "asks for your password; the API amends with a token."
         )
     lab = lab_identity(request, db)
-    certificate = service.amend_certificate(db, actor, number, data.reason, lab, key_ring(request))
+    certificate = records.amend_certificate(db, actor, number, data.reason, lab, key_ring(request))
     return read_one(db, certificate, lab)
 
 
@@ -305,7 +306,7 @@ def revoke_certificate(
             f"In the browser, revoke on the certificate's page (/certificates/{number}), which "
             "asks for your password; the API revokes with a token."
         )
-    certificate = service.revoke_certificate(db, actor, number, data.reason)
+    certificate = records.revoke_certificate(db, actor, number, data.reason)
     return read_one(db, certificate, lab_identity(request, db))
 
 
@@ -334,7 +335,7 @@ def verification(
     code: str | None = None,
     signed_in: bool = False,
 ) -> VerificationRead:
-    found = service.verify(db, number, checked, data, code=code, signed_in=signed_in)
+    found = records.verify(db, number, checked, data, code=code, signed_in=signed_in)
     certificate = found.certificate
     if certificate is None:
         return VerificationRead(number=number, found=False, checked_sha256=found.checked_sha256)
@@ -417,4 +418,4 @@ def verify_upload(
     signature of an uploaded PDF or DCC: which key signed it, whether that key was current
     at issue, and what failed for a file that was changed."""
     data = upload_bytes(file)
-    return verification(db, number, service.digest_of(data), data)
+    return verification(db, number, records.digest_of(data), data)

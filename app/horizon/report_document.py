@@ -18,7 +18,7 @@ from sqlalchemy.orm import Session
 from app import __version__, svg
 from app.auth.models import User
 from app.cameras.models import CameraBody
-from app.certificates.pdf import RenderedPdf, render_lab_document
+from app.certificates.formats.pdf import RenderedPdf, render_lab_document
 from app.customers.models import Customer
 from app.horizon.flight_plot import flight_plot_svg, fmt, summary_lines
 from app.horizon.flight_series import (

@@ -23,7 +23,7 @@ from sqlalchemy import and_, func, select
 from sqlalchemy.orm import Session
 
 from app.cameras.models import CameraBody
-from app.certificates.content import add_months
+from app.certificates.content.document import add_months
 from app.certificates.models import Certificate, CertificateStatusChange
 from app.customers.models import Customer
 from app.errors import InvalidInput

@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 
 from app.auth.roles import Role
-from app.certificates.fiducial_content import NOT_STATED
+from app.certificates.content.fiducial import NOT_STATED
 from tests.api.conftest import Lab
 from tests.api.test_comparator_sessions import MIDSIDE_CENTRE, _csv, _session
 from tests.certificates.conftest import approve, customer, pdf_text

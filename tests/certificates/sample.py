@@ -8,7 +8,7 @@ from typing import Any
 
 from app.calculations.fiducial_schemas import PAPER_REQUEST, FiducialReductionRequest
 from app.calculations.fiducial_service import reduce_request
-from app.certificates.content import (
+from app.certificates.content.document import (
     FULL_REPRODUCTION,
     METHOD_PROCEDURE,
     METHOD_TEXT,

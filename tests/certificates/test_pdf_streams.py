@@ -9,7 +9,7 @@ import io
 from pypdf import PdfReader
 from weasyprint import HTML
 
-from app.certificates.pdf import PDF_VARIANT, _compress_streams_once
+from app.certificates.formats.pdf import PDF_VARIANT, _compress_streams_once
 
 PAGE = "<h1>Kalibrierschein 1.5</h1><p>ϑ = −8.3″ <b>pass</b></p>"
 

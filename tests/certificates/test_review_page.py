@@ -20,7 +20,7 @@ from sqlalchemy import select
 from app.audit.models import AuditEvent
 from app.auth.models import LoginAttempt
 from app.auth.roles import Role
-from app.certificates.content import SIGNATURE_MEANING
+from app.certificates.content.document import SIGNATURE_MEANING
 from tests.api.conftest import PAPER_MEASURING, PASSWORD, Lab, make_lab
 from tests.certificates.conftest import approval, pdf_text, submitted_session
 from tests.certificates.test_pages import HTML, _csrf, _signed_in

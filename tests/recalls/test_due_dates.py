@@ -7,7 +7,7 @@ import datetime as dt
 
 import pytest
 
-from app.certificates.content import add_months
+from app.certificates.content.document import add_months
 from app.errors import InvalidInput
 from app.recalls.service import MAX_WITHIN_DAYS, IntervalSource, check_within_days, interval_of
 

@@ -15,12 +15,12 @@ from pathlib import Path
 from asn1crypto import cms
 from weasyprint import HTML
 
-from app.certificates.content import CertificateContent
-from app.certificates.csv_form import render_csv
-from app.certificates.dcc import DCC_NS, render_dcc
-from app.certificates.dcc import validate as validate_dcc
-from app.certificates.issuing import associated_files
-from app.certificates.pdf import PDF_VARIANT, render_pdf, render_print_html
+from app.certificates.content.document import CertificateContent
+from app.certificates.formats.csv import render_csv
+from app.certificates.formats.dcc.document import DCC_NS, render_dcc
+from app.certificates.formats.dcc.document import validate as validate_dcc
+from app.certificates.formats.pdf import PDF_VARIANT, render_pdf, render_print_html
+from app.certificates.service.issuing import associated_files
 from app.signing.dcc import sign_dcc
 from app.signing.pdf import SIGNATURE_DESTINATION, Approval, sign_pdf
 from app.signing.signer import LabSigner

@@ -32,7 +32,7 @@ from markupsafe import Markup
 from weasyprint import CSS, HTML, Attachment, Document, URLFetcher
 from weasyprint.text.fonts import FontConfiguration
 
-from app.certificates.content import CertificateContent
+from app.certificates.content.document import CertificateContent
 from app.cross import caption, print_cross_img, print_cross_svg
 from app.web import templates
 

@@ -16,7 +16,7 @@ from collections.abc import Iterable
 import xmlschema
 
 from app import resources
-from app.certificates.content import (
+from app.certificates.content.document import (
     FULL_REPRODUCTION,
     ONLY_THIS_ITEM,
     SIGN_CONVENTION,
@@ -28,7 +28,7 @@ from app.certificates.content import (
     Person,
     SetLine,
 )
-from app.certificates.fiducial_content import FiducialCalibration
+from app.certificates.content.fiducial import FiducialCalibration
 from app.reductions.angles import ARCSEC_PER_RAD, DEG_PER_RAD
 
 XSD_DIR = resources.DCC_XSD_DIR

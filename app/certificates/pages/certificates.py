@@ -1,5 +1,5 @@
 """Browser pages: certificates (list, page, amend, revoke) and the public verification
-page (the review pages are review_pages.py). Every form posts and redirects (303), so
+page (the review pages are reviews.py). Every form posts and redirects (303), so
 nothing needs JavaScript."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from app.auth.reauthentication import confirm_password
 from app.auth.roles import Role
 from app.auth.throttle import policy_from
 from app.body_limits import accepts_upload
-from app.certificates import numbering, service
+from app.certificates import numbering
 from app.certificates.api import (
     MAX_UPLOAD_BYTES,
     key_ring,
@@ -26,7 +26,8 @@ from app.certificates.api import (
     upload_bytes,
     verification,
 )
-from app.certificates.pdf import document_context
+from app.certificates.formats.pdf import document_context
+from app.certificates.queries import records
 from app.certificates.schemas import CertificateStatus
 from app.deps import Db, read_only
 from app.errors import Conflict, DomainError, PermissionDenied
@@ -62,7 +63,7 @@ def certificate_list(
     issued_from: dt.date | None = None,
     issued_to: dt.date | None = None,
 ) -> HTMLResponse:
-    rows = service.list_certificates(
+    rows = records.list_certificates(
         db,
         camera_serial=camera_serial or None,
         issued_from=issued_from,
@@ -74,7 +75,7 @@ def certificate_list(
         request,
         "certificates/list.html",
         {
-            "rows": [(c, r, service.status_of(c)) for c, r in rows],
+            "rows": [(c, r, records.status_of(c)) for c, r in rows],
             "may_review": actor.role.at_least(Role.REVIEWER),
             "filters": {
                 "camera_serial": camera_serial or "",
@@ -99,14 +100,14 @@ def _certificate_page(
     lab_missing: list[str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
-    certificate, content = service.content_of(db, number)
+    certificate, content = records.content_of(db, number)
     return render(
         request,
         "certificates/show.html",
         {
             "certificate": certificate,
-            "status": service.status_of(certificate),
-            "revisions": service.revisions_of(db, certificate.base_number),
+            "status": records.status_of(certificate),
+            "revisions": records.revisions_of(db, certificate.base_number),
             "links": links(number, lab_identity(request, db), certificate.verification_code),
             "may_review": actor.role.at_least(Role.REVIEWER),
             "notice": notice,
@@ -170,7 +171,7 @@ def amend(
     def act() -> str:
         lab = lab_identity(request, db)
         ring = key_ring(request)
-        return service.amend_certificate(db, actor, number, reason.strip(), lab, ring).number
+        return records.amend_certificate(db, actor, number, reason.strip(), lab, ring).number
 
     return _certificate_action(request, db, actor, number, reason, act)
 
@@ -222,7 +223,7 @@ def revoke(
             return refused
 
     def act() -> str:
-        return service.revoke_certificate(db, actor, number, reason.strip()).number
+        return records.revoke_certificate(db, actor, number, reason.strip()).number
 
     return _certificate_action(request, db, actor, number, reason, act)
 
@@ -283,5 +284,5 @@ def verify_upload_page(
     request: Request, db: Db, number: IdentifierText, file: Annotated[UploadFile, File()]
 ) -> HTMLResponse:
     data = upload_bytes(file)
-    checked = service.digest_of(data)
+    checked = records.digest_of(data)
     return _verify_page(request, db, number, checked, _viewer_or_none(request, db), data=data)

@@ -8,8 +8,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from app.calculations.fiducial_schemas import FiducialReductionResponse
-from app.certificates.content import AsFound, conformity_from, results_from
-from app.certificates.fiducial_content import fiducial_from
+from app.certificates.content.document import AsFound, conformity_from, results_from
+from app.certificates.content.fiducial import fiducial_from
 from app.reductions.angles import ARCSEC_PER_RAD
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from app.certificates.content import CertificateContent
+from app.certificates.content.document import CertificateContent
 from app.certificates.models import Certificate
 from app.reductions.angles import format_arcsec
 from app.sessions.models import ReadingSet, Result

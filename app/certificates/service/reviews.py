@@ -13,13 +13,13 @@ from app.audit.service import record_event
 from app.auth.models import User
 from app.auth.principal import Principal
 from app.cameras.models import CameraBody
-from app.certificates import service
-from app.certificates.assemble import LabIdentity
-from app.certificates.content import SIGNATURE_MEANING
-from app.certificates.corrections import open_correction_of
+from app.certificates.content.assembly import LabIdentity
+from app.certificates.content.document import SIGNATURE_MEANING
 from app.certificates.independence import require_independent
 from app.certificates.models import Certificate, SessionReview
+from app.certificates.queries import records
 from app.certificates.schemas import ReviewDecision
+from app.certificates.service.corrections import open_correction_of
 from app.db import utcnow
 from app.errors import Conflict, PermissionDenied
 from app.sessions.models import CalibrationSession, Result
@@ -147,10 +147,10 @@ def approve_session(
         # A certified session's correction: the approval amends the certificate it
         # corrects, with the reason the technician gave when opening it.
         correction, certificate = under_way
-        return service.amend_certificate(
+        return records.amend_certificate(
             db, actor, certificate.number, correction.reason, lab, ring, reviewed_correction=True
         )
-    return service.issue_certificate(db, actor, session, result, lab, ring)
+    return records.issue_certificate(db, actor, session, result, lab, ring)
 
 
 def _same_inputs(db: Session, certified_result_id: int, result: Result) -> bool:

@@ -14,8 +14,8 @@ from app.auth.models import User
 from app.auth.principal import Principal
 from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.models import CameraBody
-from app.certificates.as_found_content import as_found_from
-from app.certificates.content import (
+from app.certificates.content.as_found import as_found_from
+from app.certificates.content.document import (
     FULL_REPRODUCTION,
     METHOD_PROCEDURE,
     METHOD_TEXT,
@@ -34,7 +34,7 @@ from app.certificates.content import (
     conformity_from,
     results_from,
 )
-from app.certificates.fiducial_content import fiducial_from
+from app.certificates.content.fiducial import fiducial_from
 from app.customers.models import Customer
 from app.errors import Conflict
 from app.instruments.models import Instrument, InstrumentCalibration

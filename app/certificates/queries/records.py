@@ -18,13 +18,13 @@ from app.audit.service import record_event
 from app.auth.principal import Principal
 from app.cameras.models import CameraBody
 from app.certificates import numbering
-from app.certificates.amendments import changes_since
-from app.certificates.assemble import LabIdentity, build_content, instruments_used
-from app.certificates.content import CertificateContent, Supersession
+from app.certificates.content.assembly import LabIdentity, build_content, instruments_used
+from app.certificates.content.changes import changes_since
+from app.certificates.content.document import CertificateContent, Supersession
 from app.certificates.independence import require_independent
-from app.certificates.issuing import sha256_hex, store_certificate
 from app.certificates.models import Certificate, CertificateStatusChange
 from app.certificates.schemas import CertificateForm, CertificateStatus
+from app.certificates.service.issuing import sha256_hex, store_certificate
 from app.db import utcnow
 from app.errors import Conflict, NotFound
 from app.laboratory.service import require_ready_for_issuing
@@ -181,7 +181,7 @@ def amend_certificate(
     it supersedes keeps its stored bytes, signed or not.
 
     With ``reviewed_correction`` it is the approval of a corrected certified session
-    (``app.certificates.corrections``): its result may differ from the one certified, and
+    (``app.certificates.service.corrections``): its result may differ from the one certified, and
     the amendment says how. Otherwise (a corrected customer or camera record) the result
     must be the one certified and no correction under way: corrected readings are
     approved on their review page only."""

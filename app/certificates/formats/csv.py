@@ -17,8 +17,8 @@ from __future__ import annotations
 import io
 from collections.abc import Callable
 
-from app.certificates.content import AsFound, CertificateContent, SetLine
-from app.certificates.fiducial_content import FiducialCalibration
+from app.certificates.content.document import AsFound, CertificateContent, SetLine
+from app.certificates.content.fiducial import FiducialCalibration
 from app.spreadsheet_csv import SpreadsheetWriter
 
 COLUMNS = (

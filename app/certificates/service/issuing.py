@@ -15,11 +15,11 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
-from app.certificates.content import CertificateContent
-from app.certificates.csv_form import render_csv
-from app.certificates.dcc import DccInvalidError, render_dcc, validate
+from app.certificates.content.document import CertificateContent
+from app.certificates.formats.csv import render_csv
+from app.certificates.formats.dcc.document import DccInvalidError, render_dcc, validate
+from app.certificates.formats.pdf import EmbeddedFile, render_pdf
 from app.certificates.models import Certificate
-from app.certificates.pdf import EmbeddedFile, render_pdf
 from app.errors import DomainError
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result

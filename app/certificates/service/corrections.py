@@ -1,7 +1,7 @@
 """Correcting a certified session (ISO/IEC 17025 §7.8.8): a technician opens the
 correction with its reason; the readings are revised as new revisions (the ordinary
 revision path, ``app.sessions.service.reading_sets.revise_reading_set``); the session is
-submitted and reviewed again; its approval amends the certificate (``service.amend_certificate``),
+submitted and reviewed again; its approval amends the certificate (``records.amend_certificate``),
 which then says what changed and why, and supersedes the one corrected."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
-from app.certificates import service
 from app.certificates.models import Certificate, SessionCorrection
+from app.certificates.queries import records
 from app.certificates.schemas import CertificateStatus
 from app.errors import Conflict
 from app.sessions.queries.records import get_session
@@ -27,7 +27,7 @@ def valid_certificate_of(db: Session, session_id: int) -> Certificate | None:
         .order_by(Certificate.issued_at.desc(), Certificate.id.desc())
         .limit(1)
     )
-    if latest is None or service.status_of(latest) is not CertificateStatus.VALID:
+    if latest is None or records.status_of(latest) is not CertificateStatus.VALID:
         return None
     return latest
 
@@ -47,7 +47,7 @@ def open_correction_of(
         return None
     certificate = db.get(Certificate, correction.certificate_id)
     assert certificate is not None, "a correction's certificate is a foreign key"
-    if service.status_of(certificate) is not CertificateStatus.VALID:
+    if records.status_of(certificate) is not CertificateStatus.VALID:
         return None
     return correction, certificate
 

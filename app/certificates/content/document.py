@@ -18,7 +18,7 @@ from typing import Literal
 from pydantic import BaseModel
 
 from app.calculations.fiducial_schemas import FiducialReductionResponse, SetOut
-from app.certificates.fiducial_content import FiducialCalibration
+from app.certificates.content.fiducial import FiducialCalibration
 from app.reductions.angles import format_arcsec
 
 CONTENT_VERSION = 1

@@ -18,11 +18,12 @@ from app.auth.dependencies import Reviewer, Technician, client_address
 from app.auth.principal import Principal
 from app.auth.reauthentication import confirm_password
 from app.auth.throttle import policy_from
-from app.certificates import corrections, reviews, service
 from app.certificates.api import key_ring, lab_identity
-from app.certificates.corrections import open_correction_of
-from app.certificates.pages import STATUS_BADGE, VERDICT_BADGE
-from app.certificates.pdf import document_context
+from app.certificates.formats.pdf import document_context
+from app.certificates.pages.certificates import STATUS_BADGE, VERDICT_BADGE
+from app.certificates.queries import records
+from app.certificates.service import corrections, reviews
+from app.certificates.service.corrections import open_correction_of
 from app.deps import Db
 from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
 from app.pagination import PathId
@@ -92,7 +93,7 @@ def _review_page(
     lab = lab_identity(request, db)
     under_way = open_correction_of(db, session_id)
     corrects = (under_way[1], under_way[0].reason) if under_way else None
-    content = service.preview_content(db, actor, view.session, result, lab, corrects=corrects)
+    content = records.preview_content(db, actor, view.session, result, lab, corrects=corrects)
     blocker = reviews.why_not_reviewable(db, actor, view.session)
     return render(
         request,

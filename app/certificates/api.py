@@ -16,7 +16,7 @@ from app.auth.dependencies import Public, Reviewer, Technician, Viewer
 from app.body_limits import accepts_upload
 from app.certificates.content.assembly import LabIdentity
 from app.certificates.models import Certificate
-from app.certificates.queries import records
+from app.certificates.queries import listing, records, verifications
 from app.certificates.schemas import (
     AmendRequest,
     ApproveRequest,
@@ -33,7 +33,7 @@ from app.certificates.schemas import (
     SignatureRead,
     VerificationRead,
 )
-from app.certificates.service import corrections, reviews
+from app.certificates.service import amendments, corrections, reviews, revocation
 from app.deps import Db, read_only, short_read
 from app.errors import InvalidInput, PermissionDenied
 from app.laboratory.service import DEFAULT_COUNTRY, effective_laboratory
@@ -211,7 +211,7 @@ def list_certificates(
 ) -> CertificatePage:
     """Certificates by the camera serial they certify and the date range of issue (UTC,
     both ends inclusive), newest first."""
-    rows = records.list_certificates(
+    rows = listing.list_certificates(
         db,
         camera_serial=camera_serial,
         issued_from=issued_from,
@@ -291,7 +291,9 @@ def amend_certificate(
             "asks for your password; the API amends with a token."
         )
     lab = lab_identity(request, db)
-    certificate = records.amend_certificate(db, actor, number, data.reason, lab, key_ring(request))
+    certificate = amendments.amend_certificate(
+        db, actor, number, data.reason, lab, key_ring(request)
+    )
     return read_one(db, certificate, lab)
 
 
@@ -306,7 +308,7 @@ def revoke_certificate(
             f"In the browser, revoke on the certificate's page (/certificates/{number}), which "
             "asks for your password; the API revokes with a token."
         )
-    certificate = records.revoke_certificate(db, actor, number, data.reason)
+    certificate = revocation.revoke_certificate(db, actor, number, data.reason)
     return read_one(db, certificate, lab_identity(request, db))
 
 
@@ -335,7 +337,7 @@ def verification(
     code: str | None = None,
     signed_in: bool = False,
 ) -> VerificationRead:
-    found = records.verify(db, number, checked, data, code=code, signed_in=signed_in)
+    found = verifications.verify(db, number, checked, data, code=code, signed_in=signed_in)
     certificate = found.certificate
     if certificate is None:
         return VerificationRead(number=number, found=False, checked_sha256=found.checked_sha256)
@@ -418,4 +420,4 @@ def verify_upload(
     signature of an uploaded PDF or DCC: which key signed it, whether that key was current
     at issue, and what failed for a file that was changed."""
     data = upload_bytes(file)
-    return verification(db, number, records.digest_of(data), data)
+    return verification(db, number, verifications.digest_of(data), data)

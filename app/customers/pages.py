@@ -14,7 +14,7 @@ from app.audit.service import trail_of
 from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
 from app.cameras.service import list_cameras
-from app.certificates.queries.records import list_certificates
+from app.certificates.queries.listing import list_certificates
 from app.customers import service
 from app.customers.schemas import CustomerCreate, CustomerUpdate
 from app.deps import Db

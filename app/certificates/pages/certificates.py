@@ -27,8 +27,9 @@ from app.certificates.api import (
     verification,
 )
 from app.certificates.formats.pdf import document_context
-from app.certificates.queries import records
+from app.certificates.queries import listing, records, verifications
 from app.certificates.schemas import CertificateStatus
+from app.certificates.service import amendments, revocation
 from app.deps import Db, read_only
 from app.errors import Conflict, DomainError, PermissionDenied
 from app.routing import api_router
@@ -63,7 +64,7 @@ def certificate_list(
     issued_from: dt.date | None = None,
     issued_to: dt.date | None = None,
 ) -> HTMLResponse:
-    rows = records.list_certificates(
+    rows = listing.list_certificates(
         db,
         camera_serial=camera_serial or None,
         issued_from=issued_from,
@@ -171,7 +172,7 @@ def amend(
     def act() -> str:
         lab = lab_identity(request, db)
         ring = key_ring(request)
-        return records.amend_certificate(db, actor, number, reason.strip(), lab, ring).number
+        return amendments.amend_certificate(db, actor, number, reason.strip(), lab, ring).number
 
     return _certificate_action(request, db, actor, number, reason, act)
 
@@ -223,7 +224,7 @@ def revoke(
             return refused
 
     def act() -> str:
-        return records.revoke_certificate(db, actor, number, reason.strip()).number
+        return revocation.revoke_certificate(db, actor, number, reason.strip()).number
 
     return _certificate_action(request, db, actor, number, reason, act)
 
@@ -284,5 +285,5 @@ def verify_upload_page(
     request: Request, db: Db, number: IdentifierText, file: Annotated[UploadFile, File()]
 ) -> HTMLResponse:
     data = upload_bytes(file)
-    checked = records.digest_of(data)
+    checked = verifications.digest_of(data)
     return _verify_page(request, db, number, checked, _viewer_or_none(request, db), data=data)

@@ -21,7 +21,7 @@ from app.auth.throttle import policy_from
 from app.certificates.api import key_ring, lab_identity
 from app.certificates.formats.pdf import document_context
 from app.certificates.pages.certificates import STATUS_BADGE, VERDICT_BADGE
-from app.certificates.queries import records
+from app.certificates.queries import preview
 from app.certificates.service import corrections, reviews
 from app.certificates.service.corrections import open_correction_of
 from app.deps import Db
@@ -93,7 +93,7 @@ def _review_page(
     lab = lab_identity(request, db)
     under_way = open_correction_of(db, session_id)
     corrects = (under_way[1], under_way[0].reason) if under_way else None
-    content = records.preview_content(db, actor, view.session, result, lab, corrects=corrects)
+    content = preview.preview_content(db, actor, view.session, result, lab, corrects=corrects)
     blocker = reviews.why_not_reviewable(db, actor, view.session)
     return render(
         request,

@@ -1,8 +1,9 @@
 """Correcting a certified session (ISO/IEC 17025 §7.8.8): a technician opens the
 correction with its reason; the readings are revised as new revisions (the ordinary
 revision path, ``app.sessions.service.reading_sets.revise_reading_set``); the session is
-submitted and reviewed again; its approval amends the certificate (``records.amend_certificate``),
-which then says what changed and why, and supersedes the one corrected."""
+submitted and reviewed again; its approval amends the certificate
+(``amendments.amend_certificate``), which then says what changed and why, and supersedes
+the one corrected."""
 
 from __future__ import annotations
 

@@ -15,17 +15,22 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
+from app.certificates import numbering
+from app.certificates.content.assembly import LabIdentity, build_content, instruments_used
 from app.certificates.content.document import CertificateContent
 from app.certificates.formats.csv import render_csv
 from app.certificates.formats.dcc.document import DccInvalidError, render_dcc, validate
 from app.certificates.formats.pdf import EmbeddedFile, render_pdf
 from app.certificates.models import Certificate
+from app.db import utcnow
 from app.errors import DomainError
+from app.laboratory.service import require_ready_for_issuing
 from app.records import flush_or_conflict
 from app.sessions.models import CalibrationSession, Result
 from app.signing.dcc import sign_dcc
+from app.signing.keyfiles import KeyRing
 from app.signing.pdf import Approval, sign_pdf
-from app.signing.signer import LabSigner
+from app.signing.signer import LabSigner, lab_signer
 
 
 class CertificateNotIssuableError(DomainError):
@@ -177,3 +182,41 @@ def store_forms(
     )
     record_event(db, actor, "issue", "certificate", certificate.number, after=metadata(certificate))
     return certificate
+
+
+def require_ready_to_issue(lab: LabIdentity) -> None:
+    """Whatever must hold before any certificate (first issue or amendment) is made."""
+    require_ready_for_issuing(lab)
+
+
+def issue_certificate(
+    db: Session,
+    actor: Principal,
+    session: CalibrationSession,
+    result: Result,
+    lab: LabIdentity,
+    ring: KeyRing,
+) -> Certificate:
+    """The first issue of an approved session's certificate, under a new number, signed
+    with the lab's key. Without a key that may sign, :class:`~app.signing.errors.
+    NoSigningKey` (409) is raised before a number is drawn."""
+    require_ready_to_issue(lab)
+    issued_at = utcnow()
+    signer = lab_signer(db, ring, issued_at)
+    base = numbering.base_number(issued_at.year, numbering.next_sequence(db, issued_at.year))
+    content = build_content(
+        db,
+        session=session,
+        result=result,
+        authorizer=actor,
+        lab=lab,
+        number=base,
+        base_number=base,
+        revision=0,
+        issued_at=issued_at,
+        instruments=instruments_used(db, session),
+        supersedes=None,
+    )
+    return store_certificate(
+        db, actor, content, session=session, result=result, supersedes=None, signer=signer
+    )

@@ -17,8 +17,8 @@ from app.certificates.content.assembly import LabIdentity
 from app.certificates.content.document import SIGNATURE_MEANING
 from app.certificates.independence import require_independent
 from app.certificates.models import Certificate, SessionReview
-from app.certificates.queries import records
 from app.certificates.schemas import ReviewDecision
+from app.certificates.service import amendments, issuing
 from app.certificates.service.corrections import open_correction_of
 from app.db import utcnow
 from app.errors import Conflict, PermissionDenied
@@ -147,10 +147,10 @@ def approve_session(
         # A certified session's correction: the approval amends the certificate it
         # corrects, with the reason the technician gave when opening it.
         correction, certificate = under_way
-        return records.amend_certificate(
+        return amendments.amend_certificate(
             db, actor, certificate.number, correction.reason, lab, ring, reviewed_correction=True
         )
-    return records.issue_certificate(db, actor, session, result, lab, ring)
+    return issuing.issue_certificate(db, actor, session, result, lab, ring)
 
 
 def _same_inputs(db: Session, certified_result_id: int, result: Result) -> bool:

@@ -16,9 +16,9 @@ from app.auth.passwords import hash_password
 from app.auth.roles import Role
 from app.calculations.fiducial_schemas import PAPER_CONTROL_SET, PAPER_MEASURING_SET
 from app.certificates.formats.pdf import render_pdf
+from app.certificates.formats.rendering import associated_files
 from app.certificates.queries.records import content_of, form_bytes
 from app.certificates.schemas import CertificateForm
-from app.certificates.service.issuing import associated_files
 from app.db import Database
 from app.signing.service import create_key
 from bench.harness import LUA, Row, Server, run_wrk

@@ -15,8 +15,9 @@ from app.auth.roles import Role
 from app.certificates import numbering
 from app.certificates.content.assembly import LabIdentity, build_content, instruments_used
 from app.certificates.formats.dcc.document import DCC_XSD, DS_NS, DS_XSD, DSI_XSD, SI_NS
+from app.certificates.formats.rendering import render_forms
 from app.certificates.independence import require_independent
-from app.certificates.service.issuing import render_forms, store_forms
+from app.certificates.service.issuing import store_forms
 from app.db import utcnow
 from app.sessions.queries.records import get_session
 from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING, Lab, lab, sqlite_lab

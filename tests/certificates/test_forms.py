@@ -24,7 +24,7 @@ from app.certificates.content.document import add_months
 from app.certificates.formats.csv import render_csv
 from app.certificates.formats.dcc.document import CONFORMITY, DCC_NS, SI_NS, render_dcc, validate
 from app.certificates.formats.pdf import render_print_html
-from app.certificates.service.issuing import CertificateNotIssuableError, render_forms
+from app.certificates.formats.rendering import CertificateNotIssuableError, render_forms
 from app.cross import PRINT_CENTRE as CENTRE
 from app.cross import exaggeration_for
 from app.cross import exaggeration_for as exaggeration
@@ -240,7 +240,7 @@ def test_a_process_that_rendered_certificates_exits_cleanly(tmp_path: Path) -> N
     # process (a server shutting down, the CLI) dies with a segmentation fault.
     script = (
         "import threading\n"
-        "from app.certificates.service.issuing import render_forms\n"
+        "from app.certificates.formats.rendering import render_forms\n"
         "from tests.certificates.test_forms import COMPARATOR_REQUEST, sample_content\n"
         "t = threading.Thread(target=lambda: render_forms(sample_content()))\n"
         "t.start(); t.join()\n"

@@ -20,7 +20,7 @@ from app.certificates.formats.csv import render_csv
 from app.certificates.formats.dcc.document import DCC_NS, render_dcc
 from app.certificates.formats.dcc.document import validate as validate_dcc
 from app.certificates.formats.pdf import PDF_VARIANT, render_pdf, render_print_html
-from app.certificates.service.issuing import associated_files
+from app.certificates.formats.rendering import associated_files
 from app.signing.dcc import sign_dcc
 from app.signing.pdf import SIGNATURE_DESTINATION, Approval, sign_pdf
 from app.signing.signer import LabSigner

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.certificates.formats.rendering import sha256_hex
 from app.certificates.models import Certificate
 from app.certificates.queries.records import numbers_by_id, status_of
 from app.certificates.schemas import CertificateForm, CertificateStatus
-from app.certificates.service.issuing import sha256_hex
 from app.signing.verification import SignatureCheck, verify_dcc, verify_pdf
 
 

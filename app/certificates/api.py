@@ -33,7 +33,7 @@ from app.certificates.schemas import (
     SignatureRead,
     VerificationRead,
 )
-from app.certificates.service import amendments, corrections, reviews, revocation
+from app.certificates.service import amendments, corrections, decisions, revocation
 from app.deps import Db, read_only, short_read
 from app.errors import InvalidInput, PermissionDenied
 from app.laboratory.service import DEFAULT_COUNTRY, effective_laboratory
@@ -159,7 +159,7 @@ def approve_session(
             "for your password; the API approves with a token."
         )
     lab = lab_identity(request, db)
-    certificate = reviews.approve_session(
+    certificate = decisions.approve_session(
         db, actor, session_id, data.result_id, data.comment, lab, key_ring(request)
     )
     return read_one(db, certificate, lab)
@@ -169,7 +169,7 @@ def approve_session(
 def return_session(session_id: PathId, data: ReturnRequest, db: Db, actor: Reviewer) -> ReviewRead:
     """Return a submitted session to its technician, with what to correct. It becomes
     editable again and is resubmitted with the ordinary submit."""
-    return ReviewRead.model_validate(reviews.return_session(db, actor, session_id, data.comment))
+    return ReviewRead.model_validate(decisions.return_session(db, actor, session_id, data.comment))
 
 
 @reviews_router.post("/{session_id}/corrections", status_code=status.HTTP_201_CREATED)
@@ -194,7 +194,7 @@ def open_correction(
 
 @reviews_router.get("/{session_id}/reviews")
 def list_reviews(session_id: PathId, db: Db, _: Viewer) -> list[ReviewRead]:
-    return [ReviewRead.model_validate(r) for r in reviews.reviews_of(db, session_id)]
+    return [ReviewRead.model_validate(r) for r in decisions.reviews_of(db, session_id)]
 
 
 @router.get("")

@@ -193,7 +193,7 @@ def revise_reading_set(
 def _send_back(db: Session, actor: Principal, session_id: int, reason: str) -> dict[str, Any]:
     """A submitted session whose readings changed goes back to its technician: the
     reviewer may have opened the result it had, and must not approve one they never saw
-    (the approval names its result too, ``app.certificates.service.reviews``). Its audit event
+    (the approval names its result too, ``app.certificates.service.decisions``). Its audit event
     is returned for the caller to insert with its own."""
     now = utcnow()
     db.execute(

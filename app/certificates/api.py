@@ -16,7 +16,7 @@ from app.auth.dependencies import Public, Reviewer, Technician, Viewer
 from app.body_limits import accepts_upload
 from app.certificates.content.assembly import LabIdentity
 from app.certificates.models import Certificate
-from app.certificates.queries import listing, records, verifications
+from app.certificates.queries import listing, records, reviews, verifications
 from app.certificates.schemas import (
     AmendRequest,
     ApproveRequest,
@@ -194,7 +194,7 @@ def open_correction(
 
 @reviews_router.get("/{session_id}/reviews")
 def list_reviews(session_id: PathId, db: Db, _: Viewer) -> list[ReviewRead]:
-    return [ReviewRead.model_validate(r) for r in decisions.reviews_of(db, session_id)]
+    return [ReviewRead.model_validate(r) for r in reviews.reviews_of(db, session_id)]
 
 
 @router.get("")

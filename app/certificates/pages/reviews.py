@@ -21,9 +21,9 @@ from app.auth.throttle import policy_from
 from app.certificates.api import key_ring, lab_identity
 from app.certificates.formats.pdf import document_context
 from app.certificates.pages.certificates import STATUS_BADGE, VERDICT_BADGE
-from app.certificates.queries import preview
+from app.certificates.queries import preview, reviews
+from app.certificates.queries.corrections import open_correction_of
 from app.certificates.service import corrections, decisions
-from app.certificates.service.corrections import open_correction_of
 from app.deps import Db
 from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
 from app.pagination import PathId
@@ -52,9 +52,9 @@ def _queue_page(
         request,
         "certificates/reviews.html",
         {
-            "waiting": decisions.review_queue(db, status=SessionStatus.SUBMITTED),
-            "returned": decisions.review_queue(db, status=SessionStatus.RETURNED),
-            "changed": decisions.review_queue(db, status=SessionStatus.CHANGED),
+            "waiting": reviews.review_queue(db, status=SessionStatus.SUBMITTED),
+            "returned": reviews.review_queue(db, status=SessionStatus.RETURNED),
+            "changed": reviews.review_queue(db, status=SessionStatus.CHANGED),
             "error": error,
             "done": done,
             "verdict_badge": VERDICT_BADGE,
@@ -94,7 +94,7 @@ def _review_page(
     under_way = open_correction_of(db, session_id)
     corrects = (under_way[1], under_way[0].reason) if under_way else None
     content = preview.preview_content(db, actor, view.session, result, lab, corrects=corrects)
-    blocker = decisions.why_not_reviewable(db, actor, view.session)
+    blocker = reviews.why_not_reviewable(db, actor, view.session)
     return render(
         request,
         "certificates/review.html",
@@ -105,7 +105,7 @@ def _review_page(
             "correction": under_way[0] if under_way else None,
             "corrects": under_way[1] if under_way else None,
             "blocker": blocker,
-            "history": decisions.reviews_of(db, session_id),
+            "history": reviews.reviews_of(db, session_id),
             "error": error,
             "field_errors": field_errors or {},
             "values": values or {},

@@ -14,7 +14,8 @@ from app.auth.principal import Principal
 from app.auth.roles import Role
 from app.certificates import numbering
 from app.certificates.content.assembly import LabIdentity, build_content, instruments_used
-from app.certificates.formats.dcc.document import DCC_XSD, DS_NS, DS_XSD, DSI_XSD, SI_NS
+from app.certificates.formats.dcc.elements import DS_NS, SI_NS
+from app.certificates.formats.dcc.validation import DCC_XSD, DS_XSD, DSI_XSD
 from app.certificates.formats.rendering import render_forms
 from app.certificates.independence import require_independent
 from app.certificates.service.issuing import store_forms

@@ -15,7 +15,7 @@ import pytest
 
 from app.calculations.fiducial_schemas import FiducialReductionRequest
 from app.calculations.fiducial_service import inputs_digest
-from app.certificates.formats.dcc.document import DCC_NS, SI_NS
+from app.certificates.formats.dcc.elements import DCC_NS, SI_NS
 from app.sessions.conditions import SessionRequests, conditions_digest
 from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING, Lab
 from tests.api.test_comparator_sessions import _readings, _session

@@ -15,7 +15,7 @@ from pathlib import Path
 from pypdf import PdfReader
 
 from app.auth.roles import Role
-from app.certificates.formats.dcc.document import DCC_NS, SI_NS
+from app.certificates.formats.dcc.elements import DCC_NS, SI_NS
 from tests.api.conftest import Lab
 from tests.certificates.conftest import (
     approve,

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from app.auth.roles import Role
-from app.certificates.formats.dcc.document import DCC_NS, SI_NS
+from app.certificates.formats.dcc.elements import DCC_NS, SI_NS
 from tests.api.conftest import Lab
 from tests.api.test_comparator_sessions import (
     CORNER_THETA,

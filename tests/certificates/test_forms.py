@@ -22,7 +22,9 @@ from app.calculations.fiducial_schemas import PAPER_REQUEST
 from app.certificates import numbering
 from app.certificates.content.document import add_months
 from app.certificates.formats.csv import render_csv
-from app.certificates.formats.dcc.document import CONFORMITY, DCC_NS, SI_NS, render_dcc, validate
+from app.certificates.formats.dcc.document import render_dcc
+from app.certificates.formats.dcc.elements import CONFORMITY, DCC_NS, SI_NS
+from app.certificates.formats.dcc.validation import validate
 from app.certificates.formats.pdf import render_print_html
 from app.certificates.formats.rendering import CertificateNotIssuableError, render_forms
 from app.cross import PRINT_CENTRE as CENTRE

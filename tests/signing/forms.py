@@ -17,8 +17,9 @@ from weasyprint import HTML
 
 from app.certificates.content.document import CertificateContent
 from app.certificates.formats.csv import render_csv
-from app.certificates.formats.dcc.document import DCC_NS, render_dcc
-from app.certificates.formats.dcc.document import validate as validate_dcc
+from app.certificates.formats.dcc.document import render_dcc
+from app.certificates.formats.dcc.elements import DCC_NS
+from app.certificates.formats.dcc.validation import validate as validate_dcc
 from app.certificates.formats.pdf import PDF_VARIANT, render_pdf, render_print_html
 from app.certificates.formats.rendering import associated_files
 from app.signing.dcc import sign_dcc

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 
 from app.certificates.content.document import CertificateContent
 from app.certificates.formats.csv import render_csv
-from app.certificates.formats.dcc.document import DccInvalidError, render_dcc, validate
+from app.certificates.formats.dcc.document import render_dcc
+from app.certificates.formats.dcc.validation import DccInvalidError, validate
 from app.certificates.formats.pdf import EmbeddedFile, render_pdf
 from app.errors import DomainError
 from app.signing.dcc import sign_dcc

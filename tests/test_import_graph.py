@@ -101,8 +101,12 @@ def test_the_cycle_check_can_fail() -> None:
 def test_reductions_errors_and_services_do_not_import_http() -> None:
     offenders = []
     for name, path in _modules().items():
+        # A service that outgrew one file is a package: its modules are services too.
         pure = (
-            name.startswith("app.reductions") or name == "app.errors" or name.endswith(".service")
+            name.startswith("app.reductions")
+            or name == "app.errors"
+            or name.endswith(".service")
+            or ".service." in name
         )
         if not pure:
             continue

@@ -7,7 +7,8 @@ The signed document is the unsigned one, byte for byte, with the signature inser
 before the root's end tag; nothing else is re-serialised. Those bytes are final: they are
 what the PDF carries as its attachment and what is stored and hashed. Re-indenting or
 re-encoding them afterwards breaks the digest. Checking the result against the DCC
-schema is the caller's (``app.certificates``' validator), since the schemas live there.
+schema is the caller's (``app.certificates.formats.dcc.validation``), since the schemas
+live there.
 """
 
 from __future__ import annotations

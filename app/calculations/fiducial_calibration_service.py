@@ -9,25 +9,25 @@ always took: its ϑ, budget and warnings stay those of Method C
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from typing import Any
 
-from app.calculations.fiducial_schemas import (
-    COMPARATOR_FIELDS,
-    BudgetLineOut,
-    CentreDifferenceOut,
-    CoordinateSetOut,
-    CriterionOut,
-    FiducialReductionRequest,
-    FiducialReductionResponse,
-    MarkOut,
-    WarningOut,
-)
+from app.calculations.fiducial_schemas import COMPARATOR_FIELDS, FiducialReductionRequest
 from app.errors import FieldError, InvalidInput
 from app.reductions import fiducial
 from app.reductions import fiducial_calibration as fc
 from app.reductions.angles import ARCSEC_PER_RAD
 from app.reductions.conformity import Verdict
+from app.reductions.fiducial_record import (
+    BudgetLineRecord,
+    CentreDifferenceRecord,
+    CoordinateSetRecord,
+    CriterionRecord,
+    FiducialRecord,
+    MarkRecord,
+    WarningRecord,
+)
 
 MIDSIDE = fc.PAIR_MARKS[fc.Pair.MIDSIDE]
 CORNERS = fc.PAIR_MARKS[fc.Pair.CORNER]
@@ -188,13 +188,13 @@ def calibration_fields(result: fc.FiducialCalibrationResult) -> dict[str, Any]:
         "centre_offset_expanded_u_um": result.centre_offset_expanded_u_um,
         "centre_difference": None
         if difference is None
-        else CentreDifferenceOut(
+        else CentreDifferenceRecord(
             difference_um=difference.difference_um,
             length_um=difference.length_um,
             expanded_u_um=difference.expanded_u_um,
         ),
-        "marks": [
-            MarkOut(
+        "marks": tuple(
+            MarkRecord(
                 name=m.name,
                 x_mm=m.x_mm,
                 y_mm=m.y_mm,
@@ -202,9 +202,9 @@ def calibration_fields(result: fc.FiducialCalibrationResult) -> dict[str, Any]:
                 expanded_u_y_mm=m.expanded_u_y_mm,
             )
             for m in result.marks
-        ],
-        "coordinate_sets": [
-            CoordinateSetOut(
+        ),
+        "coordinate_sets": tuple(
+            CoordinateSetRecord(
                 index=s.index,
                 label=s.label,
                 position_deg=s.position_deg,
@@ -216,9 +216,9 @@ def calibration_fields(result: fc.FiducialCalibrationResult) -> dict[str, Any]:
                 flagged=s.flagged,
             )
             for s in result.sets
-        ],
-        "criteria": [
-            CriterionOut(
+        ),
+        "criteria": tuple(
+            CriterionRecord(
                 name=c.name,
                 value=c.value,
                 expanded_uncertainty=c.expanded_uncertainty,
@@ -227,44 +227,43 @@ def calibration_fields(result: fc.FiducialCalibrationResult) -> dict[str, Any]:
                 verdict=c.verdict,
             )
             for c in result.criteria
-        ],
+        ),
         "calibration_algorithm_version": result.algorithm_version,
     }
 
 
 def merge_into_method_c(
     request: FiducialReductionRequest,
-    response: FiducialReductionResponse,
+    response: FiducialRecord,
     result: fc.FiducialCalibrationResult,
-) -> FiducialReductionResponse:
+) -> FiducialRecord:
     """Method C's response with the calibration's fields; the verdict is that of every
     criterion (Method C's alone when the midside limit is the only one)."""
     known = {w.code for w in response.warnings}
     extra = [
-        WarningOut(code=w.code, message=w.message)
+        WarningRecord(code=w.code, message=w.message)
         for w in result.warnings
         if w.code not in METHOD_C_OWN
     ]
     verdicts = [response.verdict] + [c.verdict for c in result.criteria]
-    return response.model_copy(
-        update={
-            **calibration_fields(result),
-            **principal_point_fields(request),
-            "verdict": _worst(verdicts),
-            "warnings": response.warnings + [w for w in extra if w.code not in known],
-        }
+    return dataclasses.replace(
+        response,
+        **calibration_fields(result),
+        **principal_point_fields(request),
+        verdict=_worst(verdicts),
+        warnings=(*response.warnings, *(w for w in extra if w.code not in known)),
     )
 
 
-def calibration_response(
+def calibration_record(
     request: FiducialReductionRequest, result: fc.FiducialCalibrationResult
-) -> FiducialReductionResponse:
+) -> FiducialRecord:
     """The whole response from the calibration: corners, several sets or the comparator's
     calibration, where Method C does not apply."""
     stated = result.midside or result.corner
     assert stated is not None and result.verdict is not None
     midside = result.midside
-    return FiducialReductionResponse(
+    return FiducialRecord(
         method=request.method,
         theta_rad=result.theta_rad,
         theta_arcsec=result.theta_arcsec,
@@ -275,14 +274,14 @@ def calibration_response(
         verdict=result.verdict,
         tolerance_arcsec=request.tolerance_arcsec,
         decision_rule=result.decision_rule,
-        controls=[],
-        sets=[],
+        controls=(),
+        sets=(),
         rotation_offset_arcmin=None,
         s_ac_mm=None if midside is None else midside.distances[0].distance_mm,
         s_bd_mm=None if midside is None else midside.distances[1].distance_mm,
         diagonal_correction_applied=False,
-        budget=[
-            BudgetLineOut(
+        budget=tuple(
+            BudgetLineRecord(
                 name=c.name,
                 kind=c.kind,
                 standard_uncertainty_arcsec=c.standard_uncertainty_arcsec,
@@ -291,8 +290,8 @@ def calibration_response(
             )
             for c in stated.budget
             if c.included
-        ],
-        warnings=[WarningOut(code=w.code, message=w.message) for w in result.warnings],
+        ),
+        warnings=tuple(WarningRecord(code=w.code, message=w.message) for w in result.warnings),
         algorithm_version=result.algorithm_version,
         **calibration_fields(result),
         **principal_point_fields(request),

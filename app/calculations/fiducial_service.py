@@ -1,4 +1,6 @@
-"""Between the API's fiducial shapes and app.reductions.fiducial."""
+"""Between the API's fiducial shapes and app.reductions.fiducial: a request to the
+reduction's input, its result to a record (app.reductions.fiducial_record), a record to
+the response."""
 
 from __future__ import annotations
 
@@ -13,18 +15,21 @@ from app.calculations import fiducial_calibration_service as calibration
 from app.calculations.fiducial_schemas import (
     COMPARATOR_FIELDS,
     MAX_READING_MM,
-    BudgetLineOut,
     FiducialReductionRequest,
     FiducialReductionResponse,
     NearFar,
     ReadingSetIn,
-    SetOut,
-    WarningOut,
 )
 from app.calculations.limits import PLAUSIBLE_MARK_SPAN_MM
 from app.errors import FieldError, InvalidInput
 from app.reductions import fiducial
 from app.reductions.angles import ARCSEC_PER_RAD
+from app.reductions.fiducial_record import (
+    BudgetLineRecord,
+    FiducialRecord,
+    SetRecord,
+    WarningRecord,
+)
 
 MARKS = fiducial.MARKS
 
@@ -147,9 +152,9 @@ def _reading_set(reading_set: ReadingSetIn, index: int) -> fiducial.ReadingSet:
     )
 
 
-def _set_out(result: fiducial.SetResult) -> SetOut:
+def _set_record(result: fiducial.SetResult) -> SetRecord:
     offset = result.rotation_offset_rad
-    return SetOut(
+    return SetRecord(
         index=result.index,
         label=result.label,
         orientation=result.orientation,
@@ -159,11 +164,11 @@ def _set_out(result: fiducial.SetResult) -> SetOut:
         signed_sum_mm=result.signed_sum_mm,
         rotation_offset_arcmin=None if offset is None else offset * ARCSEC_PER_RAD / 60.0,
         expanded_uncertainty_arcsec=result.expanded_uncertainty_arcsec,
-        dot_diameters_mm=list(result.dot_diameters_mm),
+        dot_diameters_mm=tuple(result.dot_diameters_mm),
     )
 
 
-def _unit_slip_warnings(request: FiducialReductionRequest) -> list[WarningOut]:
+def _unit_slip_warnings(request: FiducialReductionRequest) -> list[WarningRecord]:
     """A warning when the comparator's marks span what no plate does: the coordinates are
     probably in another unit (µm, cm) than mm. Not an error: the numbers are possible."""
     if request.coordinates_mm is None:
@@ -176,7 +181,7 @@ def _unit_slip_warnings(request: FiducialReductionRequest) -> list[WarningOut]:
     if all(low <= span <= high for span in spans):
         return []
     return [
-        WarningOut(
+        WarningRecord(
             code="coordinates_unit",
             message=f"opposite marks lie {min(spans):.4g} mm and {max(spans):.4g} mm apart; "
             f"a plate's lie {low:g} to {high:g} mm apart: are the coordinates in mm?",
@@ -203,9 +208,19 @@ def _check_finite(result: fiducial.FiducialResult, request: FiducialReductionReq
         )
 
 
+def response_of(record: FiducialRecord) -> FiducialReductionResponse:
+    """The API's response: the record's fields, as they are stored."""
+    return FiducialReductionResponse.model_validate(record, from_attributes=True)
+
+
 def reduce_request(request: FiducialReductionRequest) -> FiducialReductionResponse:
-    """The response of spec/api.md: Method C's fields, and for the comparator method the
-    fiducial calibration's beside them (fiducial_calibration_service)."""
+    """The response of spec/api.md (:func:`reduce_record` as the API's shape)."""
+    return response_of(reduce_record(request))
+
+
+def reduce_record(request: FiducialReductionRequest) -> FiducialRecord:
+    """The result: Method C's fields, and for the comparator method the fiducial
+    calibration's beside them (fiducial_calibration_service)."""
     if request.method is not fiducial.Method.COMPARATOR:
         return _reduce_readings(request)
     if calibration.is_method_c(request):
@@ -224,10 +239,10 @@ def reduce_request(request: FiducialReductionRequest) -> FiducialReductionRespon
             )
         )
     _raise_for(errors)
-    return calibration.calibration_response(request, calibration.reduce_calibration(request))
+    return calibration.calibration_record(request, calibration.reduce_calibration(request))
 
 
-def _reduce_readings(request: FiducialReductionRequest) -> FiducialReductionResponse:
+def _reduce_readings(request: FiducialReductionRequest) -> FiducialRecord:
     try:
         with np.errstate(all="ignore"):
             result = fiducial.reduce_fiducial(to_fiducial_input(request))
@@ -239,7 +254,7 @@ def _reduce_readings(request: FiducialReductionRequest) -> FiducialReductionResp
             "body", "finite_result", f"these inputs cannot be reduced ({exc}); check their units"
         ) from exc
     _check_finite(result, request)
-    return FiducialReductionResponse(
+    return FiducialRecord(
         method=result.method,
         theta_rad=result.theta_rad,
         theta_arcsec=result.theta_arcsec,
@@ -250,14 +265,14 @@ def _reduce_readings(request: FiducialReductionRequest) -> FiducialReductionResp
         verdict=result.verdict,
         tolerance_arcsec=result.tolerance_arcsec,
         decision_rule=result.decision_rule,
-        controls=[_set_out(s) for s in result.controls],
-        sets=[_set_out(s) for s in result.sets],
+        controls=tuple(_set_record(s) for s in result.controls),
+        sets=tuple(_set_record(s) for s in result.sets),
         rotation_offset_arcmin=result.rotation_offset_arcmin,
         s_ac_mm=result.s_ac_mm,
         s_bd_mm=result.s_bd_mm,
         diagonal_correction_applied=result.diagonal_correction_applied,
-        budget=[
-            BudgetLineOut(
+        budget=tuple(
+            BudgetLineRecord(
                 name=c.name,
                 kind=c.kind,
                 standard_uncertainty_arcsec=c.standard_uncertainty_arcsec,
@@ -265,12 +280,14 @@ def _reduce_readings(request: FiducialReductionRequest) -> FiducialReductionResp
                 stated=c.stated,
             )
             for c in result.budget
-        ],
-        warnings=[
-            WarningOut(code=w.code, message=w.message, set_index=w.set_index, mark=w.mark)
-            for w in result.warnings
-        ]
-        + _unit_slip_warnings(request),
+        ),
+        warnings=(
+            *(
+                WarningRecord(code=w.code, message=w.message, set_index=w.set_index, mark=w.mark)
+                for w in result.warnings
+            ),
+            *_unit_slip_warnings(request),
+        ),
         algorithm_version=result.algorithm_version,
     )
 

@@ -13,7 +13,6 @@ from app import display  # noqa: F401  (registers the template filters)
 from app.audit.service import trail_of
 from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
-from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras import service
 from app.cameras.fiducial_numbering import MARK_NAMES, NUMBERS, name_of, number_of
 from app.cameras.schemas import LAYOUT_TEXT, CameraBodyCreate, CameraBodyUpdate, FiducialLayout
@@ -24,6 +23,7 @@ from app.forms import FormFields, discard_changes, errors_by_field, filled, vali
 from app.instruments.service import today
 from app.pagination import PathId
 from app.recalls.service import INTERVAL_SOURCE_TEXT, recall_of
+from app.reductions.fiducial_record import read_record
 from app.routing import api_router
 from app.schemas import IdentifierText
 from app.sessions.pages.charts import HistoryPoint, history_svg
@@ -145,7 +145,7 @@ def _history(db: Db, camera_id: PathId) -> tuple[list[HistoryRow], Markup]:
     for row in rows:
         if row.result is None:
             continue
-        detail = FiducialReductionResponse.model_validate(row.result.detail)
+        detail = read_record(row.result.detail)
         points.append(
             HistoryPoint(
                 label=row.session.performed_on.isoformat(),

@@ -7,14 +7,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.certificates.content import AsFound, conformity_from, results_from
 from app.certificates.fiducial_content import fiducial_from
 from app.reductions.angles import ARCSEC_PER_RAD
+from app.reductions.fiducial_record import FiducialRecord
 
 
 def as_found_from(
-    detail: FiducialReductionResponse,
+    detail: FiducialRecord,
     specification: str,
     description: str,
     numbering: Mapping[str, str] | None,

@@ -12,7 +12,6 @@ from sqlalchemy.orm import Session
 from app import __version__
 from app.auth.models import User
 from app.auth.principal import Principal
-from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.models import CameraBody
 from app.certificates.as_found_content import as_found_from
 from app.certificates.content import (
@@ -39,6 +38,7 @@ from app.customers.models import Customer
 from app.errors import Conflict
 from app.instruments.models import Instrument, InstrumentCalibration
 from app.laboratory.service import logo_of
+from app.reductions.fiducial_record import read_record
 from app.reductions.number_text import plain
 from app.sessions.models import CalibrationSession, Result
 from app.specifications.models import Specification
@@ -209,7 +209,7 @@ def build_content(
     spec = db.get(Specification, session.specification_id)
     performer = db.get(User, session.performed_by_id)
     assert camera is not None and spec is not None and performer is not None
-    detail = FiducialReductionResponse.model_validate(result.detail)
+    detail = read_record(result.detail)
     return CertificateContent(
         number=number,
         base_number=base_number,

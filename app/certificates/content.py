@@ -17,9 +17,9 @@ from typing import Literal
 
 from pydantic import BaseModel
 
-from app.calculations.fiducial_schemas import FiducialReductionResponse, SetOut
 from app.certificates.fiducial_content import FiducialCalibration
 from app.reductions.angles import format_arcsec
+from app.reductions.fiducial_record import FiducialRecord, SetRecord
 
 CONTENT_VERSION = 1
 TITLE = "Calibration Certificate"
@@ -277,7 +277,7 @@ def unsigned_arcsec_text(value: float) -> str:
     return f"{abs(value):.1f}″"
 
 
-def set_line(out: SetOut) -> SetLine:
+def set_line(out: SetRecord) -> SetLine:
     return SetLine(
         label=out.label,
         orientation=out.orientation.value,
@@ -291,7 +291,7 @@ def set_line(out: SetOut) -> SetLine:
 
 
 def results_from(
-    detail: FiducialReductionResponse, *, theta_rad: float, expanded_uncertainty_rad: float
+    detail: FiducialRecord, *, theta_rad: float, expanded_uncertainty_rad: float
 ) -> Results:
     """The certificate's results section from the stored reduction. ``theta_rad`` and
     ``expanded_uncertainty_rad`` are the result row's own columns: the stored radians are
@@ -329,9 +329,7 @@ def results_from(
     )
 
 
-def conformity_from(
-    detail: FiducialReductionResponse, specification: str, description: str
-) -> Conformity:
+def conformity_from(detail: FiducialRecord, specification: str, description: str) -> Conformity:
     rule = detail.decision_rule.value
     verdict = detail.verdict.value
     return Conformity(

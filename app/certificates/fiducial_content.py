@@ -10,8 +10,8 @@ from collections.abc import Mapping
 
 from pydantic import BaseModel
 
-from app.calculations.fiducial_schemas import CriterionOut, FiducialReductionResponse
 from app.reductions.angles import format_arcsec
+from app.reductions.fiducial_record import CriterionRecord, FiducialRecord
 
 PAIR_TEXT = {"midside": "midside marks (N–S, W–E)", "corner": "corner marks (NW–SE, SW–NE)"}
 CRITERION_TEXT = {
@@ -106,7 +106,7 @@ class FiducialCalibration(BaseModel):
     positions: list[int]
 
 
-def _criterion(c: CriterionOut) -> CriterionLine:
+def _criterion(c: CriterionRecord) -> CriterionLine:
     if c.unit == "arcsec":
         value_text = f"{format_arcsec(c.value, 1)} ± {c.expanded_uncertainty:.1f}″"
         tolerance_text = f"|ϑ| ≤ {c.tolerance:.1f}″"
@@ -128,7 +128,7 @@ def _criterion(c: CriterionOut) -> CriterionLine:
 
 
 def fiducial_from(
-    detail: FiducialReductionResponse, numbering: Mapping[str, str] | None
+    detail: FiducialRecord, numbering: Mapping[str, str] | None
 ) -> FiducialCalibration | None:
     """The fiducial section, or None when the result carries no fiducial calibration."""
     if detail.criteria is None or detail.marks is None or detail.centre_offset_um is None:

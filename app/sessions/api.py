@@ -7,6 +7,7 @@ from fastapi import File, Form, UploadFile, status
 
 from app.auth.dependencies import Technician, Viewer
 from app.calculations.fiducial_schemas import FiducialReductionResponse
+from app.calculations.fiducial_service import response_of
 from app.deps import Db, read_only, short_read
 from app.pagination import Limit, Offset, PathId, QueryId, SearchText
 from app.routing import api_router
@@ -134,7 +135,7 @@ def revise_reading_set(
 @read_only
 def preview_session(session_id: PathId, db: Db, _: Technician) -> FiducialReductionResponse:
     """Reduce the current readings without storing anything."""
-    return records.preview(db, session_id)
+    return response_of(records.preview(db, session_id))
 
 
 @router.post("/{session_id}/submit")

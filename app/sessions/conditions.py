@@ -2,7 +2,7 @@
 adjustment ("as found") and after it ("as left") in one session. Each reading set says
 which (``ReadingSet.condition``; none means as left, so a session of one condition is as
 it always was); each group is reduced on its own, and the result is the as-left one with
-the as-found one beside it (``FiducialReductionResponse.as_found``). The statement of
+the as-found one beside it (``FiducialRecord.as_found``). The statement of
 conformity is made on the as-left result."""
 
 from __future__ import annotations
@@ -10,14 +10,15 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any, TypeVar
 
-from app.calculations.fiducial_schemas import FiducialReductionRequest, FiducialReductionResponse
-from app.calculations.fiducial_service import inputs_digest, reduce_request
+from app.calculations.fiducial_schemas import FiducialReductionRequest
+from app.calculations.fiducial_service import inputs_digest, reduce_record
 from app.errors import FieldError, InvalidInput
 from app.reductions import fiducial
+from app.reductions.fiducial_record import FiducialRecord
 
 
 class Condition(StrEnum):
@@ -64,20 +65,20 @@ class SessionRequests:
     as_found: FiducialReductionRequest | None = None
 
 
-def reduce_conditions(requests: SessionRequests) -> FiducialReductionResponse:
+def reduce_conditions(requests: SessionRequests) -> FiducialRecord:
     """The as-left reduction, carrying the as-found one (if any) as ``as_found``."""
-    response = reduce_request(requests.as_left)
+    response = reduce_record(requests.as_left)
     if requests.as_found is None:
         return response
     try:
-        found = reduce_request(requests.as_found)
+        found = reduce_record(requests.as_found)
     except InvalidInput as exc:
         # The as-found sets are counted among themselves: say which group a field is of.
         errors = [
             FieldError(f"as_found.{e.field}", e.rule, f"as found: {e.message}") for e in exc.errors
         ]
         raise InvalidInput(f"The sets measured as found: {exc.detail}", errors=errors) from exc
-    return response.model_copy(update={"as_found": found})
+    return replace(response, as_found=found)
 
 
 def conditions_digest(requests: SessionRequests) -> tuple[dict[str, Any], str]:

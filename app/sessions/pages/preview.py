@@ -11,15 +11,13 @@ from sqlalchemy.orm import Session
 from app.calculations.fiducial_schemas import (
     CoordinateSetIn,
     FiducialReductionRequest,
-    FiducialReductionResponse,
     Readings,
     ReadingSetIn,
-    SetOut,
-    WarningOut,
 )
-from app.calculations.fiducial_service import reduce_request
+from app.calculations.fiducial_service import reduce_record
 from app.errors import InvalidInput
 from app.reductions.fiducial import CONTROL_ORIENTATIONS, MARKS, Method, Orientation
+from app.reductions.fiducial_record import FiducialRecord, SetRecord, WarningRecord
 from app.sessions.conditions import is_as_found
 from app.sessions.models import CalibrationSession
 from app.sessions.pages.forms import (
@@ -40,7 +38,7 @@ class StoredSet:
     """One stored plate set's own value, and whether a control set meets its purpose."""
 
     number: int
-    value: SetOut
+    value: SetRecord
 
     @property
     def control_within_u(self) -> bool | None:
@@ -63,9 +61,9 @@ class Preview:
     warnings that point at one field of the typed set (a misread edge at E).
     """
 
-    this_set: SetOut | None = None
-    session: FiducialReductionResponse | None = None
-    warnings: list[WarningOut] = field(default_factory=list)
+    this_set: SetRecord | None = None
+    session: FiducialRecord | None = None
+    warnings: list[WarningRecord] = field(default_factory=list)
     field_errors: dict[str, str] = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
     missing: list[str] = field(default_factory=list)
@@ -141,17 +139,17 @@ def _only_controls(request: FiducialReductionRequest) -> bool:
     )
 
 
-def _probe_controls(request: FiducialReductionRequest) -> tuple[FiducialReductionResponse, str]:
+def _probe_controls(request: FiducialReductionRequest) -> tuple[FiducialRecord, str]:
     """Control sets alone cannot be reduced (the session's ϑ needs a measuring set), but
     each set's own value does not depend on the others. So reduce them beside a copy of
     the last one read as a measuring set, and keep only the controls' figures; the copy's
     label is returned so its warnings can be dropped."""
     probe = request.sets[-1].model_copy(update={"orientation": Orientation.E})
-    response = reduce_request(request.model_copy(update={"sets": [*request.sets, probe]}))
+    response = reduce_record(request.model_copy(update={"sets": [*request.sets, probe]}))
     return response, f"Set {len(request.sets) + 1}"
 
 
-def _not_about(label: str, warnings: list[WarningOut]) -> list[WarningOut]:
+def _not_about(label: str, warnings: list[WarningRecord]) -> list[WarningRecord]:
     return [w for w in warnings if not w.message.startswith((f"{label}:", f"{label} "))]
 
 
@@ -170,11 +168,11 @@ def preview_typed(
         if _only_controls(request):
             response, probe_label = _probe_controls(request)
             preview.waiting_for_measuring = True
-            preview.warnings = _not_about(probe_label, response.warnings)
+            preview.warnings = _not_about(probe_label, list(response.warnings))
         else:
-            response = reduce_request(request)
+            response = reduce_record(request)
             preview.session = response
-            preview.warnings = response.warnings
+            preview.warnings = list(response.warnings)
     except InvalidInput as exc:
         _sort_errors(preview, exc, index, parsed)
         return preview
@@ -184,7 +182,7 @@ def preview_typed(
     return preview
 
 
-def _field_warnings(warnings: list[WarningOut], index: int, parsed: ParsedSet) -> dict[str, str]:
+def _field_warnings(warnings: list[WarningRecord], index: int, parsed: ParsedSet) -> dict[str, str]:
     """The warnings about one mark of the typed set, by the form field(s) of that mark."""
     shown: dict[str, str] = {}
     for w in warnings:
@@ -235,9 +233,9 @@ def preview_stored(db: Session, session: CalibrationSession) -> Preview:
             preview.waiting_for_measuring = True
             response, _ = _probe_controls(request)
         else:
-            response = reduce_request(request)
+            response = reduce_record(request)
             preview.session = response
-            preview.warnings = response.warnings
+            preview.warnings = list(response.warnings)
     except InvalidInput as exc:
         preview.problems = [e.message for e in exc.errors] or [exc.detail]
         return preview

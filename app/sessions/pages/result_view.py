@@ -9,13 +9,14 @@ from typing import Any
 from markupsafe import Markup
 from sqlalchemy.orm import Session
 
-from app.calculations.fiducial_schemas import FiducialReductionResponse
 from app.cameras.fiducial_numbering import number_of
+from app.certificates.issued import certificates_of
 from app.cross import screen_cross_svg, times
 from app.reductions.conformity import DecisionRule
+from app.reductions.fiducial_record import FiducialRecord, read_record
 from app.sessions.pages.charts import fiducial_result_svg, gauge_svg
 from app.sessions.queries import records
-from app.sessions.queries.records import certificates_of, user_names
+from app.sessions.queries.records import user_names
 from app.sessions.queries.views import SessionView
 
 
@@ -25,7 +26,7 @@ def result_context(db: Session, view: SessionView) -> dict[str, Any] | None:
     if not results:
         return None
     latest = results[-1]
-    detail = FiducialReductionResponse.model_validate(latest.detail)
+    detail = read_record(latest.detail)
     names = {**view.names, **user_names(db, (r.created_by_id for r in results))}
     return {
         "v": view,
@@ -49,7 +50,7 @@ def result_context(db: Session, view: SessionView) -> dict[str, Any] | None:
 
 
 def fiducial_drawing(
-    detail: FiducialReductionResponse, numbering: dict[str, str] | None
+    detail: FiducialRecord, numbering: dict[str, str] | None
 ) -> tuple[Markup, str] | None:
     if detail.marks is None or detail.centre_offset_um is None:
         return None

@@ -1,6 +1,7 @@
 """One session's records and those around it, read: the session, its reading sets and
 results, the preview of what submitting would store; names of people, a camera's
-calibration history, each session's latest result, the certificates issued from a session."""
+calibration history, each session's latest result. The certificates issued from a session
+are the certificates' read (``app.certificates.issued``): sessions lie below certificates."""
 
 from __future__ import annotations
 
@@ -12,10 +13,9 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from app.auth.models import User
-from app.calculations.fiducial_schemas import FiducialReductionResponse
-from app.certificates.models import Certificate, CertificateStatusChange
 from app.errors import NotFound
 from app.reductions import fiducial
+from app.reductions.fiducial_record import FiducialRecord
 from app.sessions.conditions import (
     Condition,
     reduce_conditions,
@@ -81,40 +81,6 @@ def camera_history(db: Session, camera_id: int) -> list[HistoryRow]:
     )
     results = latest_results(db, (s.id for s in sessions))
     return [HistoryRow(s, results.get(s.id)) for s in sessions]
-
-
-@dataclass(frozen=True)
-class IssuedCertificate:
-    """A certificate issued from a session, and who approved it for issue."""
-
-    number: str
-    revision: int
-    issued_at: dt.datetime
-    approver: str
-    status: str
-
-
-def certificates_of(db: Session, session_id: int) -> list[IssuedCertificate]:
-    """The session's certificates, the first one first (amendments after it)."""
-    rows = db.execute(
-        select(
-            Certificate.number,
-            Certificate.revision,
-            Certificate.issued_at,
-            User.name,
-            CertificateStatusChange.status,
-        )
-        .join(User, User.id == Certificate.issued_by_id)
-        .outerjoin(
-            CertificateStatusChange, CertificateStatusChange.certificate_id == Certificate.id
-        )
-        .where(Certificate.session_id == session_id)
-        .order_by(Certificate.revision, Certificate.id)
-    )
-    return [
-        IssuedCertificate(row.number, row.revision, row.issued_at, row.name, row.status or "valid")
-        for row in rows
-    ]
 
 
 def get_session(db: Session, session_id: int, *, for_update: bool = False) -> CalibrationSession:
@@ -198,5 +164,5 @@ def reading_set_history(db: Session, session_id: int) -> list[ReadingSetRead]:
     return [to_reading_set_read(s, current=s.id in current_ids) for s in history]
 
 
-def preview(db: Session, session_id: int) -> FiducialReductionResponse:
+def preview(db: Session, session_id: int) -> FiducialRecord:
     return reduce_conditions(session_requests_of(db, get_session(db, session_id)))

@@ -10,13 +10,11 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import event_row, insert_events
 from app.auth.principal import Principal
-from app.calculations.fiducial_schemas import (
-    FiducialReductionResponse,
-)
 from app.db import utcnow
 from app.instruments.service import today
 from app.reductions.angles import ARCSEC_PER_RAD
 from app.reductions.fiducial import Method
+from app.reductions.fiducial_record import FiducialRecord, record_json
 from app.sessions.conditions import (
     SessionRequests,
     conditions_digest,
@@ -68,7 +66,7 @@ def store_result(
         "expanded_uncertainty_rad": response.expanded_uncertainty_arcsec / ARCSEC_PER_RAD,
         "coverage_factor": response.coverage_factor,
         "verdict": response.verdict.value,
-        "detail": response.model_dump(mode="json"),
+        "detail": record_json(response),
         "reason": reason,
         "created_by_id": actor.user_id,
         "created_at": utcnow(),
@@ -94,7 +92,7 @@ def store_result(
     return result, event
 
 
-def _as_found_event(response: FiducialReductionResponse) -> dict[str, Any]:
+def _as_found_event(response: FiducialRecord) -> dict[str, Any]:
     found = response.as_found
     if found is None:
         return {}

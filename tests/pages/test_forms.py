@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from app.calculations.fiducial_schemas import NearFar
 from app.sessions.pages import forms
-from app.sessions.pages.forms import SetKind
+from app.sessions.set_kinds import SetKind
 
 
 def _fields(**extra: str) -> dict[str, str]:

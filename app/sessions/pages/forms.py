@@ -10,33 +10,15 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any
 
 from app.calculations.fiducial_schemas import NearFar
 from app.cameras.fiducial_numbering import MARK_NAMES
 from app.errors import InvalidInput
 from app.forms import FORM_ERROR, errors_by_field, validate
-from app.reductions.fiducial import MARKS, Method, Orientation, ReadingUnit
+from app.reductions.fiducial import MARKS, Orientation, ReadingUnit
 from app.sessions.schemas import ReadingSetCreate, ReadingSetRead
-
-
-class SetKind(StrEnum):
-    """What a reading-set form is for; each kind has its own step in the wizard."""
-
-    CONTROL = "control"
-    MEASURING = "measuring"
-    MASTER = "master"
-    COORDINATES = "coordinates"
-
-
-ORIENTATIONS: dict[SetKind, tuple[Orientation, ...]] = {
-    # The first is the one the spec's procedure describes; it is preselected.
-    SetKind.CONTROL: (Orientation.N, Orientation.S),
-    SetKind.MEASURING: (Orientation.E, Orientation.W),
-    SetKind.MASTER: (Orientation.N,),
-    SetKind.COORDINATES: (),
-}
+from app.sessions.set_kinds import ORIENTATIONS, SetKind
 
 MODE_SINGLE = "single"
 MODE_PAIR = "pair"
@@ -62,23 +44,6 @@ def clockwise_field(mark: str) -> str:
 
 def coordinate_field(mark: str, axis: str) -> str:
     return f"{axis}_{mark}"
-
-
-def kinds_for(method: Method) -> tuple[SetKind, ...]:
-    if method is Method.SUPERPOSITION:
-        return (SetKind.CONTROL, SetKind.MEASURING)
-    if method is Method.RIGHT_ANGLE_MASTER:
-        return (SetKind.MASTER,)
-    return (SetKind.COORDINATES,)
-
-
-def kind_of(method: Method, orientation: Orientation | None) -> SetKind:
-    """The kind of a stored set: what it was entered as."""
-    if method is Method.COMPARATOR:
-        return SetKind.COORDINATES
-    if method is Method.RIGHT_ANGLE_MASTER:
-        return SetKind.MASTER
-    return SetKind.CONTROL if orientation in ORIENTATIONS[SetKind.CONTROL] else SetKind.MEASURING
 
 
 @dataclass

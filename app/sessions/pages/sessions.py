@@ -27,7 +27,6 @@ from app.pagination import PathId
 from app.reductions.fiducial import Method
 from app.routing import api_router
 from app.schemas import IdentifierText, Text
-from app.sessions.pages.forms import SetKind
 from app.sessions.pages.preview import preview_stored
 from app.sessions.pages.result_view import result_context
 from app.sessions.queries.listing import session_summaries
@@ -35,6 +34,7 @@ from app.sessions.queries.records import user_names
 from app.sessions.queries.views import session_view
 from app.sessions.schemas import SessionCreate, SessionStatus
 from app.sessions.service import checks, drafts, submission
+from app.sessions.set_kinds import SetKind
 from app.specifications.service import list_specifications
 from app.web import is_htmx, render
 

@@ -12,7 +12,6 @@ from app.cameras.models import CameraBody
 from app.instruments.models import Instrument, InstrumentCalibration
 from app.reductions.fiducial import Method
 from app.sessions.models import CalibrationSession
-from app.sessions.pages.forms import SetKind, kind_of, kinds_for
 from app.sessions.queries import records
 from app.sessions.queries.records import user_names
 from app.sessions.schemas import (
@@ -21,6 +20,7 @@ from app.sessions.schemas import (
     ReadingSetRead,
     SessionStatus,
 )
+from app.sessions.set_kinds import SetKind, kind_of, kinds_for
 from app.specifications.models import Specification
 
 

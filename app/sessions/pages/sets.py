@@ -29,12 +29,13 @@ from app.routing import api_router
 from app.sessions import comparator_csv
 from app.sessions.pages import forms
 from app.sessions.pages.charts import fiducial_frame_svg
-from app.sessions.pages.forms import ORIENTATIONS, ParsedSet, SetKind
+from app.sessions.pages.forms import ParsedSet
 from app.sessions.pages.guides import mark_guide_svg
 from app.sessions.pages.preview import Preview, preview_typed
 from app.sessions.queries.views import SessionView, SetHistory, session_view
 from app.sessions.schemas import ReadingSetRevise
 from app.sessions.service import coordinate_imports, reading_sets
+from app.sessions.set_kinds import ORIENTATIONS, SetKind
 from app.web import is_htmx, render
 
 router = api_router(prefix="/sessions/{session_id}/sets", include_in_schema=False)
@@ -247,28 +248,45 @@ def _check_and_preview(
     return parsed, preview, errors
 
 
-@router.post("")
-def add_set(
-    request: Request, db: Db, actor: Technician, session_id: PathId, fields: FormFields
+def _post_set(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    view: SessionView,
+    kind: SetKind,
+    fields: Mapping[str, str],
+    revise: int | None,
 ) -> Response:
-    view = session_view(db, session_id)
-    _refuse_if_closed(view, None)
-    kind = _kind(view, fields.get("kind"))
-    parsed, preview, errors = _check_and_preview(db, view, kind, fields, None)
+    """A posted set form, new (``revise`` None) or a correction of set ``revise``: "check"
+    shows it reduced again; otherwise it is saved and the session page follows, or the form
+    comes back with what stops the save (422)."""
+    parsed, preview, errors = _check_and_preview(db, view, kind, fields, revise)
     if fields.get("intent") == CHECK:
+        # A correction's reason is asked for when it is saved, not while it is checked.
+        shown = parsed.errors
+        if revise is not None:
+            shown = {k: e for k, e in parsed.errors.items() if k != forms.REASON}
         return _set_page(
-            request, view, actor, kind=kind, values=fields, preview=preview, errors=parsed.errors
+            request,
+            view,
+            actor,
+            kind=kind,
+            values=fields,
+            preview=preview,
+            errors=shown,
+            revise=revise,
         )
     if not errors and parsed.data is not None:
         try:
-            reading_set = reading_sets.add_reading_set(db, actor, session_id, parsed.data)
+            saved = _save(db, actor, view.session.id, parsed, revise)
         except InvalidInput as exc:
             discard_changes(db)
             errors = errors_by_field(exc)
         else:
-            return RedirectResponse(
-                f"/sessions/{session_id}?saved_set={reading_set.set_number}#sets", status_code=303
-            )
+            if saved is not None:
+                return RedirectResponse(
+                    f"/sessions/{view.session.id}?{saved}#sets", status_code=303
+                )
     return _set_page(
         request,
         view,
@@ -277,8 +295,34 @@ def add_set(
         values=fields,
         preview=preview,
         errors=errors,
+        revise=revise,
         status_code=422,
     )
+
+
+def _save(
+    db: Db, actor: Principal, session_id: int, parsed: ParsedSet, revise: int | None
+) -> str | None:
+    """Store the set (a new one, or a revision of set ``revise`` with its reason): the
+    session page's query naming it, or None when a correction has no reason yet."""
+    assert parsed.data is not None
+    if revise is None:
+        reading_set = reading_sets.add_reading_set(db, actor, session_id, parsed.data)
+        return f"saved_set={reading_set.set_number}"
+    if parsed.reason is None:
+        return None
+    data = ReadingSetRevise(**parsed.data.model_dump(), reason=parsed.reason)
+    reading_sets.revise_reading_set(db, actor, session_id, revise, data)
+    return f"revised_set={revise}"
+
+
+@router.post("")
+def add_set(
+    request: Request, db: Db, actor: Technician, session_id: PathId, fields: FormFields
+) -> Response:
+    view = session_view(db, session_id)
+    _refuse_if_closed(view, None)
+    return _post_set(request, db, actor, view, _kind(view, fields.get("kind")), fields, None)
 
 
 def _current(view: SessionView, set_number: PathId) -> SetHistory:
@@ -322,40 +366,7 @@ def revise_set(
     view = session_view(db, session_id)
     _refuse_if_closed(view, set_number)
     kind = _current(view, set_number).kind
-    parsed, preview, errors = _check_and_preview(db, view, kind, fields, set_number)
-    if fields.get("intent") == CHECK:
-        return _set_page(
-            request,
-            view,
-            actor,
-            kind=kind,
-            values=fields,
-            preview=preview,
-            errors={k: e for k, e in parsed.errors.items() if k != forms.REASON},
-            revise=set_number,
-        )
-    if not errors and parsed.data is not None and parsed.reason is not None:
-        data = ReadingSetRevise(**parsed.data.model_dump(), reason=parsed.reason)
-        try:
-            reading_sets.revise_reading_set(db, actor, session_id, set_number, data)
-        except InvalidInput as exc:
-            discard_changes(db)
-            errors = errors_by_field(exc)
-        else:
-            return RedirectResponse(
-                f"/sessions/{session_id}?revised_set={set_number}#sets", status_code=303
-            )
-    return _set_page(
-        request,
-        view,
-        actor,
-        kind=kind,
-        values=fields,
-        preview=preview,
-        errors=errors,
-        revise=set_number,
-        status_code=422,
-    )
+    return _post_set(request, db, actor, view, kind, fields, set_number)
 
 
 def _import_page(

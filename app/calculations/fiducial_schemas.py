@@ -7,7 +7,6 @@ from typing import Any, Literal
 from pydantic import BaseModel, Field
 
 from app.calculations.limits import (
-    MAX_PRINCIPAL_POINT_U_MM,
     ComparatorMm,
     DivisionMm,
     FiducialDistanceMm,
@@ -15,6 +14,7 @@ from app.calculations.limits import (
 )
 from app.reductions.conformity import DecisionRule, Verdict
 from app.reductions.fiducial import Method, Orientation, ReadingUnit
+from app.reductions.limits import MAX_PRINCIPAL_POINT_U_MM
 from app.schemas import InputSchema
 
 # The micrometer's field of view: a reading beyond it cannot be an offset between two

@@ -20,7 +20,6 @@ from app.calculations.fiducial_schemas import (
     NearFar,
     ReadingSetIn,
 )
-from app.calculations.limits import PLAUSIBLE_MARK_SPAN_MM
 from app.errors import FieldError, InvalidInput
 from app.reductions import fiducial
 from app.reductions.angles import ARCSEC_PER_RAD
@@ -30,6 +29,7 @@ from app.reductions.fiducial_record import (
     SetRecord,
     WarningRecord,
 )
+from app.reductions.limits import PLAUSIBLE_MARK_SPAN_MM
 
 MARKS = fiducial.MARKS
 

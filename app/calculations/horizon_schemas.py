@@ -7,8 +7,15 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, Field, StringConstraints
 
-from app.calculations.limits import MAX_FILM_MM, MIN_FOCAL_LENGTH_MM, MIN_POINT_U_MM
 from app.reductions.horizon import FilmOrientation
+from app.reductions.limits import (
+    MAX_ALTITUDE_FT,
+    MAX_ALTITUDE_M,
+    MAX_EXPOSURES,
+    MAX_FILM_MM,
+    MIN_FOCAL_LENGTH_MM,
+    MIN_POINT_U_MM,
+)
 from app.schemas import InputSchema
 
 # Labels become CSV column names (``forward.x1_mm``) and JSON keys: keep them plain.
@@ -19,10 +26,6 @@ ExposureId = Annotated[str, StringConstraints(min_length=1, max_length=40)]
 # Film coordinates beyond MAX_FILM_MM are not a horizon camera's: a unit slip (µm for mm).
 FilmMm = Annotated[float, Field(ge=-MAX_FILM_MM, le=MAX_FILM_MM)]
 FilmPoint = tuple[FilmMm, FilmMm]
-# Flying heights above 100 000 ft are no aircraft's; the dip formula is not meant for them.
-MAX_ALTITUDE_FT = 100_000.0
-MAX_ALTITUDE_M = MAX_ALTITUDE_FT * 0.3048
-MAX_EXPOSURES = 200_000
 MAX_POINTS_PER_CAMERA = 50
 MAX_CAMERAS = 16
 

@@ -6,7 +6,6 @@ many exposures it holds: the reduction runs on arrays, never in a loop per expos
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -15,16 +14,11 @@ import numpy as np
 from pydantic import ValidationError
 from pydantic_core import to_json
 
-from app.calculations.horizon_records import exposure_records
+from app.calculations.horizon_checks import check_finite, invalid_input
 from app.calculations.horizon_schemas import HorizonCameraIn, HorizonReductionRequest
 from app.errors import FieldError, InvalidInput, field_path
 from app.reductions import horizon
-
-
-def invalid_input(exc: horizon.HorizonInputError) -> InvalidInput:
-    """The reduction's refusal as a 422 naming every field (paths are the REST body's)."""
-    errors = [FieldError(field, "horizon", message) for field, message in exc.errors]
-    return InvalidInput("; ".join(f"{e.field}: {e.message}" for e in errors[:5]), errors=errors)
+from app.reductions.horizon_records import exposure_records
 
 
 def to_camera(camera: HorizonCameraIn) -> horizon.HorizonCamera:
@@ -109,28 +103,6 @@ def reduce(
         raise invalid_input(exc) from exc
     check_finite(result)
     return result
-
-
-def check_finite(result: horizon.HorizonBatchResult) -> None:
-    """InvalidInput naming the first exposure whose figures overflowed."""
-    bad = np.zeros(len(result.ids), dtype=bool)
-    for field in dataclasses.fields(result):
-        value = getattr(result, field.name)
-        if isinstance(value, np.ndarray) and value.dtype.kind == "f" and len(value) == len(bad):
-            bad |= np.isinf(value).reshape(len(bad), -1).any(axis=1)
-    for camera in result.per_camera.values():
-        for field in dataclasses.fields(camera):
-            value = getattr(camera, field.name)
-            if isinstance(value, np.ndarray) and value.dtype.kind == "f" and len(value) == len(bad):
-                bad |= np.isinf(value).reshape(len(bad), -1).any(axis=1)
-    if bad.any():
-        index = int(np.flatnonzero(bad)[0])
-        raise InvalidInput.on(
-            f"exposures[{index}]",
-            "finite_result",
-            f"exposure {result.ids[index]!r} gives a result that is not a finite number; "
-            "check the units of its film coordinates and altitude",
-        )
 
 
 def response_records(result: horizon.HorizonBatchResult) -> list[dict[str, Any]]:

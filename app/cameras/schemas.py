@@ -6,13 +6,9 @@ from typing import Annotated, Self
 
 from pydantic import Field, model_validator
 
-from app.calculations.limits import (
-    MAX_PRINCIPAL_POINT_U_MM,
-    MIN_FOCAL_LENGTH_MM,
-    FiducialDistanceMm,
-    PrincipalPointMm,
-)
+from app.calculations.limits import FiducialDistanceMm, PrincipalPointMm
 from app.cameras.fiducial_numbering import MarkName
+from app.reductions.limits import MAX_PRINCIPAL_POINT_U_MM, MIN_FOCAL_LENGTH_MM
 from app.schemas import InputSchema, IntervalMonths, PageMeta, ReadSchema, RecordId
 
 

@@ -7,9 +7,9 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
-from app.calculations.horizon_records import BUDGET_SOURCES
 from app.horizon.flights import CAMERA_COLUMNS, RESULT_COLUMNS, exposures
 from app.horizon.models import HorizonFlight, HorizonReduction
+from app.reductions.horizon_records import BUDGET_SOURCES
 from app.spreadsheet_csv import SpreadsheetWriter
 
 # Exposures read per query: bounded memory per step, few round trips.

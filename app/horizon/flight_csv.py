@@ -17,8 +17,6 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from app.calculations.horizon_schemas import MAX_ALTITUDE_FT, MAX_EXPOSURES
-from app.calculations.limits import MAX_FILM_MM
 from app.characters import text_problem
 from app.horizon.flight_dialect import (
     DELIMITERS,
@@ -28,6 +26,7 @@ from app.horizon.flight_dialect import (
     time_column,
 )
 from app.reductions import horizon
+from app.reductions.limits import MAX_ALTITUDE_FT, MAX_EXPOSURES, MAX_FILM_MM
 
 FloatArray = NDArray[np.float64]
 

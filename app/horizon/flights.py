@@ -14,7 +14,6 @@ from typing import Any
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from app.calculations.horizon_records import BUDGET_SOURCES, uncertainty_record
 from app.errors import NotFound
 from app.horizon.flight_dialect import time_column
 from app.horizon.models import (
@@ -29,6 +28,7 @@ from app.horizon.models import (
 from app.horizon.schemas import FlightRead, ReductionRead
 from app.horizon.service import camera_body
 from app.records import get_or_404
+from app.reductions.horizon_records import BUDGET_SOURCES, uncertainty_record
 
 RESULT_COLUMNS = (
     "roll_deg",

@@ -25,7 +25,7 @@ from sqlalchemy.exc import IntegrityError, SQLAlchemyError
 from sqlalchemy.orm import Session, SessionTransaction
 
 from app.auth.principal import Principal
-from app.calculations.horizon_service import check_finite
+from app.calculations.horizon_checks import check_finite
 from app.db import Database
 from app.errors import InvalidInput
 from app.horizon import jobs, staging

@@ -15,7 +15,6 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from app.calculations.limits import MAX_FILM_MM
 from app.horizon.flight_csv import (
     FlightFileError,
     Problem,
@@ -23,6 +22,7 @@ from app.horizon.flight_csv import (
     is_blank_or_comment,
     number_cell,
 )
+from app.reductions.limits import MAX_FILM_MM
 
 SCALARS = ("altitude_ft", "altitude_m", "roll_deg", "pitch_deg")
 VERTICAL = ("vertical_x", "vertical_y", "vertical_z")

@@ -16,7 +16,7 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import record_event, snapshot
 from app.auth.principal import Principal
-from app.calculations.horizon_service import invalid_input
+from app.calculations.horizon_checks import invalid_input
 from app.errors import Conflict, FieldError, InvalidInput, NotFound
 from app.horizon.models import (
     HorizonCamera,

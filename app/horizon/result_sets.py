@@ -21,7 +21,7 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
-from app.calculations.horizon_service import invalid_input
+from app.calculations.horizon_checks import invalid_input
 from app.db import Database
 from app.errors import Conflict, NotFound
 from app.horizon.flights import get_flight

@@ -12,8 +12,6 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, Field, model_validator
 
 from app.calculations.horizon_schemas import (
-    MAX_ALTITUDE_FT,
-    MAX_ALTITUDE_M,
     MAX_POINTS_PER_CAMERA,
     CameraLabel,
     ExposureId,
@@ -21,8 +19,13 @@ from app.calculations.horizon_schemas import (
     FilmPoint,
     MountDeg,
 )
-from app.calculations.limits import MIN_FOCAL_LENGTH_MM, MIN_POINT_U_MM
 from app.reductions.horizon import FilmOrientation
+from app.reductions.limits import (
+    MAX_ALTITUDE_FT,
+    MAX_ALTITUDE_M,
+    MIN_FOCAL_LENGTH_MM,
+    MIN_POINT_U_MM,
+)
 from app.schemas import InputSchema, PageMeta, ReadSchema
 
 Serial = Annotated[str, Field(min_length=1, max_length=100)]

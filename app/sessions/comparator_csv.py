@@ -17,8 +17,8 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from app.calculations.limits import MAX_COMPARATOR_MM
 from app.cameras.fiducial_numbering import MARK_NAMES
+from app.reductions.limits import MAX_COMPARATOR_MM
 
 MAX_BYTES = 256 * 1024
 MAX_PROBLEMS = 50

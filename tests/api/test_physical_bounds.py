@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 from sqlalchemy import update
 
 from app.auth.roles import Role
-from app.calculations import limits
 from app.calculations.fiducial_schemas import PAPER_REQUEST
 from app.calculations.horizon_schemas import T4_REQUEST
 from app.cameras.models import CameraBody
+from app.reductions import limits
 from tests.api.conftest import PAPER_CONTROL, PAPER_MEASURING, Lab
 
 FIDUCIAL = "/api/v1/reductions/fiducial"

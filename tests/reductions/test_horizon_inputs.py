@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from app.calculations.horizon_records import exposure_records
 from app.reductions import horizon
+from app.reductions.horizon_records import exposure_records
 
 from .horizon_simulation import SimCamera, c_to_level, dip_rad, horizon_y, mount_axes
 

@@ -18,8 +18,8 @@ The package: ``types`` (cameras, exposures, results), ``checks`` (input checks, 
 problem in one pass), ``warnings`` (codes, texts, flags), ``geometry`` (rotations, dip,
 up vectors), ``fit`` (the weighted Gauss–Newton fit of the vertical), ``layout`` (the
 kernel's working arrays), ``kernel`` (one chunk in named steps), ``batch`` (the entry
-point: chunks on threads), ``mount`` (mount calibration). The API's JSON shaping of a
-result is not here: it lives with the API (``app.calculations.horizon_records``).
+point: chunks on threads), ``mount`` (mount calibration). A result as JSON records (the
+API's response and a stored flight's figures alike) is ``app.reductions.horizon_records``.
 """
 
 from __future__ import annotations

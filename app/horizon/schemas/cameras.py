@@ -8,16 +8,18 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, Field, model_validator
 
 from app.calculations.horizon_schemas import (
-    MAX_ALTITUDE_FT,
-    MAX_ALTITUDE_M,
     MAX_POINTS_PER_CAMERA,
     CameraLabel,
     ExposureId,
     FilmPoint,
     MountDeg,
 )
-from app.calculations.limits import MIN_FOCAL_LENGTH_MM
 from app.reductions.horizon import FilmOrientation
+from app.reductions.limits import (
+    MAX_ALTITUDE_FT,
+    MAX_ALTITUDE_M,
+    MIN_FOCAL_LENGTH_MM,
+)
 from app.schemas import InputSchema, ReadSchema
 
 Serial = Annotated[str, Field(min_length=1, max_length=100)]

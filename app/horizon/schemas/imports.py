@@ -7,9 +7,9 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, Field
 
-from app.calculations.limits import MIN_POINT_U_MM
 from app.horizon.schemas.cameras import Notes
 from app.reductions.horizon import FilmOrientation
+from app.reductions.limits import MIN_POINT_U_MM
 from app.schemas import InputSchema
 
 

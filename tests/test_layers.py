@@ -53,9 +53,10 @@ def _is_html_or_http(module: str) -> bool:
 
 def _is_http_shape(module: str) -> bool:
     """Where the API's shapes may be named: the routes (``api``, ``*_api``) and the
-    domains' shapes on the way in and out (``schemas``, ``*_schemas``)."""
-    last = module.rsplit(".", 1)[-1]
-    return last in ("api", "schemas") or last.endswith(("_api", "_schemas"))
+    domains' shapes on the way in and out (``schemas``, ``*_schemas``), or a module of an
+    ``api/`` or ``schemas/`` sub-package."""
+    parts = module.split(".")[1:]
+    return any(p in ("api", "schemas") or p.endswith(("_api", "_schemas")) for p in parts)
 
 
 def _is_pages(module: str) -> bool:

@@ -24,6 +24,8 @@ from bench import (
     horizon_benchmark,
     http_benchmarks,
     import_benchmark,
+    scale_benchmark,
+    scale_seed,
 )
 from bench.harness import Row, machine, server, today
 from bench.postgres import postgres_database
@@ -60,14 +62,24 @@ def bench_submit(directory: Path, quick: bool) -> list[Row]:
 
 
 def bench_lists(directory: Path, quick: bool) -> list[Row]:
-    # The goal's 10⁶ sessions at BENCH_SCALE=1 (10⁴ with --quick).
-    count = max(1000, round(1_000_000 * _scale(quick) * (0.1 if quick else 1)))
-    url = _sqlite_url(directory, "lists.db")
-    upgrade(url)
-    seeded = http_benchmarks.seed(url)
-    camera_id = http_benchmarks.fill_sessions(seeded, url, count)
-    with server(url) as running:
-        return http_benchmarks.session_lists(running, seeded, camera_id, count)
+    """Scale of the records: 10⁶ sessions and 10⁷ stored exposures at BENCH_SCALE=1
+    (10⁴ and 10⁵ with --quick), on SQLite and PostgreSQL; each database is deleted after."""
+    scale = _scale(quick) * (0.1 if quick else 1)
+    sessions = max(1000, round(1_000_000 * scale))
+    exposures = max(10_000, round(10_000_000 * scale))
+    rows = []
+    sqlite_url = _sqlite_url(directory, "lists.db")
+    with postgres_database("lists") as pg_url:
+        for url, label in ((sqlite_url, "SQLite"), (pg_url, "PostgreSQL")):
+            upgrade(url)
+            seeded = http_benchmarks.seed(url)
+            filled = scale_seed.fill(url, seeded, sessions, exposures)
+            with server(url) as running:
+                rows += scale_benchmark.scale_lists(running, seeded, filled, label, quick)
+            if url == sqlite_url:
+                for leftover in directory.glob("lists.db*"):
+                    leftover.unlink()
+    return rows
 
 
 def bench_certificates(directory: Path, quick: bool) -> list[Row]:

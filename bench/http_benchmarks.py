@@ -3,19 +3,15 @@ the same server in the same run."""
 
 from __future__ import annotations
 
-import datetime as dt
 import json
 import tempfile
 from pathlib import Path
 from urllib.parse import urlencode
 
 import httpx
-from sqlalchemy import insert, select
 
 from app.auth.passwords import hash_password
 from app.calculations.fiducial_schemas import PAPER_CONTROL_SET, PAPER_REQUEST
-from app.db import Database
-from app.sessions.models import CalibrationSession
 from bench.harness import LUA, Load, Row, Server, run_wrk
 from bench.seed import Seeded, seed_lab
 
@@ -111,66 +107,6 @@ def persisted_submit(server: Server, seeded: Seeded, label: str) -> list[Row]:
             ratio >= 0.25 and flow.errors == 0,
         ),
     ]
-
-
-def fill_sessions(seeded: Seeded, database_url: str, count: int) -> int:
-    """``count`` sessions, all on the seeded camera body: the worst case for its history
-    as well as for the whole list. Returns that camera's id."""
-    database = Database(database_url)
-    today = dt.date.today()
-    start = dt.datetime.now(dt.UTC) - dt.timedelta(days=count // 100)
-    with database.transaction() as db:
-        existing = db.scalar(select(CalibrationSession.id).limit(1))
-        if existing is None:
-            rows = [
-                {
-                    "camera_id": seeded.camera_id,
-                    "method": "superposition",
-                    "instrument_id": seeded.instrument_id,
-                    "specification_id": seeded.specification_id,
-                    "performed_on": today,
-                    "status": "submitted" if i % 3 else "draft",
-                    "performed_by_id": seeded.user_id,
-                    "notes": "",
-                    "recalibration_requested": False,
-                    "created_at": start + dt.timedelta(minutes=i),
-                    "updated_at": start + dt.timedelta(minutes=i),
-                }
-                for i in range(count)
-            ]
-            for chunk in range(0, count, 10_000):
-                db.execute(insert(CalibrationSession), rows[chunk : chunk + 10_000])
-    database.dispose()
-    return seeded.camera_id
-
-
-def session_lists(server: Server, seeded: Seeded, camera_id: int, count: int) -> list[Row]:
-    env = {"BENCH_TOKEN": seeded.token}
-    b = _bare(server, 8, 2)
-    rows = []
-    for name, path in (
-        ("session list, first page", "/api/v1/sessions?limit=50"),
-        ("a camera's history, first page", f"/api/v1/sessions?camera_id={camera_id}&limit=50"),
-    ):
-        load = run_wrk(
-            f"{server.url}{path}",
-            connections=8,
-            threads=2,
-            seconds=SECONDS,
-            script=LUA / "get_auth.lua",
-            env=env,
-        )
-        rows.append(
-            Row(
-                f"{name}, {count:,} sessions, 8 connections: p99",
-                f"{load.p99_ms:.1f} ms ({load.requests_per_s:.0f} req/s, {load.errors} errors)",
-                f"{b.p99_ms:.1f} ms bare",
-                load.p99_ms / b.p99_ms,
-                "p99 ≤ 50 ms",
-                load.p99_ms <= 50 and load.errors == 0,
-            )
-        )
-    return rows
 
 
 def live_preview(server: Server, seeded: Seeded) -> list[Row]:

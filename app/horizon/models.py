@@ -360,7 +360,10 @@ class HorizonCameraResult(Base):
 
     id: Mapped[int] = mapped_column(primary_key=True)
     result_id: Mapped[int] = mapped_column(ForeignKey("horizon_result.id"))
-    reduction_camera_id: Mapped[int] = mapped_column(ForeignKey("horizon_reduction_camera.id"))
+    # Indexed: the flight page sums each camera's results (migration 0023).
+    reduction_camera_id: Mapped[int] = mapped_column(
+        ForeignKey("horizon_reduction_camera.id"), index=True
+    )
     n_points: Mapped[int]
     omega_exact_deg: Mapped[float | None] = mapped_column(Float)
     kappa_exact_deg: Mapped[float | None] = mapped_column(Float)

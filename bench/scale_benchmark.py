@@ -92,7 +92,8 @@ def scale_lists(
             f"{b.p99_ms:.1f} ms bare",
             load.p99_ms / b.p99_ms,
             f"≤ {TARGET:g}× bare",
-            load.p99_ms <= TARGET * b.p99_ms and load.errors == 0,
+            # No request answered at all (all timed out) is not a p99 of 0.
+            load.requests_per_s > 0 and load.p99_ms <= TARGET * b.p99_ms and load.errors == 0,
         )
         for name, load in measured
     ]

@@ -182,3 +182,23 @@ def test_lists_paginate_and_filter(lab: Lab) -> None:
         "/api/v1/sessions", params={"performed_from": today, "performed_to": today}
     ).json()
     assert len(dated["items"]) == 3
+
+
+def test_a_deep_page_is_the_same_slice_of_the_list_with_every_filter(lab: Lab) -> None:
+    # A page past the first skips its offset in the index (app.sessions.queries.listing):
+    # it must hold exactly the rows the whole list holds there, filtered as asked.
+    cameras = [lab.camera(serial="DEEP-A"), lab.camera(serial="DEEP-B")]
+    instrument = lab.microscope()
+    for i in range(7):
+        lab.session(camera=cameras[i % 3 == 0], instrument=instrument)
+    for params in (
+        {},
+        {"camera_serial": "DEEP-B"},
+        {"camera_id": cameras[0]["id"]},
+        {"status": "draft"},
+    ):
+        whole = lab.get("/api/v1/sessions", params={**params, "limit": 200}).json()["items"]
+        assert whole, params
+        for offset in range(1, len(whole) + 1):
+            page = lab.get("/api/v1/sessions", params={**params, "limit": 2, "offset": offset})
+            assert page.json()["items"] == whole[offset : offset + 2], (params, offset)

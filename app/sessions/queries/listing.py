@@ -68,15 +68,25 @@ def session_summaries(
     performed_from: dt.date | None = None,
     performed_to: dt.date | None = None,
 ) -> list[SessionSummary]:
-    query = filtered(
-        _SUMMARY,
-        camera_serial=camera_serial,
-        camera_id=camera_id,
-        status=status,
-        performed_from=performed_from,
-        performed_to=performed_to,
-    )
-    rows = db.execute(query.limit(limit).offset(offset)).mappings()
+    filters: dict[str, Any] = {
+        "camera_serial": camera_serial,
+        "camera_id": camera_id,
+        "status": status,
+        "performed_from": performed_from,
+        "performed_to": performed_to,
+    }
+    query = filtered(_SUMMARY, **filters)
+    if offset:
+        # A deep page skips its offset in the index alone (ids only, no row read, no join
+        # unless the camera's serial is asked for), then reads just the page's rows.
+        ids = select(CalibrationSession.id)
+        if camera_serial:
+            ids = ids.join(CameraBody, CameraBody.id == CalibrationSession.camera_id)
+        page = filtered(ids, **filters).limit(limit).offset(offset)
+        query = query.where(CalibrationSession.id.in_(page))
+    else:
+        query = query.limit(limit)
+    rows = db.execute(query).mappings()
     return [
         SessionSummary.model_validate({**row, "reference": session_reference(row["id"])})
         for row in rows

@@ -76,6 +76,17 @@ def list_cameras(
     return list(db.scalars(query.limit(limit).offset(offset)))
 
 
+def camera_choices(db: Session, *, limit: int) -> list[tuple[int, str, str, str]]:
+    """(id, serial, make, model) of the cameras list_cameras gives unfiltered, for a
+    picker: columns, not records (the wizard draws them on every visit)."""
+    rows = db.execute(
+        select(CameraBody.id, CameraBody.serial, CameraBody.make, CameraBody.model)
+        .order_by(CameraBody.serial)
+        .limit(limit)
+    )
+    return [(int(i), str(serial), str(make), str(model)) for i, serial, make, model in rows]
+
+
 def awaiting_review(db: Session, camera_id: int) -> list[str]:
     """The references of the camera's sessions submitted and not yet reviewed."""
     ids = db.scalars(

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import datetime as dt
+from dataclasses import dataclass
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -84,6 +85,33 @@ def list_instruments(
     if due_before is not None:
         query = query.where(Instrument.due_on < due_before)
     return list(db.scalars(query.limit(limit).offset(offset)))
+
+
+@dataclass(frozen=True)
+class InstrumentChoice:
+    """What a picker shows of an instrument (the wizard's): columns, not a record."""
+
+    id: int
+    kind: str
+    name: str
+    serial: str
+    certificate_number: str
+    due_on: dt.date
+    active: bool
+
+
+def instrument_choices(db: Session, *, limit: int) -> list[InstrumentChoice]:
+    """The instruments list_instruments gives unfiltered (due first), as picker lines:
+    the wizard draws them on every visit, and whole records cost several times more."""
+    rows = db.execute(
+        select(
+            Instrument.id, Instrument.kind, Instrument.name, Instrument.serial,
+            Instrument.certificate_number, Instrument.due_on, Instrument.active,
+        )
+        .order_by(Instrument.due_on, Instrument.id)
+        .limit(limit)
+    )  # fmt: skip
+    return [InstrumentChoice(*row) for row in rows]
 
 
 def update_instrument(

@@ -16,13 +16,12 @@ from app import display  # noqa: F401  (registers the template filters)
 from app.audit.service import trail_of
 from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
-from app.cameras.service import list_cameras
+from app.cameras.service import camera_choices
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
 from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
-from app.instruments.models import Instrument
 from app.instruments.schemas import InstrumentKind
-from app.instruments.service import list_instruments, today
+from app.instruments.service import InstrumentChoice, instrument_choices, today
 from app.pagination import PathId
 from app.reductions.fiducial import Method
 from app.routing import api_router
@@ -94,7 +93,7 @@ def session_list(
 
 
 def _instrument_choices(
-    instruments: list[Instrument], kind: InstrumentKind
+    instruments: list[InstrumentChoice], kind: InstrumentKind
 ) -> tuple[list[tuple[str, str, bool]], list[str]]:
     """Options for a select (value, text, disabled) and, for each one that cannot be
     chosen, the reason in plain words."""
@@ -133,7 +132,7 @@ def _wizard_page(
 ) -> HTMLResponse:
     method_raw = str(values.get("method") or Method.SUPERPOSITION.value)
     method = Method(method_raw) if method_raw in {m.value for m in Method} else Method.SUPERPOSITION
-    instruments = list_instruments(db, kind=None, due_before=None, limit=500, offset=0)
+    instruments = instrument_choices(db, limit=500)
     options, refused = _instrument_choices(instruments, checks.INSTRUMENT_KIND_FOR_METHOD[method])
     masters, masters_refused = _instrument_choices(instruments, InstrumentKind.RIGHT_ANGLE_MASTER)
     specs = list_specifications(db, include_inactive=False, limit=200, offset=0)
@@ -145,7 +144,7 @@ def _wizard_page(
         )
         values["specification_id"] = str(default.id)
     values.setdefault("performed_on", today().isoformat())
-    cameras = list_cameras(db, serial=None, customer_id=None, limit=500, offset=0)
+    cameras = camera_choices(db, limit=500)
     return render(
         request,
         "sessions/new.html",
@@ -155,7 +154,9 @@ def _wizard_page(
             "labels": LABELS,
             "method": method,
             "methods": list(Method),
-            "cameras": [(str(c.id), f"{c.serial} — {c.make} {c.model}") for c in cameras],
+            "cameras": [
+                (str(i), f"{serial} — {make} {model}") for i, serial, make, model in cameras
+            ],
             "instruments": options,
             "refused": refused,
             "masters": masters,

@@ -314,3 +314,14 @@ def test_check_without_saving_keeps_the_form(page_lab: Lab, technician: Browser)
     assert 'value="15.15"' in checked.text and "−1.0″" in checked.text
     history = technician.get(f"/sessions/{session_id}")
     assert "No sets entered yet." in history.text
+
+
+def test_wizard_offers_each_camera_by_serial_make_and_model(
+    page_lab: Lab, technician: Browser
+) -> None:
+    # The pickers are read as columns (app.cameras.service.camera_choices); the options
+    # say what the records say.
+    camera = page_lab.camera(serial="PICK-1", make="Zeiss", model="RMK A")
+    page = technician.get("/sessions/new")
+    assert page.status_code == 200
+    assert f'<option value="{camera["id"]}">PICK-1 — Zeiss RMK A</option>' in page.text

@@ -97,7 +97,10 @@ def scale_lists(
         )
         for name, load in measured
     ]
-    return rows + sizes(server.database_url, filled, label)
+    rows += sizes(server.database_url, filled, label)
+    for row in rows:  # at once: the other database's run is long
+        print(f"  {row.benchmark}: {row.measured} vs {row.baseline} -> {row.ratio:.2f}", flush=True)
+    return rows
 
 
 def sizes(database_url: str, filled: ScaleFill, label: str) -> list[Row]:

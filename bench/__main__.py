@@ -4,8 +4,9 @@ the figures go to the terminal and to bench/RESULTS.md with the date and the mac
     python -m bench [--only NAME ...] [--quick]
 
 ``BENCH_SCALE`` (an environment variable, e.g. ``BENCH_SCALE=0.05 make bench``) scales the
-sizes of the benchmarks that have a size goal (the flight import), for a quick check;
-the default, 1, is the goals' own sizes.
+sizes of the benchmarks that have a size goal (the flight import, the scale of the records:
+10⁶ sessions and 10⁷ exposures in `lists`), for a quick check; the default, 1, is the goals'
+own sizes.
 """
 
 from __future__ import annotations

@@ -24,7 +24,6 @@ EXPOSURE_TABLES = (
     "horizon_result",
     "horizon_camera_result",
     "horizon_result_warning",
-    "horizon_point",
 )
 
 
@@ -107,6 +106,8 @@ def sizes(database_url: str, filled: ScaleFill, label: str) -> list[Row]:
     total = scale_seed.database_bytes(database_url)
     per_session = scale_seed.table_bytes(database_url, SESSION_TABLES) / filled.sessions
     per_exposure = scale_seed.table_bytes(database_url, EXPOSURE_TABLES) / filled.exposures
+    points = scale_seed.table_bytes(database_url, ("horizon_point",))
+    per_points = points / max(1, filled.exposures_with_points)
     return [
         Row(
             f"{label}: seeding {filled.sessions:,} sessions and {filled.exposures:,} exposures "
@@ -128,9 +129,9 @@ def sizes(database_url: str, filled: ScaleFill, label: str) -> list[Row]:
         ),
         Row(
             f"{label}: database size an exposure (the exposure, its result, 2 cameras' "
-            "results, warnings, with indexes; points only for "
-            f"{filled.exposures_with_points:,} exposures)",
-            f"{per_exposure:.0f} bytes",
+            "results, its warnings, with indexes; and its 2 × 2 horizon points, measured on "
+            f"the {filled.exposures_with_points:,} exposures that have them)",
+            f"{per_exposure:.0f} bytes + {per_points:.0f} bytes of points",
             "—",
             0.0,
             "reported",

@@ -4,8 +4,9 @@ the figures go to the terminal and to bench/RESULTS.md with the date and the mac
     python -m bench [--only NAME ...] [--quick]
 
 ``BENCH_SCALE`` (an environment variable, e.g. ``BENCH_SCALE=0.05 make bench``) scales the
-sizes of the benchmarks that have a size goal (the flight import), for a quick check;
-the default, 1, is the goals' own sizes.
+sizes of the benchmarks that have a size goal (the flight import, the scale of the records:
+10⁶ sessions and 10⁷ exposures in `lists`), for a quick check; the default, 1, is the goals'
+own sizes.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from bench import (
     horizon_benchmark,
     http_benchmarks,
     import_benchmark,
+    scale_benchmark,
+    scale_seed,
 )
 from bench.harness import Row, machine, server, today
 from bench.postgres import postgres_database
@@ -60,14 +63,24 @@ def bench_submit(directory: Path, quick: bool) -> list[Row]:
 
 
 def bench_lists(directory: Path, quick: bool) -> list[Row]:
-    # The goal's 10⁶ sessions at BENCH_SCALE=1 (10⁴ with --quick).
-    count = max(1000, round(1_000_000 * _scale(quick) * (0.1 if quick else 1)))
-    url = _sqlite_url(directory, "lists.db")
-    upgrade(url)
-    seeded = http_benchmarks.seed(url)
-    camera_id = http_benchmarks.fill_sessions(seeded, url, count)
-    with server(url) as running:
-        return http_benchmarks.session_lists(running, seeded, camera_id, count)
+    """Scale of the records: 10⁶ sessions and 10⁷ stored exposures at BENCH_SCALE=1
+    (10⁴ and 10⁵ with --quick), on SQLite and PostgreSQL; each database is deleted after."""
+    scale = _scale(quick) * (0.1 if quick else 1)
+    sessions = max(1000, round(1_000_000 * scale))
+    exposures = max(10_000, round(10_000_000 * scale))
+    rows = []
+    sqlite_url = _sqlite_url(directory, "lists.db")
+    with postgres_database("lists") as pg_url:
+        for url, label in ((sqlite_url, "SQLite"), (pg_url, "PostgreSQL")):
+            upgrade(url)
+            seeded = http_benchmarks.seed(url)
+            filled = scale_seed.fill(url, seeded, sessions, exposures)
+            with server(url) as running:
+                rows += scale_benchmark.scale_lists(running, seeded, filled, label, quick)
+            if url == sqlite_url:
+                for leftover in directory.glob("lists.db*"):
+                    leftover.unlink()
+    return rows
 
 
 def bench_certificates(directory: Path, quick: bool) -> list[Row]:

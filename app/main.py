@@ -40,6 +40,7 @@ from app.db import Database
 from app.deps import Db
 from app.horizon.api import router as horizon_router
 from app.horizon.pages import router as horizon_pages
+from app.horizon.reduction_pages import router as horizon_reduction_pages
 from app.horizon.reductions_api import router as horizon_reductions_router
 from app.horizon.review_api import router as horizon_review_router
 from app.horizon.review_pages import router as horizon_review_pages
@@ -193,6 +194,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         set_pages,
         certificate_pages,
         horizon_review_pages,
+        horizon_reduction_pages,
         review_pages,
         horizon_pages,
         api_docs_pages,

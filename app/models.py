@@ -28,6 +28,7 @@ from app.horizon.models import (
     HorizonResult,
     HorizonResultWarning,
 )
+from app.horizon.reduction_models import HorizonReductionJob
 from app.horizon.report_models import HorizonFlightReport, HorizonMountAcceptance
 from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument, InstrumentCalibration, InstrumentCalibrationFile
@@ -61,6 +62,7 @@ __all__ = [
     "HorizonPoint",
     "HorizonReduction",
     "HorizonReductionCamera",
+    "HorizonReductionJob",
     "HorizonResult",
     "HorizonResultWarning",
     "IdempotencyRecord",

@@ -19,6 +19,8 @@ from app.horizon import (
     jobs,
     mount_reviews,
     mounts,
+    reducer,
+    reduction_jobs,
     result_sets,
     service,
     uploads,
@@ -40,6 +42,7 @@ from app.horizon.schemas import (
     MountCalibrationList,
     MountCalibrationRead,
     ReductionCreate,
+    ReductionJobRead,
     ReductionList,
     ReductionRead,
 )
@@ -249,17 +252,34 @@ def get_flight(flight_id: PathId, db: Db, _: Viewer) -> FlightRead:
     return flights.read_flight(flight, flights.latest_reduction(db, flight_id))
 
 
-@router.post("/horizon-flights/{flight_id}/reductions", status_code=status.HTTP_201_CREATED)
+@router.post("/horizon-flights/{flight_id}/reductions", status_code=status.HTTP_202_ACCEPTED)
 def reduce_flight_again(
-    flight_id: PathId, data: ReductionCreate, request: Request, db: Db, actor: Technician
-) -> ReductionRead:
+    flight_id: PathId,
+    data: ReductionCreate,
+    request: Request,
+    response: Response,
+    db: Db,
+    actor: Technician,
+) -> ReductionJobRead:
     """Reduce a stored flight again: a new result set from its stored exposures with the
     horizon cameras (current revisions), mounts (current calibrations) and the dip
     settings in force now; the earlier sets stay and remain selectable (…/results?set=N).
-    Computed before the write, which is short; stored whole or not at all."""
-    computed = result_sets.compute_again(request.app.state.database, flight_id, data)
-    reduction = result_sets.store_again(db, actor, computed, data.reason)
-    return ReductionRead.model_validate(reduction)
+    It runs in the background: follow the job at the Location given (status, progress);
+    once it has succeeded the new set is the flight's newest (``reduction_id``, ``set``).
+    Stored whole or not at all; a flight whose cameras now share a label is refused at
+    once (409)."""
+    job = reduction_jobs.create_job(db, actor, flight_id, data)
+    reducer.start_after_commit(db, request.app.state.database, job.id, actor)
+    response.headers["Location"] = f"/api/v1/horizon-reductions/{job.id}"
+    return reduction_jobs.read_job(job)
+
+
+@router.get("/horizon-reductions/{job_id}")
+def get_reduction_job(job_id: PathId, db: Db, _: Viewer) -> ReductionJobRead:
+    """A re-reduction's state: queued, running (with its progress), succeeded (with the
+    new set), failed (with what stopped it; nothing stored) or interrupted."""
+    job = reduction_jobs.get_job(db, job_id)
+    return reduction_jobs.read_job(job, reduction_jobs.set_number(db, job))
 
 
 @router.get("/horizon-flights/{flight_id}/reductions")

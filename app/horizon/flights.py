@@ -80,7 +80,7 @@ def list_flights(db: Session, camera_id: int, *, limit: int, offset: int) -> lis
 def latest_reduction(db: Session, flight_id: int) -> HorizonReduction | None:
     query = (
         select(HorizonReduction)
-        .where(HorizonReduction.flight_id == flight_id)
+        .where(HorizonReduction.flight_id == flight_id, HorizonReduction.published)
         .order_by(HorizonReduction.sequence.desc())
         .limit(1)
     )

@@ -279,6 +279,10 @@ class HorizonReduction(Base):
     reason: Mapped[str | None] = mapped_column(Text)
     created_by_id: Mapped[int] = mapped_column(ForeignKey("user_account.id"))
     created_at: Mapped[dt.datetime] = mapped_column(default=utcnow)
+    # False while a re-reduction stages it in short transactions: no reader sees it, its
+    # ``sequence`` is a placeholder (minus its job's id) and its rows may still be deleted
+    # (migration 0023). Publishing gives it its number, in one short transaction.
+    published: Mapped[bool] = mapped_column(Boolean, default=True, server_default=true())
 
     cameras: Mapped[list[HorizonReductionCamera]] = relationship(
         order_by="HorizonReductionCamera.position", lazy="selectin"

@@ -39,7 +39,7 @@ from app.horizon import (
     uploads,
 )
 from app.horizon.models import HorizonCamera
-from app.horizon.schemas import HorizonCameraRetire, ReductionCreate
+from app.horizon.schemas import HorizonCameraRetire
 from app.pagination import Offset, PathId
 from app.reductions.horizon import FilmOrientation
 from app.routing import api_router
@@ -473,25 +473,3 @@ def flight_page(
         offset, set_, first, last, cameras, tolerance_deg, warning or None, frame or None
     )
     return flight_page_with(request, db, actor, flight_id, view=view, reduced=reduced)
-
-
-@router.post("/horizon/flights/{flight_id}/reductions")
-def reduce_flight_again(
-    request: Request, db: Db, actor: Technician, flight_id: PathId, fields: FormFields
-) -> Response:
-    """Reduce the flight again with the cameras and mounts in force now (a new set)."""
-    try:
-        data = validate(ReductionCreate, {"reason": fields.get("reason", "")})
-        computed = result_sets.compute_again(request.app.state.database, flight_id, data)
-        result_sets.store_again(db, actor, computed, data.reason)
-    except (InvalidInput, Conflict) as exc:
-        discard_changes(db)
-        message = (
-            "Say why the flight is reduced again."
-            if isinstance(exc, InvalidInput) and exc.errors and exc.errors[0].field == "reason"
-            else exc.detail
-        )
-        return flight_page_with(
-            request, db, actor, flight_id, reduce_error=message, status_code=422
-        )
-    return RedirectResponse(f"/horizon/flights/{flight_id}?reduced=1", status_code=303)

@@ -300,6 +300,36 @@ class ReductionRead(ReadSchema):
     cameras: list[ReductionCameraOut]
 
 
+class ReductionJobError(BaseModel):
+    field: str | None = Field(description="What the problem is in; null for the job as a whole.")
+    message: str
+
+
+class ReductionJobRead(BaseModel):
+    """A stored flight being reduced again: its new result set is written unpublished,
+    chunk by chunk, and published whole (``reduction_id``, ``set``) or not at all."""
+
+    id: int
+    flight_id: int
+    status: Literal["queued", "running", "succeeded", "failed", "interrupted"]
+    phase: str
+    progress: float = Field(ge=0.0, le=1.0)
+    reason: str
+    rows_total: int | None = Field(description="The flight's exposures.")
+    rows_done: int = Field(description="Exposures reduced and staged so far.")
+    error_count: int
+    errors: list[ReductionJobError]
+    reduction_id: int | None = Field(description="The new result set, once published.")
+    set: int | None = Field(description="Its number in the flight (?set=N), once published.")
+    requested_by_id: int
+    worker: str | None = Field(description="host:pid of the process running the job.")
+    created_at: dt.datetime
+    started_at: dt.datetime | None
+    heartbeat_at: dt.datetime | None
+    lease_expires_at: dt.datetime
+    finished_at: dt.datetime | None
+
+
 class ReductionList(BaseModel):
     items: list[ReductionRead]
 

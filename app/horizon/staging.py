@@ -1,15 +1,18 @@
-"""The staging of flight imports that did not publish: found, and removed.
+"""The staging of flight imports and re-reductions that did not publish: found, and
+removed.
 
 An import stages its flight unpublished (app.horizon.store) and names it in its job's
 row. A job that failed, or whose lease ran out (its worker stopped), leaves staging that
 no reader sees; ``sweep`` marks such jobs interrupted and deletes their staging, in short
 transactions, so that neither the lapse nor the cleaning holds up other writers. Every
 worker process sweeps every few seconds (``Sweeper``), and an import's own failure
-discards its staging at once.
+discards its staging at once. A re-reduction stages its new result set the same way
+(app.horizon.reducer), named in its job's row, and is swept alike.
 """
 
 from __future__ import annotations
 
+import datetime as dt
 import logging
 import threading
 from collections.abc import Sequence
@@ -19,8 +22,9 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from app.db import Database, utcnow
-from app.horizon import jobs
+from app.horizon import jobs, reduction_jobs
 from app.horizon.models import HorizonExposure, HorizonImportJob, HorizonReduction
+from app.horizon.reduction_models import HorizonReductionJob
 
 log = logging.getLogger(__name__)
 
@@ -54,18 +58,7 @@ def discard_staged(database: Database, flight_id: int) -> None:
             db.scalars(select(HorizonReduction.id).where(HorizonReduction.flight_id == flight_id))
         )
     for reduction_id in reductions:
-        some_results = (
-            "SELECT id FROM horizon_result WHERE reduction_id = :owner ORDER BY id LIMIT :n"
-        )
-        _delete_batches(
-            database,
-            [
-                f"DELETE FROM horizon_camera_result WHERE result_id IN ({some_results})",
-                f"DELETE FROM horizon_result_warning WHERE result_id IN ({some_results})",
-                f"DELETE FROM horizon_result WHERE id IN ({some_results})",
-            ],
-            reduction_id,
-        )
+        _discard_results(database, reduction_id)
     some_exposures = "SELECT id FROM horizon_exposure WHERE flight_id = :owner ORDER BY id LIMIT :n"
     _delete_batches(
         database,
@@ -83,6 +76,39 @@ def discard_staged(database: Database, flight_id: int) -> None:
             text("DELETE FROM horizon_flight WHERE id = :owner AND NOT published"),
             {"owner": flight_id},
         )
+
+
+def _discard_results(database: Database, reduction_id: int) -> None:
+    some_results = "SELECT id FROM horizon_result WHERE reduction_id = :owner ORDER BY id LIMIT :n"
+    _delete_batches(
+        database,
+        [
+            f"DELETE FROM horizon_camera_result WHERE result_id IN ({some_results})",
+            f"DELETE FROM horizon_result_warning WHERE result_id IN ({some_results})",
+            f"DELETE FROM horizon_result WHERE id IN ({some_results})",
+        ],
+        reduction_id,
+    )
+
+
+def discard_staged_set(database: Database, reduction_id: int) -> None:
+    """Delete an unpublished result set of a stored flight and its results, in short
+    transactions (the database refuses this for a published set). Safe to repeat."""
+    _discard_results(database, reduction_id)
+    with database.transaction() as db:
+        db.execute(
+            text("DELETE FROM horizon_reduction_camera WHERE reduction_id = :owner"),
+            {"owner": reduction_id},
+        )
+        db.execute(
+            text("DELETE FROM horizon_reduction WHERE id = :owner AND NOT published"),
+            {"owner": reduction_id},
+        )
+
+
+def removal_lease(exposures: int) -> dt.timedelta:
+    """How long removing a failed job's staging may take (app.horizon.jobs.write_lease)."""
+    return jobs.write_lease(exposures)
 
 
 def _delete_batches(database: Database, statements: Sequence[str], owner: int) -> None:
@@ -116,6 +142,51 @@ def discard_for_job(database: Database, job_id: int) -> None:
         )
 
 
+def discard_for_reduction_job(database: Database, job_id: int) -> None:
+    """Delete the staged set of a re-reduction that will not publish, then forget it."""
+    with database.transaction(write=False) as db:
+        reduction_id = db.scalar(
+            select(HorizonReductionJob.staged_reduction_id).where(HorizonReductionJob.id == job_id)
+        )
+    if reduction_id is None:
+        return
+    discard_staged_set(database, reduction_id)
+    with database.transaction() as db:
+        db.execute(
+            update(HorizonReductionJob)
+            .where(HorizonReductionJob.id == job_id)
+            .values(staged_reduction_id=None)
+            .execution_options(synchronize_session=False)
+        )
+
+
+def _sweep_reductions(database: Database, now: dt.datetime) -> int:
+    with database.transaction(write=False) as db:
+        lapsed = db.scalar(
+            select(HorizonReductionJob.id)
+            .where(
+                HorizonReductionJob.status.in_(jobs.UNFINISHED),
+                HorizonReductionJob.lease_expires_at < now,
+            )
+            .limit(1)
+        )
+    if lapsed is not None:
+        with database.transaction() as db:
+            reduction_jobs.mark_interrupted(db, now)
+    with database.transaction(write=False) as db:
+        left = list(
+            db.scalars(
+                select(HorizonReductionJob.id).where(
+                    HorizonReductionJob.staged_reduction_id.is_not(None),
+                    HorizonReductionJob.status.not_in(jobs.UNFINISHED),
+                )
+            )
+        )
+    for job_id in left:
+        discard_for_reduction_job(database, job_id)
+    return len(left)
+
+
 def sweep(database: Database) -> int:
     """Mark the jobs whose lease ran out interrupted and remove the staging of every
     finished job that left some; how many jobs were cleaned. Reads first, so that an idle
@@ -144,7 +215,7 @@ def sweep(database: Database) -> int:
         )
     for job_id in left:
         discard_for_job(database, job_id)
-    return len(left)
+    return len(left) + _sweep_reductions(database, now)
 
 
 class Sweeper:

@@ -234,6 +234,38 @@ def store_reduction(
     return reduction
 
 
+def begin_result_set(
+    db: Session,
+    actor: Principal,
+    flight_id: int,
+    placeholder: int,
+    details: FlightDetails,
+    cameras: Sequence[HorizonCamera],
+    result: horizon.HorizonBatchResult,
+    *,
+    reason: str,
+) -> tuple[int, list[tuple[int, str]]]:
+    """A stored flight's next result set, unpublished and without results yet, numbered
+    ``placeholder`` until it is published; its id and its cameras' (id, label), in the
+    order given. ``result`` (a first chunk reduced) gives the settings, every chunk's."""
+    reduction, used = _new_reduction(
+        db, actor, flight_id, placeholder, details, cameras, result, reason=reason, published=False
+    )
+    return reduction.id, [(u.id, u.label) for u in used]
+
+
+def stage_results(
+    db: Session,
+    reduction_id: int,
+    used: Sequence[tuple[int, str]],
+    exposure_ids: list[int],
+    result: horizon.HorizonBatchResult,
+) -> None:
+    """The results of ``exposure_ids`` (``result``, in their order) into a staged set;
+    ``used``: the set's cameras (id, label) that ``result`` has."""
+    _insert_result_rows(db, reduction_id, used, exposure_ids, result)
+
+
 def _new_reduction(
     db: Session,
     actor: Principal,
@@ -244,6 +276,7 @@ def _new_reduction(
     result: horizon.HorizonBatchResult,
     *,
     reason: str | None = None,
+    published: bool = True,
 ) -> tuple[HorizonReduction, list[HorizonReductionCamera]]:
     thresholds = {k: float(v) for k, v in result.thresholds.items()}
     reduction = HorizonReduction(
@@ -259,6 +292,7 @@ def _new_reduction(
         not_stated=list(result.not_stated),
         reason=reason,
         created_by_id=actor.user_id,
+        published=published,
     )
     db.add(reduction)
     flush_or_conflict(db, f"The flight got result set {sequence} meanwhile: retry.")

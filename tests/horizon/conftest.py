@@ -184,3 +184,22 @@ def as_spreadsheet(content: str, delimiter: str, decimal_comma: bool) -> str:
             continue
         writer.writerow([c.replace(".", ",") if decimal_comma and _number(c) else c for c in row])
     return out.getvalue()
+
+
+def reduce_again(lab: Lab, flight_id: int, body: dict[str, Any]) -> dict[str, Any]:
+    """Reduce a stored flight again (the job runs in a thread of the app) and wait for
+    it: the job's final state, with the new set's number (``set``) if it succeeded."""
+    response = lab.post(f"/api/v1/horizon-flights/{flight_id}/reductions", body)
+    assert response.status_code == 202, response.text
+    assert response.json()["status"] == "queued"
+    return wait_for(lab, response.headers["location"])
+
+
+def reduced_set(lab: Lab, flight_id: int, body: dict[str, Any]) -> dict[str, Any]:
+    """The new result set of a re-reduction that must succeed, as the API lists it."""
+    job = reduce_again(lab, flight_id, body)
+    assert job["status"] == "succeeded", job
+    sets = lab.get(f"/api/v1/horizon-flights/{flight_id}/reductions").json()["items"]
+    made: dict[str, Any] = next(s for s in sets if s["id"] == job["reduction_id"])
+    assert made["sequence"] == job["set"]
+    return made

@@ -18,6 +18,7 @@ from tests.horizon.conftest import (
     FORWARD_AFT,
     flight_csv,
     import_flight,
+    reduced_set,
     register,
     stand,
     upload,
@@ -177,7 +178,7 @@ def test_a_flight_keeps_the_revision_it_was_reduced_with(lab: Lab) -> None:
     after = lab.get(f"{flight_path}/results").json()
     assert after["items"] == before["items"]
     assert after["changed_since"] == ["forward: corrected since (now revision 2, this set used 1)"]
-    made = lab.post(f"{flight_path}/reductions", {"reason": "focal length corrected"}).json()
+    made = reduced_set(lab, job["flight_id"], {"reason": "focal length corrected"})
     forward_now = next(c for c in made["cameras"] if c["label"] == "forward")
     assert (forward_now["focal_length_mm"], forward_now["camera_revision"]) == (101.5, 2)
     # Retiring it afterwards changes nothing a reduction uses: the new set stays current.

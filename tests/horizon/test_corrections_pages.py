@@ -14,6 +14,7 @@ from tests.horizon.conftest import (
     import_flight,
     register,
     stand,
+    wait_for,
 )
 from tests.pages.conftest import Browser
 from tests.reductions.horizon_simulation import simulate_flight
@@ -95,8 +96,16 @@ def test_reduce_a_flight_again_from_its_page(
     assert refused.status_code == 422 and "nothing was stored" in refused.text
     assert viewer.post(f"{path}/reductions", {"reason": "x"}).status_code == 403
     done = technician.post(f"{path}/reductions", {"reason": "forward calibrated"})
-    assert done.status_code == 303 and done.headers["location"] == f"{path}?reduced=1"
-    page = technician.get(done.headers["location"])
+    assert done.status_code == 303 and done.headers["location"].startswith("/horizon/reductions/")
+    job_page = done.headers["location"]
+    job_id = int(job_page.rsplit("/", 1)[1])
+    job = wait_for(page_lab, f"/api/v1/horizon-reductions/{job_id}")
+    assert job["status"] == "succeeded", job
+    progress = technician.get(job_page)
+    assert "Reduced again: result set 2" in progress.text
+    assert f'href="{path}?reduced=1"' in progress.text
+    assert viewer.get(job_page).status_code == 200
+    page = technician.get(f"{path}?reduced=1")
     assert "Result set 2 of 2" in page.text and "forward calibrated" in page.text
     assert "Since this set was reduced" not in page.text
     old = technician.get(f"{path}?set=1")

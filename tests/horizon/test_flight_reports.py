@@ -22,6 +22,7 @@ from tests.horizon.conftest import (
     accept_calibration,
     as_spreadsheet,
     flight_csv,
+    reduce_again,
     register,
     stand,
     upload,
@@ -251,8 +252,8 @@ def test_a_report_of_a_set_reduced_again_after_an_accepted_calibration(
         role=Role.ADMIN,
     ).json()
     calibrated = accept_calibration(lab, base, made["id"])["mount_deg"]
-    again = lab.post(f"/api/v1/horizon-flights/{flight_id}/reductions", {"reason": "calibrated"})
-    assert again.status_code == 201, again.text
+    again = reduce_again(lab, flight_id, {"reason": "calibrated"})
+    assert again["status"] == "succeeded", again
     items = lab.get(f"/api/v1/horizon-flights/{flight_id}/results?limit=100").json()["items"]
 
     request = {

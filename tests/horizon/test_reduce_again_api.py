@@ -16,6 +16,7 @@ from tests.horizon.conftest import (
     accept_calibration,
     flight_csv,
     import_flight,
+    reduced_set,
     register,
     stand,
 )
@@ -105,9 +106,7 @@ def test_reduced_again_after_a_mount_calibration(lab: Lab) -> None:
     assert f"mount calibration {calibration['id']} is newer" in stale["changed_since"][0]
 
     path = f"/api/v1/horizon-flights/{flight_id}/reductions"
-    response = lab.post(path, {"reason": "forward mount calibrated"})
-    assert response.status_code == 201, response.text
-    made = response.json()
+    made = reduced_set(lab, flight_id, {"reason": "forward mount calibrated"})
     assert made["sequence"] == 2 and made["reason"] == "forward mount calibrated"
     used = {c["label"]: c for c in made["cameras"]}
     assert used["forward"]["mount_calibration_id"] == calibration["id"]
@@ -151,8 +150,7 @@ def test_settings_given_override_the_last_sets(lab: Lab) -> None:
     camera = lab.camera()
     register(lab, camera["id"], FORWARD_AFT)
     job = import_flight(lab, camera["id"], flight_csv(flight, FORWARD_AFT))
-    path = f"/api/v1/horizon-flights/{job['flight_id']}/reductions"
-    made = lab.post(path, {"reason": "finer points", "point_u_mm": 0.001}).json()
+    made = reduced_set(lab, job["flight_id"], {"reason": "finer points", "point_u_mm": 0.001})
     assert made["point_u_mm"] == 0.001 and made["estimate_dip"] is False
     # Nothing changed but the point uncertainty: the same attitudes, smaller uncertainties.
     one = _all_results(lab, job["flight_id"], "&set=1")["items"]
@@ -218,9 +216,7 @@ def test_a_stated_focal_length_uncertainty_enters_the_budget(lab: Lab) -> None:
     stale = _all_results(lab, flight_id)["changed_since"]
     assert len(stale) == 2 and all("corrected since" in s for s in stale)
 
-    path = f"/api/v1/horizon-flights/{flight_id}/reductions"
-    response = lab.post(path, {"reason": "focal-length uncertainties stated"})
-    assert response.status_code == 201, response.text
+    reduced_set(lab, flight_id, {"reason": "focal-length uncertainties stated"})
     second = _all_results(lab, flight_id)
     assert second["set"] == 2 and second["changed_since"] == []
     lines = focal_lines(second["items"])

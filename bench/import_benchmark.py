@@ -1,7 +1,8 @@
 """A flight import through the real server, end to end (upload, parse, check, reduce,
 store), while another user writes: the import's time, the server's memory above idle,
 and the other writer's wait against its own wait with no import, in the same run; then
-the stored flight reduced again (``POST /api/v1/horizon-flights/{id}/reductions``).
+the stored flight reduced again (``POST /api/v1/horizon-flights/{id}/reductions``, a
+job polled until it ends) while the other user writes.
 
 The file is 2 cameras × 2 points an exposure, about 100 bytes a row: 10⁶ exposures make
 a file of about 100 MB.
@@ -203,7 +204,7 @@ def import_flight(server: Server, seeded: Seeded, n: int, backend: str) -> list[
         )
     )
     if ok:
-        rows.append(_reduce_again(client, job["flight_id"], n, backend))
+        rows += _reduce_again(server, seeded, client, job["flight_id"], n, backend)
     client.close()
     return rows
 
@@ -216,18 +217,35 @@ def wait(client: httpx.Client, location: str) -> dict[str, Any]:
         time.sleep(0.2)
 
 
-def _reduce_again(client: httpx.Client, flight_id: int, n: int, backend: str) -> Row:
-    started = time.perf_counter()
-    response = client.post(
-        f"/api/v1/horizon-flights/{flight_id}/reductions", json={"reason": "benchmark"}
-    )
-    took = time.perf_counter() - started
-    ok = response.status_code in (200, 201)
-    return Row(
-        f"re-reduction of a stored flight on {backend}, {n:,} exposures, end to end",
-        f"{took:.1f} s (HTTP {response.status_code})",
-        f"goal {GOAL_REDUCE_S:.0f} s",
-        took / GOAL_REDUCE_S,
-        f"≤ {GOAL_REDUCE_S:.0f} s",
-        ok and took <= GOAL_REDUCE_S,
-    )
+def _reduce_again(
+    server: Server, seeded: Seeded, client: httpx.Client, flight_id: int, n: int, backend: str
+) -> list[Row]:
+    """The stored flight reduced again (a job: 202, then polled until it ends), while
+    another user writes."""
+    with _Writer(server, seeded.token) as writer:
+        started = time.perf_counter()
+        response = client.post(
+            f"/api/v1/horizon-flights/{flight_id}/reductions", json={"reason": "benchmark"}
+        )
+        assert response.status_code == 202, response.text
+        job = wait(client, response.headers["location"])
+        took = time.perf_counter() - started
+    ok = job["status"] == "succeeded"
+    return [
+        Row(
+            f"re-reduction of a stored flight on {backend}, {n:,} exposures, end to end",
+            f"{took:.1f} s ({job['status']}, set {job['set']})",
+            f"goal {GOAL_REDUCE_S:.0f} s",
+            took / GOAL_REDUCE_S,
+            f"≤ {GOAL_REDUCE_S:.0f} s, whole",
+            ok and took <= GOAL_REDUCE_S,
+        ),
+        Row(
+            f"re-reduction on {backend}: another user's writes meanwhile, p99",
+            f"{writer.p99():.0f} ms ({len(writer.waits_ms)} writes, {writer.errors} errors)",
+            f"goal {GOAL_WAIT_MS:.0f} ms",
+            writer.p99() / GOAL_WAIT_MS,
+            f"p99 ≤ {GOAL_WAIT_MS:.0f} ms",
+            writer.p99() <= GOAL_WAIT_MS and writer.errors == 0,
+        ),
+    ]

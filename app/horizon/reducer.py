@@ -50,13 +50,34 @@ from app.reductions import horizon
 
 log = logging.getLogger(__name__)
 
-# Exposures read, reduced and staged (in one write transaction) at a time: bounds the
-# memory and how long another writer waits for the lock. A stored exposure writes three
-# rows (its result and each camera's), against ten for an imported one, and is not
-# parsed, so a chunk holds more exposures than an import's (500 rows).
-CHUNK_EXPOSURES = 2000
+# Exposures read, reduced and staged (in one write transaction) at first; then each
+# chunk is sized so that its write transaction takes about TARGET_WRITE_S, whatever the
+# machine's load: on SQLite every other writer waits for it (the import's 500 rows gave
+# other writers a p99 of 65–130 ms), on PostgreSQL nobody does, and fewer, longer
+# chunks cost less. A stored exposure writes three rows (its result and each camera's).
+CHUNK_EXPOSURES = 1000
+MIN_CHUNK_EXPOSURES = 200
+MAX_CHUNK_EXPOSURES = 20_000
+TARGET_WRITE_S = {"sqlite": 0.06, "postgresql": 0.5}
 # As app.horizon.importer.SQLITE_PAUSE_S: let a waiting writer in after each chunk.
 SQLITE_PAUSE_S = 0.004
+
+
+class _Sizer:
+    """The size of the next chunk to read, from how long the last writes took."""
+
+    def __init__(self, dialect: str, first: int) -> None:
+        self.target_s = TARGET_WRITE_S.get(dialect, 0.1)
+        self.exposures = first
+
+    def wrote(self, exposures: int, took_s: float) -> None:
+        if exposures < self.exposures // 2:
+            return  # the flight's last, short chunk says nothing of the rate
+        wanted = exposures * self.target_s / max(took_s, 1e-3)
+        # Halfway there each time: one slow write (another process) does not halve it.
+        size = (self.exposures + wanted) / 2
+        low = min(MIN_CHUNK_EXPOSURES, MAX_CHUNK_EXPOSURES)
+        self.exposures = int(min(max(size, low), MAX_CHUNK_EXPOSURES))
 
 
 class _JobLostError(Exception):
@@ -263,11 +284,14 @@ def reduce_chunk(plan: Plan, ids: list[int], batch: horizon.ExposureBatch) -> Pi
     return Piece(ids, frames, result)
 
 
-def _pieces(database: Database, plan: Plan, chunk: int) -> Iterator[Piece]:
-    for first in range(1, plan.exposures + 1, chunk):
+def _pieces(database: Database, plan: Plan, sizer: _Sizer) -> Iterator[Piece]:
+    first = 1
+    while first <= plan.exposures:
+        last = first + sizer.exposures - 1
         with database.transaction(write=False) as db:
-            ids, batch = read_chunk(db, plan, first, first + chunk - 1)
+            ids, batch = read_chunk(db, plan, first, last)
         yield reduce_chunk(plan, ids, batch)
+        first = last + 1
 
 
 @dataclass
@@ -290,11 +314,13 @@ def run_job(database: Database, job_id: int, actor: Principal) -> None:
                 [{"field": None, "message": "the flight has no exposures or cameras to reduce"}]
             )
         pause_s = SQLITE_PAUSE_S if database.dialect == "sqlite" else 0.0
-        with closing(read_ahead(_pieces(database, plan, CHUNK_EXPOSURES))) as pieces:
+        sizer = _Sizer(database.dialect, CHUNK_EXPOSURES)
+        with closing(read_ahead(_pieces(database, plan, sizer))) as pieces:
             for piece in pieces:
                 if staged is None:
                     staged = _begin(database, job_id, actor, plan, piece)
                 n = len(piece.exposure_ids)
+                began = time.perf_counter()
                 with database.transaction() as db:
                     done = staged.exposures + n
                     if not reduction_jobs.take_for_writing(
@@ -304,6 +330,7 @@ def run_job(database: Database, job_id: int, actor: Principal) -> None:
                     labels = set(piece.result.per_camera)
                     used = [u for u in staged.used if u[1] in labels]
                     stage_results(db, staged.reduction_id, used, piece.exposure_ids, piece.result)
+                sizer.wrote(n, time.perf_counter() - began)
                 staged.exposures = done
                 if pause_s:
                     time.sleep(pause_s)

@@ -118,6 +118,7 @@ def test_reduced_again_in_chunks_the_set_is_the_whole_flights_and_the_old_one_st
     lab: Lab, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(reducer, "CHUNK_EXPOSURES", 3)
+    monkeypatch.setattr(reducer, "MAX_CHUNK_EXPOSURES", 3)
     _camera, flight_id = _flight(lab, 11)
     first = _results(lab, flight_id)
     job = reduce_again(lab, flight_id, {"reason": "in chunks", "point_u_mm": 0.001})
@@ -149,6 +150,7 @@ def test_reduced_again_in_chunks_the_set_is_the_whole_flights_and_the_old_one_st
 
 def test_a_chunk_that_fails_leaves_nothing(lab: Lab, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(reducer, "CHUNK_EXPOSURES", 3)
+    monkeypatch.setattr(reducer, "MAX_CHUNK_EXPOSURES", 3)
     _camera, flight_id = _flight(lab, 10)
     rows = _rows(lab)
     calls = 0
@@ -205,6 +207,7 @@ def test_two_at_once_take_two_numbers_and_an_import_meanwhile_is_whole(
     lab: Lab, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(reducer, "CHUNK_EXPOSURES", 4)
+    monkeypatch.setattr(reducer, "MAX_CHUNK_EXPOSURES", 4)
     camera, flight_id = _flight(lab, 30)
     other = simulate_flight(np.random.default_rng(8), 40, FORWARD_AFT, points=(2, 3))
     started: list[Any] = []
@@ -242,3 +245,22 @@ def test_refused_at_once_and_a_stranger_gets_nothing(lab: Lab) -> None:
     assert lab.client.get(path).status_code == 401
     assert lab.get(path, role=Role.VIEWER).status_code == 200
     assert lab.get("/api/v1/horizon-reductions/999999").status_code == 404
+
+
+def test_chunks_are_sized_for_a_short_write_whatever_the_load() -> None:
+    sizer = reducer._Sizer("sqlite", 1000)
+    target = reducer.TARGET_WRITE_S["sqlite"]
+    # Writes four times too slow (a loaded machine): the chunks shrink, down to the floor.
+    sizer.wrote(1000, 4 * target)
+    assert sizer.exposures == (1000 + 250) // 2
+    for _ in range(20):
+        sizer.wrote(sizer.exposures, 100 * target)
+    assert sizer.exposures == reducer.MIN_CHUNK_EXPOSURES
+    # Fast writes (a quiet machine): they grow, up to the ceiling.
+    for _ in range(40):
+        sizer.wrote(sizer.exposures, target / 10)
+    assert sizer.exposures == reducer.MAX_CHUNK_EXPOSURES
+    # The flight's last, short chunk changes nothing.
+    sizer.wrote(10, 1.0)
+    assert sizer.exposures == reducer.MAX_CHUNK_EXPOSURES
+    assert reducer._Sizer("postgresql", 1000).target_s > target

@@ -33,6 +33,7 @@ from app.horizon import (
     mount_reviews,
     mounts,
     plots,
+    reduction_jobs,
     reports,
     result_sets,
     service,
@@ -405,6 +406,11 @@ def flight_page_with(
         else f"&set={reduction.sequence}",
         "reduced": reduced,
         "reduce_error": reduce_error,
+        "reducing": [
+            j
+            for j in (reduction_jobs.read_job(r) for r in reduction_jobs.list_jobs(db, flight_id))
+            if j.status in jobs.UNFINISHED
+        ],
         "report_error": report_error,
         "view": view,
         "listing": listing,

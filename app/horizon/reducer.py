@@ -54,9 +54,10 @@ log = logging.getLogger(__name__)
 # chunk is sized so that its write transaction takes about TARGET_WRITE_S, whatever the
 # machine's load: on SQLite every other writer waits for it (the import's 500 rows gave
 # other writers a p99 of 65–130 ms), on PostgreSQL nobody does, and fewer, longer
-# chunks cost less. A stored exposure writes three rows (its result and each camera's).
+# chunks cost less. A stored exposure writes three rows (its result and each camera's):
+# the smallest chunk writes a third of the rows of an import's (500 rows of ten).
 CHUNK_EXPOSURES = 1000
-MIN_CHUNK_EXPOSURES = 200
+MIN_CHUNK_EXPOSURES = 500
 MAX_CHUNK_EXPOSURES = 20_000
 TARGET_WRITE_S = {"sqlite": 0.06, "postgresql": 0.5}
 # As app.horizon.importer.SQLITE_PAUSE_S: let a waiting writer in after each chunk.

@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.auth.principal import Principal
 from app.auth.roles import Role
+from app.horizon import reduction_jobs
+from app.horizon.schemas import ReductionCreate
 from tests.api.conftest import Lab
 from tests.horizon.conftest import (
     FORWARD_AFT,
@@ -133,3 +136,22 @@ def test_the_focal_length_uncertainty_on_the_forms(page_lab: Lab, technician: Br
     assert technician.post(listing, second).status_code == 303
     listed = page_lab.get(f"/api/v1/cameras/{camera['id']}/horizon-cameras").json()["items"]
     assert {c["label"]: c["focal_length_u_mm"] for c in listed} == {"aft": 0.01, "forward": 0.005}
+
+
+def test_the_flight_page_says_it_is_being_reduced_again(page_lab: Lab, technician: Browser) -> None:
+    camera = page_lab.camera()
+    register(page_lab, camera["id"], FORWARD_AFT)
+    flight = simulate_flight(np.random.default_rng(9), 6, FORWARD_AFT, points=(2, 3))
+    flight_id = import_flight(page_lab, camera["id"], flight_csv(flight, FORWARD_AFT))["flight_id"]
+    path = f"/horizon/flights/{flight_id}"
+    assert "Being reduced again" not in technician.get(path).text
+    actor = Principal(
+        page_lab.user_ids[Role.TECHNICIAN], "technician@lab.test", "T", Role.TECHNICIAN, "cli"
+    )
+    # A job queued (its worker not started): the page says so and links to it.
+    with page_lab.database.transaction() as db:
+        job = reduction_jobs.create_job(db, actor, flight_id, ReductionCreate(reason="queued"))
+    page = technician.get(path).text
+    assert "Being reduced again (queued): 0 of 6 exposures" in page
+    assert f'href="/horizon/reductions/{job.id}"' in page
+    assert "Result set 1 of 1" in page

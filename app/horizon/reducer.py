@@ -191,7 +191,6 @@ class Piece:
     """A chunk of stored exposures (flight order), reduced."""
 
     exposure_ids: list[int]
-    frames: list[str]
     result: horizon.HorizonBatchResult
 
 
@@ -282,7 +281,7 @@ def reduce_chunk(plan: Plan, ids: list[int], batch: horizon.ExposureBatch) -> Pi
         raise _ReductionError(_located(frames, exc.errors)) from exc
     except InvalidInput as exc:
         raise _ReductionError(_located(frames, [(e.field, e.message) for e in exc.errors])) from exc
-    return Piece(ids, frames, result)
+    return Piece(ids, result)
 
 
 def _pieces(database: Database, plan: Plan, sizer: _Sizer) -> Iterator[Piece]:

@@ -5,7 +5,9 @@ An import is whole or absent without holding the write lock for its length (on S
 long write transaction would stop every other writer of the lab): the flight is staged
 unpublished, chunk by chunk in short transactions (``begin_staging``, ``stage_chunk``),
 then published in one short transaction (``publish``). Readers see published flights
-only; a failed or abandoned import's staging is deleted (app.horizon.staging).
+only; a failed or abandoned import's staging is deleted (app.horizon.staging). A stored
+flight reduced again stages its new result set alike (``begin_result_set``,
+``stage_results``; app.horizon.reducer publishes it).
 """
 
 from __future__ import annotations
@@ -208,30 +210,6 @@ def store_flight(
     staging = begin_staging(db, actor, details, parsed, cameras, result)
     stage_chunk(db, staging, parsed, cameras, result)
     return publish(db, actor, staging)
-
-
-def store_reduction(
-    db: Session,
-    actor: Principal,
-    flight_id: int,
-    sequence: int,
-    details: FlightDetails,
-    cameras: Sequence[HorizonCamera],
-    exposure_ids: Sequence[int],
-    result: horizon.HorizonBatchResult,
-    *,
-    reason: str | None = None,
-) -> HorizonReduction:
-    """One result set of a flight: the reduction, the cameras as used (values and
-    revision), and every exposure's result, in the caller's transaction. ``result`` is in
-    the order of ``exposure_ids``, ``cameras`` in the order the reduction was given them."""
-    reduction, used = _new_reduction(
-        db, actor, flight_id, sequence, details, cameras, result, reason=reason
-    )
-    _insert_result_rows(
-        db, reduction.id, [(u.id, u.label) for u in used], list(exposure_ids), result
-    )
-    return reduction
 
 
 def begin_result_set(

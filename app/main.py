@@ -42,6 +42,7 @@ from app.horizon.api.records import router as horizon_router
 from app.horizon.api.reductions import router as horizon_reductions_router
 from app.horizon.api.reviews import router as horizon_review_router
 from app.horizon.pages.flights import router as horizon_pages
+from app.horizon.pages.reductions import router as horizon_reduction_pages
 from app.horizon.pages.reviews import router as horizon_review_pages
 from app.horizon.service.staging import Sweeper
 from app.idempotency.middleware import install_idempotency
@@ -193,6 +194,7 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         set_pages,
         certificate_pages,
         horizon_review_pages,
+        horizon_reduction_pages,
         review_pages,
         horizon_pages,
         api_docs_pages,

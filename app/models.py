@@ -30,6 +30,7 @@ from app.horizon.models.flights import (
     HorizonResultWarning,
 )
 from app.horizon.models.imports import HorizonImportJob
+from app.horizon.models.reduction_jobs import HorizonReductionJob
 from app.horizon.models.reviews import HorizonFlightReport, HorizonMountAcceptance
 from app.idempotency.models import IdempotencyRecord
 from app.instruments.models import Instrument, InstrumentCalibration, InstrumentCalibrationFile
@@ -63,6 +64,7 @@ __all__ = [
     "HorizonPoint",
     "HorizonReduction",
     "HorizonReductionCamera",
+    "HorizonReductionJob",
     "HorizonResult",
     "HorizonResultWarning",
     "IdempotencyRecord",

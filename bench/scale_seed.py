@@ -31,13 +31,8 @@ from app.calculations.fiducial_schemas import PAPER_REQUEST
 from app.cameras.models import CameraBody
 from app.customers.models import Customer
 from app.db import Database, is_sqlite
-from app.horizon.models import (
-    HorizonCamera,
-    HorizonCameraRevision,
-    HorizonFlight,
-    HorizonReduction,
-    HorizonReductionCamera,
-)
+from app.horizon.models.cameras import HorizonCamera, HorizonCameraRevision
+from app.horizon.models.flights import HorizonFlight, HorizonReduction, HorizonReductionCamera
 from app.instruments.calibrations import first_calibration
 from app.instruments.models import Instrument
 from app.models import Base

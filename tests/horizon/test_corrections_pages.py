@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.auth.principal import Principal
 from app.auth.roles import Role
+from app.horizon.schemas.flights import ReductionCreate
+from app.horizon.service import reduction_jobs
 from tests.api.conftest import Lab
 from tests.horizon.conftest import (
     FORWARD_AFT,
@@ -14,6 +17,7 @@ from tests.horizon.conftest import (
     import_flight,
     register,
     stand,
+    wait_for,
 )
 from tests.pages.conftest import Browser
 from tests.reductions.horizon_simulation import simulate_flight
@@ -95,8 +99,16 @@ def test_reduce_a_flight_again_from_its_page(
     assert refused.status_code == 422 and "nothing was stored" in refused.text
     assert viewer.post(f"{path}/reductions", {"reason": "x"}).status_code == 403
     done = technician.post(f"{path}/reductions", {"reason": "forward calibrated"})
-    assert done.status_code == 303 and done.headers["location"] == f"{path}?reduced=1"
-    page = technician.get(done.headers["location"])
+    assert done.status_code == 303 and done.headers["location"].startswith("/horizon/reductions/")
+    job_page = done.headers["location"]
+    job_id = int(job_page.rsplit("/", 1)[1])
+    job = wait_for(page_lab, f"/api/v1/horizon-reductions/{job_id}")
+    assert job["status"] == "succeeded", job
+    progress = technician.get(job_page)
+    assert "Reduced again: result set 2" in progress.text
+    assert f'href="{path}?reduced=1"' in progress.text
+    assert viewer.get(job_page).status_code == 200
+    page = technician.get(f"{path}?reduced=1")
     assert "Result set 2 of 2" in page.text and "forward calibrated" in page.text
     assert "Since this set was reduced" not in page.text
     old = technician.get(f"{path}?set=1")
@@ -124,3 +136,22 @@ def test_the_focal_length_uncertainty_on_the_forms(page_lab: Lab, technician: Br
     assert technician.post(listing, second).status_code == 303
     listed = page_lab.get(f"/api/v1/cameras/{camera['id']}/horizon-cameras").json()["items"]
     assert {c["label"]: c["focal_length_u_mm"] for c in listed} == {"aft": 0.01, "forward": 0.005}
+
+
+def test_the_flight_page_says_it_is_being_reduced_again(page_lab: Lab, technician: Browser) -> None:
+    camera = page_lab.camera()
+    register(page_lab, camera["id"], FORWARD_AFT)
+    flight = simulate_flight(np.random.default_rng(9), 6, FORWARD_AFT, points=(2, 3))
+    flight_id = import_flight(page_lab, camera["id"], flight_csv(flight, FORWARD_AFT))["flight_id"]
+    path = f"/horizon/flights/{flight_id}"
+    assert "Being reduced again" not in technician.get(path).text
+    actor = Principal(
+        page_lab.user_ids[Role.TECHNICIAN], "technician@lab.test", "T", Role.TECHNICIAN, "cli"
+    )
+    # A job queued (its worker not started): the page says so and links to it.
+    with page_lab.database.transaction() as db:
+        job = reduction_jobs.create_job(db, actor, flight_id, ReductionCreate(reason="queued"))
+    page = technician.get(path).text
+    assert "Being reduced again (queued): 0 of 6 exposures" in page
+    assert f'href="/horizon/reductions/{job.id}"' in page
+    assert "Result set 1 of 1" in page

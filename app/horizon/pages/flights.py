@@ -27,9 +27,16 @@ from app.horizon.models.cameras import HorizonCamera
 from app.horizon.pages import flight_plot, forms, plots
 from app.horizon.queries import exposures, flights
 from app.horizon.schemas.cameras import HorizonCameraRetire
-from app.horizon.schemas.flights import ReductionCreate
 from app.horizon.service import cameras as service
-from app.horizon.service import importer, jobs, mount_reviews, mounts, reports, result_sets
+from app.horizon.service import (
+    importer,
+    jobs,
+    mount_reviews,
+    mounts,
+    reduction_jobs,
+    reports,
+    result_sets,
+)
 from app.pagination import Offset, PathId
 from app.reductions.horizon import FilmOrientation
 from app.routing import api_router
@@ -395,6 +402,11 @@ def flight_page_with(
         else f"&set={reduction.sequence}",
         "reduced": reduced,
         "reduce_error": reduce_error,
+        "reducing": [
+            j
+            for j in (reduction_jobs.read_job(r) for r in reduction_jobs.list_jobs(db, flight_id))
+            if j.status in jobs.UNFINISHED
+        ],
         "report_error": report_error,
         "view": view,
         "listing": listing,
@@ -463,25 +475,3 @@ def flight_page(
         offset, set_, first, last, cameras, tolerance_deg, warning or None, frame or None
     )
     return flight_page_with(request, db, actor, flight_id, view=view, reduced=reduced)
-
-
-@router.post("/horizon/flights/{flight_id}/reductions")
-def reduce_flight_again(
-    request: Request, db: Db, actor: Technician, flight_id: PathId, fields: FormFields
-) -> Response:
-    """Reduce the flight again with the cameras and mounts in force now (a new set)."""
-    try:
-        data = validate(ReductionCreate, {"reason": fields.get("reason", "")})
-        computed = result_sets.compute_again(request.app.state.database, flight_id, data)
-        result_sets.store_again(db, actor, computed, data.reason)
-    except (InvalidInput, Conflict) as exc:
-        discard_changes(db)
-        message = (
-            "Say why the flight is reduced again."
-            if isinstance(exc, InvalidInput) and exc.errors and exc.errors[0].field == "reason"
-            else exc.detail
-        )
-        return flight_page_with(
-            request, db, actor, flight_id, reduce_error=message, status_code=422
-        )
-    return RedirectResponse(f"/horizon/flights/{flight_id}?reduced=1", status_code=303)

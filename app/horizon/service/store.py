@@ -5,7 +5,9 @@ An import is whole or absent without holding the write lock for its length (on S
 long write transaction would stop every other writer of the lab): the flight is staged
 unpublished, chunk by chunk in short transactions (``begin_staging``, ``stage_chunk``),
 then published in one short transaction (``publish``). Readers see published flights
-only; a failed or abandoned import's staging is deleted (app.horizon.staging).
+only; a failed or abandoned import's staging is deleted (app.horizon.staging). A stored
+flight reduced again stages its new result set alike (``begin_result_set``,
+``stage_results``; app.horizon.reducer publishes it).
 """
 
 from __future__ import annotations
@@ -210,28 +212,36 @@ def store_flight(
     return publish(db, actor, staging)
 
 
-def store_reduction(
+def begin_result_set(
     db: Session,
     actor: Principal,
     flight_id: int,
-    sequence: int,
+    placeholder: int,
     details: FlightDetails,
     cameras: Sequence[HorizonCamera],
-    exposure_ids: Sequence[int],
     result: horizon.HorizonBatchResult,
     *,
-    reason: str | None = None,
-) -> HorizonReduction:
-    """One result set of a flight: the reduction, the cameras as used (values and
-    revision), and every exposure's result, in the caller's transaction. ``result`` is in
-    the order of ``exposure_ids``, ``cameras`` in the order the reduction was given them."""
+    reason: str,
+) -> tuple[int, list[tuple[int, str]]]:
+    """A stored flight's next result set, unpublished and without results yet, numbered
+    ``placeholder`` until it is published; its id and its cameras' (id, label), in the
+    order given. ``result`` (a first chunk reduced) gives the settings, every chunk's."""
     reduction, used = _new_reduction(
-        db, actor, flight_id, sequence, details, cameras, result, reason=reason
+        db, actor, flight_id, placeholder, details, cameras, result, reason=reason, published=False
     )
-    _insert_result_rows(
-        db, reduction.id, [(u.id, u.label) for u in used], list(exposure_ids), result
-    )
-    return reduction
+    return reduction.id, [(u.id, u.label) for u in used]
+
+
+def stage_results(
+    db: Session,
+    reduction_id: int,
+    used: Sequence[tuple[int, str]],
+    exposure_ids: list[int],
+    result: horizon.HorizonBatchResult,
+) -> None:
+    """The results of ``exposure_ids`` (``result``, in their order) into a staged set;
+    ``used``: the set's cameras (id, label) that ``result`` has."""
+    _insert_result_rows(db, reduction_id, used, exposure_ids, result)
 
 
 def _new_reduction(
@@ -244,6 +254,7 @@ def _new_reduction(
     result: horizon.HorizonBatchResult,
     *,
     reason: str | None = None,
+    published: bool = True,
 ) -> tuple[HorizonReduction, list[HorizonReductionCamera]]:
     thresholds = {k: float(v) for k, v in result.thresholds.items()}
     reduction = HorizonReduction(
@@ -259,6 +270,7 @@ def _new_reduction(
         not_stated=list(result.not_stated),
         reason=reason,
         created_by_id=actor.user_id,
+        published=published,
     )
     db.add(reduction)
     flush_or_conflict(db, f"The flight got result set {sequence} meanwhile: retry.")

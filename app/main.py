@@ -41,7 +41,9 @@ from app.deps import Db
 from app.horizon.api.records import router as horizon_router
 from app.horizon.api.reductions import router as horizon_reductions_router
 from app.horizon.api.reviews import router as horizon_review_router
-from app.horizon.pages.flights import router as horizon_pages
+from app.horizon.pages.cameras import router as horizon_camera_pages
+from app.horizon.pages.flights import router as horizon_flight_pages
+from app.horizon.pages.imports import router as horizon_import_pages
 from app.horizon.pages.reviews import router as horizon_review_pages
 from app.horizon.service.staging import Sweeper
 from app.idempotency.middleware import install_idempotency
@@ -194,7 +196,9 @@ def create_app(settings: Settings | None = None, *, key_ring: KeyRing | None = N
         certificate_pages,
         horizon_review_pages,
         review_pages,
-        horizon_pages,
+        horizon_camera_pages,
+        horizon_import_pages,
+        horizon_flight_pages,
         api_docs_pages,
         laboratory_pages,
         setup_pages,

@@ -1,5 +1,6 @@
 """SVG line plots of a flight: how far the horizon cameras disagree (the attitude has a
-plot of its own, app.horizon.flight_plot). Pure functions: numbers in, an SVG string out.
+plot of its own, app.horizon.pages.flight_plot). Pure functions: numbers in, an SVG
+string out.
 
 A flight has thousands of exposures; beyond a few per pixel a line is drawn through each
 column's lowest and highest value, which keeps every spike a reader must see.

@@ -1,7 +1,7 @@
 """A flight report as the customer gets it: its content from the records, as HTML for the
 PDF (through the certificate's PDF machinery) and as CSV.
 
-The figures come from one read of the reported result set (app.horizon.flight_series), the
+The figures come from one read of the reported result set (app.horizon.queries.series), the
 same the flight page and its plot use. A report not yet approved says DRAFT on every page.
 """
 
@@ -24,7 +24,6 @@ from app.horizon.flight_series import (
     COVERAGE_K,
     FlightSeries,
     FlightSummary,
-    load_series,
     over_tolerance,
     summarise,
 )
@@ -39,6 +38,7 @@ from app.horizon.models.flights import (
 from app.horizon.models.reviews import HorizonFlightReport
 from app.horizon.pages.flight_plot import flight_plot_svg, fmt, summary_lines
 from app.horizon.queries.flights import get_flight
+from app.horizon.queries.series import load_series
 from app.horizon.service.mount_reviews import acceptances
 from app.horizon.service.reports import APPROVED, reduction_of
 from app.spreadsheet_csv import SpreadsheetWriter

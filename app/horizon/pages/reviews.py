@@ -1,37 +1,60 @@
-"""The review of flights in the browser: accepting mount calibrations, preparing and
-approving reports, the flights' search, and the flight plot as an image. Forms post and
-answer with a 303 redirect; a refusal re-renders the page with the reason beside the
-button."""
+"""The review of flights in the browser: accepting mount calibrations (or making an
+earlier one current again), preparing and approving reports. Forms post and answer with
+a 303 redirect; a refusal re-renders the page with the reason beside the button."""
 
 from __future__ import annotations
 
-from typing import Annotated
+from fastapi import Request
+from fastapi.responses import RedirectResponse, Response
 
-from fastapi import Query, Request
-from fastapi.responses import HTMLResponse, RedirectResponse, Response
-
-from app.auth.dependencies import Reviewer, Technician, Viewer
+from app.auth.dependencies import Reviewer, Technician
+from app.auth.principal import Principal
 from app.deps import Db
-from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
+from app.errors import Conflict, DomainError, InvalidInput, PermissionDenied
 from app.forms import FormFields, discard_changes, validate
-from app.horizon import flight_series
-from app.horizon.pages import flight_plot
-from app.horizon.pages.flights import cameras_page, flight_page_with
-from app.horizon.queries import search
-from app.horizon.queries.flights import get_flight
+from app.horizon.pages.cameras import cameras_page
+from app.horizon.pages.flights import flight_page_with
 from app.horizon.schemas.reviews import FlightReportCreate, MountReinstate
 from app.horizon.service import mount_reviews, reports
-from app.horizon.service.result_sets import get_result_set
 from app.pagination import PathId
 from app.routing import api_router
-from app.schemas import Text
-from app.web import render
 
 router = api_router(include_in_schema=False)
 
 CALIBRATION = (
     "/cameras/{camera_id}/horizon/cameras/{horizon_camera_id}/calibrations/{calibration_id}"
 )
+
+
+def _mount_refused(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    camera_id: int,
+    calibration_id: int,
+    exc: DomainError,
+    message: str,
+) -> Response:
+    """The horizon cameras' page again, saying beside the calibration why not."""
+    discard_changes(db)
+    errors = {calibration_id: message}
+    return cameras_page(request, db, actor, camera_id, review_errors=errors, status_code=exc.status)
+
+
+def _mount_decided(camera_id: int, calibration_id: int) -> Response:
+    return RedirectResponse(
+        f"/cameras/{camera_id}/horizon?saved=1#calibration-{calibration_id}", status_code=303
+    )
+
+
+def _report_refused(
+    request: Request, db: Db, actor: Principal, flight_id: int, exc: DomainError
+) -> Response:
+    """The flight's page again, saying beside its reports why not."""
+    discard_changes(db)
+    return flight_page_with(
+        request, db, actor, flight_id, report_error=exc.detail, status_code=exc.status
+    )
 
 
 @router.post(f"{CALIBRATION}/accept")
@@ -49,18 +72,8 @@ def accept_mount_calibration(
             db, actor, camera_id, horizon_camera_id, calibration_id, fields.get("comment", "")
         )
     except (PermissionDenied, Conflict) as exc:
-        discard_changes(db)
-        return cameras_page(
-            request,
-            db,
-            actor,
-            camera_id,
-            review_errors={calibration_id: exc.detail},
-            status_code=exc.status,
-        )
-    return RedirectResponse(
-        f"/cameras/{camera_id}/horizon?saved=1#calibration-{calibration_id}", status_code=303
-    )
+        return _mount_refused(request, db, actor, camera_id, calibration_id, exc, exc.detail)
+    return _mount_decided(camera_id, calibration_id)
 
 
 @router.post(f"{CALIBRATION}/reinstate")
@@ -79,21 +92,11 @@ def reinstate_mount_calibration(
             db, actor, camera_id, horizon_camera_id, calibration_id, data.reason
         )
     except (InvalidInput, Conflict) as exc:
-        discard_changes(db)
         message = (
             "say why it is made current again" if isinstance(exc, InvalidInput) else exc.detail
         )
-        return cameras_page(
-            request,
-            db,
-            actor,
-            camera_id,
-            review_errors={calibration_id: message},
-            status_code=exc.status,
-        )
-    return RedirectResponse(
-        f"/cameras/{camera_id}/horizon?saved=1#calibration-{calibration_id}", status_code=303
-    )
+        return _mount_refused(request, db, actor, camera_id, calibration_id, exc, message)
+    return _mount_decided(camera_id, calibration_id)
 
 
 @router.post("/horizon/flights/{flight_id}/reports")
@@ -115,10 +118,7 @@ def create_flight_report(
         )
         report = reports.create_report(db, actor, flight_id, data)
     except (InvalidInput, Conflict) as exc:
-        discard_changes(db)
-        return flight_page_with(
-            request, db, actor, flight_id, report_error=exc.detail, status_code=exc.status
-        )
+        return _report_refused(request, db, actor, flight_id, exc)
     return RedirectResponse(
         f"/horizon/flights/{flight_id}?report={report.sequence}#reports", status_code=303
     )
@@ -136,63 +136,7 @@ def approve_flight_report(
     try:
         reports.approve_report(db, actor, flight_id, number, fields.get("comment", ""))
     except (PermissionDenied, Conflict) as exc:
-        discard_changes(db)
-        return flight_page_with(
-            request, db, actor, flight_id, report_error=exc.detail, status_code=exc.status
-        )
+        return _report_refused(request, db, actor, flight_id, exc)
     return RedirectResponse(
         f"/horizon/flights/{flight_id}?approved={number}#reports", status_code=303
-    )
-
-
-@router.get("/horizon/flights/{flight_id}/plot.svg")
-def flight_plot_image(
-    db: Db,
-    _: Viewer,
-    flight_id: PathId,
-    set_: Annotated[int | None, Query(alias="set", ge=1)] = None,
-    first: Annotated[int | None, Query(ge=1)] = None,
-    last: Annotated[int | None, Query(ge=1)] = None,
-    cameras: bool = False,
-    tolerance_deg: Annotated[float, Query(gt=0, le=45)] = flight_series.DEFAULT_TILT_TOLERANCE_DEG,
-) -> Response:
-    """The flight plot as an SVG image: exposures ``first`` … ``last`` (numbers in flight
-    order), each camera's own roll and pitch with ``cameras``."""
-    flight = get_flight(db, flight_id)
-    reduction = get_result_set(db, flight_id, set_)
-    if reduction is None:
-        raise NotFound(f"{flight.reference} has no results to plot.")
-    series = flight_series.load_series(db, reduction, per_camera=cameras)
-    image = flight_plot.flight_plot_svg(
-        series,
-        tolerance_deg,
-        first=first,
-        last=last,
-        cameras=cameras,
-        title=f"{flight.reference}: attitude",
-    )
-    return Response(image, media_type="image/svg+xml")
-
-
-@router.get("/horizon/flights")
-def flights_search(
-    request: Request,
-    db: Db,
-    actor: Viewer,
-    camera: Annotated[Text | None, Query(max_length=100)] = None,
-    customer: Annotated[Text | None, Query(max_length=200)] = None,
-    flown_from: Annotated[str | None, Query(max_length=10)] = None,
-    flown_to: Annotated[str | None, Query(max_length=10)] = None,
-    draft_report: bool = False,
-) -> HTMLResponse:
-    """Flights of every camera, newest first, found by camera, customer and date; with
-    ``draft_report`` only those with a report awaiting approval."""
-    query, errors = search.parse(camera, customer, flown_from, flown_to, draft_report)
-    found = [] if errors else search.search(db, query)
-    return render(
-        request,
-        "horizon/flights.html",
-        {"query": query, "errors": errors, "found": found, "limit": search.LIMIT},
-        principal=actor,
-        status_code=422 if errors else 200,
     )

@@ -53,7 +53,7 @@ def header(flight: HorizonFlight, labels: list[str]) -> list[str]:
 
 
 def row(flight: HorizonFlight, item: dict[str, Any], labels: list[str], version: str) -> list[str]:
-    """One exposure (as app.horizon.flights.exposures gives it) as CSV cells."""
+    """One exposure (as app.horizon.queries.flights.exposures gives it) as CSV cells."""
     altitude = item[f"altitude_{flight.altitude_unit}"]
     out = [item["id"], *(item["extra"].get(n, "") for n in flight.extra_columns or [])]
     out += [_number(altitude), _number(item["heading_deg"])]

@@ -331,27 +331,6 @@ def warning_counts(db: Session, reduction: HorizonReduction) -> list[WarningCoun
     return [WarningCount(r[0], r[1], int(r[2]), frames.get(r[3], "")) for r in rows]
 
 
-@dataclass(frozen=True)
-class CameraDisagreement:
-    """How far apart the cameras' own verticals are over the flight."""
-
-    exposures: int
-    median_deg: float | None
-    p95_deg: float | None
-    max_deg: float | None
-
-
-def disagreement(values: list[float | None]) -> CameraDisagreement:
-    known = sorted(v for v in values if v is not None and math.isfinite(v))
-    if not known:
-        return CameraDisagreement(0, None, None, None)
-
-    def quantile(q: float) -> float:
-        return known[min(len(known) - 1, int(q * (len(known) - 1) + 0.5))]
-
-    return CameraDisagreement(len(known), quantile(0.5), quantile(0.95), known[-1])
-
-
 def per_camera_summary(db: Session, reduction: HorizonReduction) -> dict[str, dict[str, Any]]:
     """Per camera: exposures with a result of its own, and the rms difference between its
     roll and pitch and the combined ones."""

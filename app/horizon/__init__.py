@@ -1,8 +1,9 @@
 """Horizon cameras, their mounts, flights and their results (issue #6).
 
-models (tables) · schemas (API shapes) · service (horizon cameras) · mounts (mount
-calibration) · flight_csv / mount_csv (reading files, problems by line and column) ·
-jobs (import rows: lease, progress, staleness) · importer (the import's thread) · store +
-bulk (one transaction, bulk inserts) · flights / export (reading back, CSV) · plots (SVG)
-· forms / pages (browser) · api / reductions_api (REST).
+The Domain shape's sub-packages (CONVENTIONS.md has the tree, a line a module):
+``models/`` and ``schemas/`` (cameras, flights, imports, reviews), ``api/`` (REST),
+``service/`` (writes, the import and its staging), ``queries/`` (reads), ``pages/``
+(HTML and drawings); beside them the pure parts: the flight and mount files
+(``flight_csv``, ``flight_dialect``, ``mount_csv``), ``chunks``, ``uploads`` and
+``flight_series``.
 """

@@ -3,7 +3,7 @@
 Every worker process reads the same row, so progress shows whichever worker a browser's
 poll reaches. The worker running a job holds a lease and renews it while it works; a
 job whose lease ran out lost its worker (killed, restarted, out of memory) and is
-reported, then marked, interrupted: nothing of it was stored (see app.horizon.store).
+reported, then marked, interrupted: nothing of it was stored (see app.horizon.service.store).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Mount calibration: solve a horizon camera's mount from exposures of known vertical,
 store it with its residuals; a second person's acceptance makes it the camera's mount
-(app.horizon.mount_reviews)."""
+(app.horizon.service.mount_reviews)."""
 
 from __future__ import annotations
 
@@ -153,7 +153,8 @@ def create_mount_calibration(
     data: MountCalibrationCreate,
 ) -> HorizonMountCalibration:
     """Solve the mount and store the calibration with every exposure (audited). It
-    becomes the camera's mount when a second person accepts it (app.horizon.mount_reviews)."""
+    becomes the camera's mount when a second person accepts it
+    (app.horizon.service.mount_reviews)."""
     camera = get_horizon_camera(db, camera_id, horizon_camera_id, for_update=True)
     if camera.retired_at is not None:
         raise Conflict(f"Horizon camera {camera.label!r} is retired: it takes no calibration.")

@@ -1,6 +1,6 @@
 """The staging of flight imports that did not publish: found, and removed.
 
-An import stages its flight unpublished (app.horizon.store) and names it in its job's
+An import stages its flight unpublished (app.horizon.service.store) and names it in its job's
 row. A job that failed, or whose lease ran out (its worker stopped), leaves staging that
 no reader sees; ``sweep`` marks such jobs interrupted and deletes their staging, in short
 transactions, so that neither the lapse nor the cleaning holds up other writers. Every

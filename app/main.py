@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from anyio import to_thread
@@ -97,6 +97,8 @@ class AccessRule:
     path: str
     access: str
     in_openapi: bool
+    # The route's function: tests read what it calls (tests/api/test_browser_equivalents.py).
+    endpoint: Callable[..., Any] | None = field(default=None, compare=False, repr=False)
 
 
 def declare_access(router: APIRouter) -> list[AccessRule]:
@@ -117,7 +119,7 @@ def declare_access(router: APIRouter) -> list[AccessRule]:
             router.prefix + route.path if not route.path.startswith(router.prefix) else route.path
         )
         rules += [
-            AccessRule(method, path, access[0], route.include_in_schema)
+            AccessRule(method, path, access[0], route.include_in_schema, route.endpoint)
             for method in sorted(route.methods or ())
         ]
     return rules

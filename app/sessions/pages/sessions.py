@@ -1,5 +1,6 @@
 """Calibration sessions in the browser: the list, the new-session wizard's first step,
-the session's own page (its steps and sets), submit, and the result.
+the session's own page (its steps and sets), editing its set-up while it is a draft,
+submit, and the result.
 
 The reading-set steps are in sets.py.
 """
@@ -18,8 +19,16 @@ from app.auth.dependencies import Technician, Viewer
 from app.auth.principal import Principal
 from app.cameras.service import list_cameras
 from app.deps import Db
-from app.errors import Conflict, InvalidInput
-from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
+from app.errors import Conflict, FieldError, InvalidInput
+from app.forms import (
+    FormFields,
+    blanks_as_none,
+    checkbox,
+    discard_changes,
+    errors_by_field,
+    filled,
+    validate,
+)
 from app.instruments.models import Instrument
 from app.instruments.schemas import InstrumentKind
 from app.instruments.service import list_instruments, today
@@ -33,7 +42,7 @@ from app.sessions.pages.result_view import result_context
 from app.sessions.queries.listing import session_summaries
 from app.sessions.queries.records import user_names
 from app.sessions.queries.views import session_view
-from app.sessions.schemas import SessionCreate, SessionStatus
+from app.sessions.schemas import SessionCreate, SessionStatus, SessionUpdate
 from app.sessions.service import checks, drafts, submission
 from app.specifications.service import list_specifications
 from app.web import is_htmx, render
@@ -64,8 +73,22 @@ LABELS = {
     "temperature_c": "Temperature",
     "humidity_pct": "Relative humidity",
     "performed_on": "Performed on",
+    "received_on": "Camera received on",
+    "recalibration_requested": "The customer asks for a recalibration date",
+    "recalibration_interval_months": "Recalibration interval",
     "notes": "Notes",
 }
+# What the set-up's edit form sends: a blank optional field clears it, one that is
+# required (the instrument, the specification, the date) stays required.
+EDIT_REQUIRED = ("instrument_id", "specification_id", "performed_on")
+EDIT_OPTIONAL = (
+    "negative_plate_id",
+    "positive_plate_id",
+    "temperature_c",
+    "humidity_pct",
+    "received_on",
+    "recalibration_interval_months",
+)
 DEFAULT_SPECIFICATION_PREFIX = "MIL-C-1365A"
 LIST_LIMIT = 200
 
@@ -225,6 +248,7 @@ def _session_page(
             "v": view,
             "preview": preview_stored(db, view.session),
             "error": error,
+            "saved_setup": request.query_params.get("saved_setup"),
             "saved_set": request.query_params.get("saved_set"),
             "imported_sets": request.query_params.get("imported_sets"),
             "revised_set": request.query_params.get("revised_set"),
@@ -271,3 +295,103 @@ def session_result(request: Request, db: Db, actor: Viewer, session_id: PathId) 
         {**context, "submitted": request.query_params.get("submitted")},
         principal=actor,
     )
+
+
+def _edit_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    session_id: PathId,
+    *,
+    values: Mapping[str, Any] | None = None,
+    errors: Mapping[str, str] | None = None,
+    status_code: int = 200,
+) -> HTMLResponse:
+    view = session_view(db, session_id, with_history=False)
+    session = view.session
+    if values is None:
+        values = {
+            name: "" if getattr(session, name) is None else str(getattr(session, name))
+            for name in (*EDIT_REQUIRED, *EDIT_OPTIONAL, "master_id", "notes")
+        }
+        values["recalibration_requested"] = "on" if session.recalibration_requested else ""
+    instruments = list_instruments(db, kind=None, due_before=None, limit=500, offset=0)
+    options, refused = _instrument_choices(
+        instruments, checks.INSTRUMENT_KIND_FOR_METHOD[view.method]
+    )
+    masters, masters_refused = _instrument_choices(instruments, InstrumentKind.RIGHT_ANGLE_MASTER)
+    specs = list_specifications(db, include_inactive=False, limit=200, offset=0)
+    refusal = None
+    try:
+        checks.require_editable(session, "editing its set-up")
+    except Conflict as exc:
+        refusal = exc.detail
+    return render(
+        request,
+        "sessions/edit.html",
+        {
+            "v": view,
+            "values": values,
+            "errors": errors or {},
+            "labels": LABELS,
+            "refusal": refusal,
+            "instruments": options,
+            "refused": refused,
+            "masters": masters,
+            "masters_refused": masters_refused,
+            "specifications": [(str(s.id), s.name) for s in specs],
+        },
+        principal=actor,
+        status_code=status_code,
+    )
+
+
+@router.get("/{session_id}/edit")
+def edit_session(request: Request, db: Db, actor: Technician, session_id: PathId) -> HTMLResponse:
+    return _edit_page(request, db, actor, session_id)
+
+
+def _parse_setup(fields: Mapping[str, str], method: Method) -> SessionUpdate:
+    """The edit form as the API's SessionUpdate; every bad field named at once."""
+    required = (*EDIT_REQUIRED, *(("master_id",) if method is Method.RIGHT_ANGLE_MASTER else ()))
+    errors = [FieldError(n, "missing", "This is required.") for n in required if not fields.get(n)]
+    # Only method A has a positive plate; the others leave theirs as it is (none).
+    optional = [
+        n for n in EDIT_OPTIONAL if n != "positive_plate_id" or method is Method.SUPERPOSITION
+    ]
+    data: dict[str, Any] = {
+        **filled(fields, required),
+        **blanks_as_none(fields, optional),
+        "notes": fields.get("notes", ""),
+        "recalibration_requested": checkbox(fields, "recalibration_requested"),
+    }
+    try:
+        parsed = validate(SessionUpdate, data)
+    except InvalidInput as exc:
+        errors += exc.errors
+    if errors:
+        raise InvalidInput("The form has errors.", errors=errors)
+    return parsed
+
+
+@router.post("/{session_id}")
+def update_session(
+    request: Request, db: Db, actor: Technician, session_id: PathId, fields: FormFields
+) -> Response:
+    """The draft's set-up changed, through the API's use case: checked against the
+    instruments in calibration on its date, audited with before and after."""
+    view = session_view(db, session_id, with_history=False)
+    try:
+        drafts.update_session(db, actor, session_id, _parse_setup(fields, view.method))
+    except (InvalidInput, Conflict) as exc:
+        discard_changes(db)
+        return _edit_page(
+            request,
+            db,
+            actor,
+            session_id,
+            values=fields,
+            errors=errors_by_field(exc),
+            status_code=422 if isinstance(exc, InvalidInput) else 409,
+        )
+    return RedirectResponse(f"/sessions/{session_id}?saved_setup=1", status_code=303)

@@ -48,12 +48,18 @@ class Server:
     tokens: dict[Role, str] = field(default_factory=dict)
 
     def api(self, method: str, path: str, json: Any = None) -> Any:
+        """Call the API as the admin."""
+        return self.as_role(Role.ADMIN, method, path, json)
+
+    def as_role(self, role: Role, method: str, path: str, json: Any = None) -> Any:
+        """Call the API with the token of the person of ``role``: a session the
+        technician performed, a review only another may make."""
         response = httpx.request(
             method,
             self.url + path,
             json=json,
-            headers={"Authorization": f"Bearer {self.token}"},
-            timeout=10,
+            headers={"Authorization": f"Bearer {self.tokens.get(role, self.token)}"},
+            timeout=30,
         )
         assert response.is_success, response.text
         return response.json()

@@ -18,25 +18,12 @@ from tests.browser.test_technician_workflow import CONTROL, MEASURING
 pytestmark = pytest.mark.browser
 
 
-def _as(server: Server, role: Role, method: str, path: str, json: Any = None) -> Any:
-    response = httpx.request(
-        method,
-        server.url + path,
-        json=json,
-        headers={"Authorization": f"Bearer {server.tokens[role]}"},
-        timeout=20,
-    )
-    assert response.is_success, response.text
-    return response.json()
-
-
 def _submitted(server: Server, camera: dict[str, Any]) -> int:
     """A session performed and submitted by the technician, so another may approve it."""
     microscope = server.microscope()
     specs = server.api("GET", "/api/v1/specifications")["items"]
     tech = Role.TECHNICIAN
-    session = _as(
-        server,
+    session = server.as_role(
         tech,
         "POST",
         "/api/v1/sessions",
@@ -48,8 +35,7 @@ def _submitted(server: Server, camera: dict[str, Any]) -> int:
         },
     )
     for orientation, values in (("N", CONTROL), ("W", MEASURING)):
-        _as(
-            server,
+        server.as_role(
             tech,
             "POST",
             f"/api/v1/sessions/{session['id']}/reading-sets",
@@ -59,7 +45,7 @@ def _submitted(server: Server, camera: dict[str, Any]) -> int:
                 "readings": {m: float(v) for m, v in values.items()},
             },
         )
-    _as(server, tech, "POST", f"/api/v1/sessions/{session['id']}/submit")
+    server.as_role(tech, "POST", f"/api/v1/sessions/{session['id']}/submit")
     return int(session["id"])
 
 
@@ -115,9 +101,8 @@ def test_a_certified_session_and_its_camera(
     assert page.locator("#f-model").count() == 0
     shot(page, "edit-refused")
 
-    result_id = _as(server, Role.REVIEWER, "GET", f"/api/v1/sessions/{session_id}/result")["id"]
-    certificate = _as(
-        server,
+    result_id = server.as_role(Role.REVIEWER, "GET", f"/api/v1/sessions/{session_id}/result")["id"]
+    certificate = server.as_role(
         Role.REVIEWER,
         "POST",
         f"/api/v1/sessions/{session_id}/approve",

@@ -10,7 +10,6 @@ from __future__ import annotations
 import re
 from typing import Any
 
-import httpx
 import pytest
 
 from app.auth.roles import Role
@@ -27,23 +26,10 @@ from tests.browser.conftest import (
 pytestmark = pytest.mark.browser
 
 
-def _as(server: Server, role: Role, method: str, path: str, json: Any = None) -> Any:
-    response = httpx.request(
-        method,
-        server.url + path,
-        json=json,
-        headers={"Authorization": f"Bearer {server.tokens[role]}"},
-        timeout=30,
-    )
-    assert response.is_success, response.text
-    return response.json()
-
-
 def _submitted_with_a_misread(server: Server) -> int:
     """A technician's session whose measuring set has E misread by 2 div."""
     specification = server.api("GET", "/api/v1/specifications")["items"][0]
-    session = _as(
-        server,
+    session = server.as_role(
         Role.TECHNICIAN,
         "POST",
         "/api/v1/sessions",
@@ -59,8 +45,8 @@ def _submitted_with_a_misread(server: Server) -> int:
     sid = int(session["id"])
     misread = {**PAPER_MEASURING, "readings": {**PAPER_MEASURING["readings"], "E": 12.40}}  # type: ignore[dict-item]
     for reading_set in (PAPER_CONTROL, misread):
-        _as(server, Role.TECHNICIAN, "POST", f"/api/v1/sessions/{sid}/reading-sets", reading_set)
-    _as(server, Role.TECHNICIAN, "POST", f"/api/v1/sessions/{sid}/submit")
+        server.as_role(Role.TECHNICIAN, "POST", f"/api/v1/sessions/{sid}/reading-sets", reading_set)
+    server.as_role(Role.TECHNICIAN, "POST", f"/api/v1/sessions/{sid}/submit")
     return sid
 
 
@@ -129,7 +115,7 @@ def test_review_with_password_then_correct_the_certified_session(
     shot(reviewer, "amended")
 
     codes = {
-        number: _as(server, Role.VIEWER, "GET", f"/api/v1/certificates/{number}")["links"][
+        number: server.as_role(Role.VIEWER, "GET", f"/api/v1/certificates/{number}")["links"][
             "verify"
         ].split("code=")[1]
         for number in (old, new)

@@ -11,7 +11,6 @@ import re
 from pathlib import Path
 from typing import Any
 
-import httpx
 import pytest
 from pypdf import PdfReader
 
@@ -28,18 +27,6 @@ PDFSIG = ["pdfsig"]
 XMLSEC_VERIFY = ["xmlsec1", "--verify", "--enabled-key-data", "x509", "--insecure"]
 
 
-def _as(server: Server, role: Role, method: str, path: str, json: Any = None) -> Any:
-    response = httpx.request(
-        method,
-        server.url + path,
-        json=json,
-        headers={"Authorization": f"Bearer {server.tokens[role]}"},
-        timeout=30,
-    )
-    assert response.is_success, response.text
-    return response.json()
-
-
 def _submitted_session(server: Server) -> int:
     """A technician's session of the paper's two sets, submitted for review."""
     customer = server.api(
@@ -51,8 +38,7 @@ def _submitted_session(server: Server) -> int:
     server.api("PATCH", f"/api/v1/cameras/{camera['id']}", {"customer_id": customer["id"]})
     microscope = server.microscope()
     specifications = server.api("GET", "/api/v1/specifications")["items"]
-    session = _as(
-        server,
+    session = server.as_role(
         Role.TECHNICIAN,
         "POST",
         "/api/v1/sessions",
@@ -68,14 +54,13 @@ def _submitted_session(server: Server) -> int:
         },
     )
     for reading_set in (PAPER_CONTROL, PAPER_MEASURING):
-        _as(
-            server,
+        server.as_role(
             Role.TECHNICIAN,
             "POST",
             f"/api/v1/sessions/{session['id']}/reading-sets",
             reading_set,
         )
-    _as(server, Role.TECHNICIAN, "POST", f"/api/v1/sessions/{session['id']}/submit", {})
+    server.as_role(Role.TECHNICIAN, "POST", f"/api/v1/sessions/{session['id']}/submit", {})
     return int(session["id"])
 
 

@@ -184,6 +184,7 @@ def import_flight(
     film_orientation: Annotated[FilmOrientation, Form()] = FilmOrientation.NEGATIVE,
     point_u_mm: Annotated[float, Form(gt=0.0, lt=1.0)] = 0.002,
     estimate_dip: Annotated[bool, Form()] = False,
+    refraction_k_u: Annotated[float | None, Form(ge=0.0, lt=1.0)] = None,
     notes: Annotated[str, Form(max_length=10_000)] = "",
     allow_duplicate: Annotated[
         bool,
@@ -203,6 +204,7 @@ def import_flight(
             "film_orientation": film_orientation,
             "point_u_mm": point_u_mm,
             "estimate_dip": estimate_dip,
+            "refraction_k_u": refraction_k_u,
             "notes": notes,
         },
     )

@@ -51,13 +51,14 @@ CAMERA_LABELS = {
     "notes": "Notes",
     "reason": "Reason for the correction",
 }
-IMPORT_FIELDS = ("flown_on", "label", "film_orientation", "point_u_mm", "notes")
+IMPORT_FIELDS = ("flown_on", "label", "film_orientation", "point_u_mm", "refraction_k_u", "notes")
 IMPORT_LABELS = {
     "file": "Flight file (CSV)",
     "flown_on": "Flown on",
     "label": "Name of the flight",
     "film_orientation": "How the film was read",
     "point_u_mm": "Uncertainty of one film point",
+    "refraction_k_u": "Uncertainty of the refraction coefficient k",
     "estimate_dip": "Estimate the dip from opposite cameras",
     "allow_duplicate": "Import it even if this file was imported for this camera before",
     "notes": "Notes",

@@ -200,6 +200,7 @@ def _details(job: HorizonImportJob) -> FlightDetails:
         source_filename=job.filename,
         source_sha256=job.sha256,
         notes=job.notes,
+        refraction_k_u=job.refraction_k_u,
     )
 
 
@@ -328,6 +329,7 @@ def _reduce(
             job.film_orientation,
             point_u_mm=job.point_u_mm,
             estimate_dip=job.estimate_dip,
+            refraction_u=job.refraction_k_u,
         )
         check_finite(result)
     except horizon.HorizonInputError as exc:

@@ -180,6 +180,7 @@ def create_job(
         film_orientation=data.film_orientation.value,
         point_u_mm=data.point_u_mm,
         estimate_dip=data.estimate_dip,
+        refraction_k_u=data.refraction_k_u,
         notes=data.notes,
         status="queued",
         phase="queued",

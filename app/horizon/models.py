@@ -409,6 +409,7 @@ class HorizonImportJob(Base):
     film_orientation: Mapped[str] = mapped_column(String(20))
     point_u_mm: Mapped[float] = mapped_column(Float)
     estimate_dip: Mapped[bool] = mapped_column(Boolean)
+    refraction_k_u: Mapped[float | None] = mapped_column(Float)
     notes: Mapped[str] = mapped_column(Text, default="")
     # queued → running → succeeded | failed; interrupted when its lease ran out.
     status: Mapped[str] = mapped_column(String(20), default="queued")

@@ -21,7 +21,7 @@ from app.body_limits import accepts_upload
 from app.db import utcnow
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
-from app.forms import FormFields, checkbox, discard_changes, errors_by_field, validate
+from app.forms import FormFields, checkbox, discard_changes, errors_by_field, filled, validate
 from app.horizon import (
     exposure_views,
     flight_plot,
@@ -380,7 +380,8 @@ def flight_page_with(
     *,
     view: FlightView | None = None,
     reduced: bool = False,
-    reduce_error: str | None = None,
+    reduce_errors: Mapping[str, str] | None = None,
+    reduce_values: Mapping[str, str] | None = None,
     report_error: str | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
@@ -404,7 +405,8 @@ def flight_page_with(
         if reduction is None or reduction.sequence == newest
         else f"&set={reduction.sequence}",
         "reduced": reduced,
-        "reduce_error": reduce_error,
+        "reduce_errors": reduce_errors or {},
+        "reduce_values": reduce_values or {},
         "report_error": report_error,
         "view": view,
         "listing": listing,
@@ -481,17 +483,22 @@ def reduce_flight_again(
 ) -> Response:
     """Reduce the flight again with the cameras and mounts in force now (a new set)."""
     try:
-        data = validate(ReductionCreate, {"reason": fields.get("reason", "")})
+        # A setting left blank is the newest set's, as the API's ReductionCreate has it.
+        data = validate(ReductionCreate, filled(fields, ("reason", "point_u_mm", "refraction_k_u")))
         computed = result_sets.compute_again(request.app.state.database, flight_id, data)
         result_sets.store_again(db, actor, computed, data.reason)
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        message = (
-            "Say why the flight is reduced again."
-            if isinstance(exc, InvalidInput) and exc.errors and exc.errors[0].field == "reason"
-            else exc.detail
-        )
+        errors = errors_by_field(exc)
+        if "reason" in errors:
+            errors["reason"] = "Say why the flight is reduced again."
         return flight_page_with(
-            request, db, actor, flight_id, reduce_error=message, status_code=422
+            request,
+            db,
+            actor,
+            flight_id,
+            reduce_errors=errors,
+            reduce_values=fields,
+            status_code=422,
         )
     return RedirectResponse(f"/horizon/flights/{flight_id}?reduced=1", status_code=303)

@@ -394,4 +394,11 @@ class ImportCreate(InputSchema):
     )
     point_u_mm: float = Field(default=0.002, ge=MIN_POINT_U_MM, lt=1.0)
     estimate_dip: bool = False
+    refraction_k_u: float | None = Field(
+        default=None,
+        ge=0.0,
+        lt=1.0,
+        description="Standard uncertainty of the refraction coefficient k, for the "
+        "budget; left out: not stated. A reduction again may state it later.",
+    )
     notes: Notes = ""

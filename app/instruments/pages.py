@@ -86,6 +86,20 @@ LABELS = {
     "reason": "Note",
     "file": "The certificate as a file (PDF, PNG, JPEG or XML)",
 }
+# The history table's column headings: the symbols, each with its label as the
+# abbreviation's title, so that the table and its file cell fit the card.
+HEADINGS = {
+    "division_mm": ("k", "mm/div"),
+    "division_u_mm": ("u(k)", "mm"),
+    "reading_u_div": ("u(reading)", "div"),
+    "coordinate_u_mm": ("u(coordinate)", "mm"),
+    "scale_error_ppm": ("m", "ppm"),
+    "scale_error_u_ppm": ("u(m)", "ppm"),
+    "squareness_arcsec": ("δ", "″"),
+    "squareness_u_arcsec": ("u(δ)", "″"),
+    "deviation_arcsec": ("ϑ_m", "″"),
+    "deviation_u_arcsec": ("u(ϑ_m)", "″"),
+}
 ORIENTATIONS = [
     (ImageOrientation.ERECT.value, "Erect: the plate as it lies"),
     (ImageOrientation.INVERTED.value, "Inverted: turned through 180° (as in Barth's figure)"),
@@ -230,6 +244,7 @@ def _detail_page(
         {
             "i": instrument,
             "labels": LABELS,
+            "headings": HEADINGS,
             "kinds": KIND_TEXT,
             "saved": saved,
             "shown": COMMON + BY_KIND[instrument.kind],

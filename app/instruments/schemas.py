@@ -73,13 +73,11 @@ CALIBRATION_FIELDS = ("certificate_number", "calibrated_on", "due_on", *CALIBRAT
 """The instrument's columns that mirror its current calibration."""
 
 
-class InstrumentFields(InputSchema):
-    name: str = Field(min_length=1, max_length=200)
-    manufacturer: str | None = Field(default=None, max_length=100)
-    serial: str = Field(min_length=1, max_length=100)
-    certificate_number: str = Field(min_length=1, max_length=100)
-    calibrated_on: dt.date
-    due_on: dt.date
+class CalibrationConstants(InputSchema):
+    """What a calibration certificate states of an instrument (each kind its own, see
+    CONSTANTS_BY_KIND), with the ranges that hold every real instrument: once, for the
+    instrument as created and edited and for each calibration entered."""
+
     division_mm: DivisionMm | None = Field(
         default=None, description="Micrometer division constant, mm per division."
     )
@@ -102,6 +100,15 @@ class InstrumentFields(InputSchema):
         default=None, gt=-3600, lt=3600, description="Certified deviation of the master's cross."
     )
     deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
+
+
+class InstrumentFields(CalibrationConstants):
+    name: str = Field(min_length=1, max_length=200)
+    manufacturer: str | None = Field(default=None, max_length=100)
+    serial: str = Field(min_length=1, max_length=100)
+    certificate_number: str = Field(min_length=1, max_length=100)
+    calibrated_on: dt.date
+    due_on: dt.date
 
 
 class InstrumentCreate(InstrumentFields):
@@ -127,22 +134,12 @@ class InstrumentCreate(InstrumentFields):
         return self
 
 
-class InstrumentUpdate(InputSchema):
+class InstrumentUpdate(CalibrationConstants):
     name: str | None = Field(default=None, min_length=1, max_length=200)
     manufacturer: str | None = Field(default=None, max_length=100)
     certificate_number: str | None = Field(default=None, min_length=1, max_length=100)
     calibrated_on: dt.date | None = None
     due_on: dt.date | None = None
-    division_mm: float | None = Field(default=None, gt=0, lt=10)
-    division_u_mm: float | None = Field(default=None, ge=0, lt=1)
-    reading_u_div: float | None = Field(default=None, ge=0, lt=100)
-    coordinate_u_mm: float | None = Field(default=None, ge=0, lt=1)
-    scale_error_ppm: float | None = Field(default=None, gt=-10_000, lt=10_000)
-    scale_error_u_ppm: float | None = Field(default=None, ge=0, lt=10_000)
-    squareness_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
-    squareness_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
-    deviation_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
-    deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
     image_orientation: ImageOrientation | None = None
     active: bool | None = None
 
@@ -177,7 +174,7 @@ class InstrumentPage(PageMeta):
     items: list[InstrumentRead]
 
 
-class CalibrationCreate(InputSchema):
+class CalibrationCreate(CalibrationConstants):
     """A calibration of an instrument as its certificate states it: the dates, and the
     constants its kind needs (those of other kinds are refused)."""
 
@@ -187,16 +184,6 @@ class CalibrationCreate(InputSchema):
     )
     calibrated_on: dt.date
     due_on: dt.date
-    division_mm: DivisionMm | None = None
-    division_u_mm: float | None = Field(default=None, ge=0, lt=1)
-    reading_u_div: float | None = Field(default=None, ge=0, lt=100)
-    coordinate_u_mm: float | None = Field(default=None, ge=0, lt=1)
-    scale_error_ppm: float | None = Field(default=None, gt=-10_000, lt=10_000)
-    scale_error_u_ppm: float | None = Field(default=None, ge=0, lt=10_000)
-    squareness_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
-    squareness_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
-    deviation_arcsec: float | None = Field(default=None, gt=-3600, lt=3600)
-    deviation_u_arcsec: float | None = Field(default=None, ge=0, lt=3600)
     reason: str = Field(default="", max_length=2000)
 
 

@@ -5,6 +5,7 @@ across camera bodies.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Annotated, Any
 
@@ -76,7 +77,8 @@ def flight_page_with(
     *,
     view: FlightView | None = None,
     reduced: bool = False,
-    reduce_error: str | None = None,
+    reduce_errors: Mapping[str, str] | None = None,
+    reduce_values: Mapping[str, str] | None = None,
     report_error: str | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
@@ -100,7 +102,8 @@ def flight_page_with(
         if reduction is None or reduction.sequence == newest
         else f"&set={reduction.sequence}",
         "reduced": reduced,
-        "reduce_error": reduce_error,
+        "reduce_errors": reduce_errors or {},
+        "reduce_values": reduce_values or {},
         "reducing": [
             j
             for j in (reduction_jobs.read_job(r) for r in reduction_jobs.list_jobs(db, flight_id))

@@ -10,7 +10,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from app.auth.dependencies import Technician, Viewer
 from app.deps import Db
 from app.errors import Conflict, InvalidInput
-from app.forms import FormFields, discard_changes, validate
+from app.forms import FormFields, discard_changes, errors_by_field, filled, validate
 from app.horizon.pages.flights import flight_page_with
 from app.horizon.queries import flights
 from app.horizon.schemas.flights import ReductionCreate
@@ -30,17 +30,22 @@ def reduce_flight_again(
     """Reduce the flight again with the cameras and mounts in force now (a new set), in
     the background: to the job's page."""
     try:
-        data = validate(ReductionCreate, {"reason": fields.get("reason", "")})
+        # A setting left blank is the newest set's, as the API's ReductionCreate has it.
+        data = validate(ReductionCreate, filled(fields, ("reason", "point_u_mm", "refraction_k_u")))
         job = reduction_jobs.create_job(db, actor, flight_id, data)
     except (InvalidInput, Conflict) as exc:
         discard_changes(db)
-        message = (
-            "Say why the flight is reduced again."
-            if isinstance(exc, InvalidInput) and exc.errors and exc.errors[0].field == "reason"
-            else exc.detail
-        )
+        errors = errors_by_field(exc)
+        if "reason" in errors:
+            errors["reason"] = "Say why the flight is reduced again."
         return flight_page_with(
-            request, db, actor, flight_id, reduce_error=message, status_code=422
+            request,
+            db,
+            actor,
+            flight_id,
+            reduce_errors=errors,
+            reduce_values=fields,
+            status_code=422,
         )
     reducer.start_after_commit(db, request.app.state.database, job.id, actor)
     return RedirectResponse(f"/horizon/reductions/{job.id}", status_code=303)

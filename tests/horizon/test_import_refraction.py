@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from tests.api.conftest import Lab
-from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register
+from tests.horizon.conftest import FORWARD_AFT, flight_csv, import_flight, register, wait_for
 from tests.horizon.test_pages import _finished, _upload
 from tests.pages.conftest import Browser
 from tests.reductions.horizon_simulation import simulate_flight
@@ -85,6 +85,8 @@ def test_reduce_again_in_the_browser_with_its_settings(page_lab: Lab, technician
         f"/horizon/flights/{flight_id}/reductions", {"reason": "k stated", "refraction_k_u": "0.1"}
     )
     assert response.status_code == 303, response.text
+    job_id = int(response.headers["location"].rsplit("/", 1)[1])
+    assert wait_for(page_lab, f"/api/v1/horizon-reductions/{job_id}")["status"] == "succeeded"
     first, second = _sets(page_lab, flight_id)
     assert first["refraction_k_u"] is None
     assert second["refraction_k_u"] == 0.1 and second["reason"] == "k stated"

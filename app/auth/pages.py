@@ -106,7 +106,7 @@ def login(
         page = _login_page(
             request, next_path=_safe_next(next), error=outcome.throttled_message, status_code=429
         )
-        page.headers["Retry-After"] = str(outcome.retry_after_s)
+        page.headers.update(outcome.headers)
         return page
     if not outcome.ok or outcome.session_token is None:
         return _login_page(

@@ -6,7 +6,6 @@ signature with it."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from sqlalchemy import select
@@ -42,7 +41,7 @@ class Reauthentication:
 
     @property
     def headers(self) -> dict[str, str]:
-        return {"Retry-After": str(self.retry_after_s)} if self.retry_after_s else {}
+        return throttle.retry_after_headers(self.retry_after_s)
 
 
 def confirm_password(
@@ -61,7 +60,7 @@ def confirm_password(
     email = user.email if user is not None else actor.email
     wait, _ = throttle.wait_seconds(db, email, address, now, policy)
     if wait > 0:
-        seconds = max(1, math.ceil(wait))
+        seconds = throttle.retry_after_s(wait)
         record_event(
             db, actor, "reauthentication_throttled", "user", actor.user_id, after={"for": purpose}
         )

@@ -221,6 +221,11 @@ class SignIn:
     def ok(self) -> bool:
         return self.session_token is not None
 
+    @property
+    def headers(self) -> dict[str, str]:
+        """``Retry-After`` while the throttle makes the sign-in wait, else none."""
+        return throttle.retry_after_headers(self.retry_after_s)
+
 
 def _wait_message(seconds: int) -> str:
     if seconds < 90:
@@ -269,7 +274,7 @@ def sign_in(
             record_event(
                 db, None, "login_throttled", "login", email, actor_label=email, address=address
             )
-        seconds = max(1, math.ceil(wait))
+        seconds = throttle.retry_after_s(wait)
         return SignIn(throttled_message=_wait_message(seconds), retry_after_s=seconds)
     usable = user is not None and user.active
     ok = verify_password(password, user.password_hash if usable and user else None)

@@ -18,6 +18,7 @@ so neither the audit trail nor the attempts table grows faster than the delays a
 from __future__ import annotations
 
 import datetime as dt
+import math
 from dataclasses import dataclass
 
 from sqlalchemy import ColumnElement, and_, func, select
@@ -92,6 +93,17 @@ def wait_seconds(
         delay = delay_after(count, free, policy.base_delay_s, ceiling)
         wait = max(wait, (last - now).total_seconds() + delay)
     return max(wait, 0.0), latest
+
+
+def retry_after_s(wait_s: float) -> int:
+    """The whole seconds a refused try is told to wait (``Retry-After``): never 0, which
+    would invite an immediate retry that is refused again."""
+    return max(1, math.ceil(wait_s))
+
+
+def retry_after_headers(seconds: int) -> dict[str, str]:
+    """The ``Retry-After`` header of a throttled answer; none when nothing was throttled."""
+    return {"Retry-After": str(seconds)} if seconds > 0 else {}
 
 
 def policy_from(settings: Settings) -> ThrottlePolicy:

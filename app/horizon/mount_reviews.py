@@ -70,8 +70,12 @@ def accept_mount_calibration(
     horizon_camera_id: int,
     calibration_id: int,
     comment: str,
+    *,
+    signed_with_password: bool = False,
 ) -> HorizonMountAcceptance:
-    """Accept a calibration someone else made, and make it the camera's mount."""
+    """Accept a calibration someone else made, and make it the camera's mount. The camera
+    page asks for the reviewer's password first (``signed_with_password``); a token is
+    the API's proof of who acts. The audit event records which it was."""
     camera = get_horizon_camera(db, camera_id, horizon_camera_id, for_update=True)
     record = get_mount_calibration(db, camera_id, horizon_camera_id, calibration_id)
     if record.created_by_id == actor.user_id:
@@ -93,7 +97,11 @@ def accept_mount_calibration(
         "accept",
         "horizon_mount_calibration",
         record.id,
-        after={"acceptance_id": acceptance.id, "comment": comment},
+        after={
+            "acceptance_id": acceptance.id,
+            "comment": comment,
+            "confirmed_by": "password" if signed_with_password else actor.via,
+        },
     )
     _make_current(
         db,
@@ -113,8 +121,11 @@ def reinstate_mount_calibration(
     horizon_camera_id: int,
     calibration_id: int,
     reason: str,
+    *,
+    signed_with_password: bool = False,
 ) -> HorizonCamera:
-    """Make an earlier accepted calibration the camera's mount again, with the reason."""
+    """Make an earlier accepted calibration the camera's mount again, with the reason
+    (confirmed as an acceptance is: ``signed_with_password`` on the camera page)."""
     camera = get_horizon_camera(db, camera_id, horizon_camera_id, for_update=True)
     record = get_mount_calibration(db, camera_id, horizon_camera_id, calibration_id)
     if acceptance_of(db, record.id) is None:
@@ -134,7 +145,11 @@ def reinstate_mount_calibration(
         "horizon_mount_calibration",
         record.id,
         before={"current_calibration_id": before},
-        after={"current_calibration_id": record.id, "reason": reason},
+        after={
+            "current_calibration_id": record.id,
+            "reason": reason,
+            "confirmed_by": "password" if signed_with_password else actor.via,
+        },
     )
     return camera
 

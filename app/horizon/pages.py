@@ -81,6 +81,7 @@ def cameras_page(
     saved: bool = False,
     calibration: Mapping[str, Any] | None = None,
     review_errors: Mapping[int, str] | None = None,
+    password_errors: Mapping[int, str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     context = _cameras_context(db, camera_id)
@@ -94,6 +95,7 @@ def cameras_page(
             "saved": saved,
             "calibration": calibration or {},
             "review_errors": review_errors or {},
+            "password_errors": password_errors or {},
             "methods": forms.METHODS,
             "orientations": forms.ORIENTATIONS,
         },
@@ -382,6 +384,7 @@ def flight_page_with(
     reduced: bool = False,
     reduce_error: str | None = None,
     report_error: str | None = None,
+    password_errors: Mapping[int, str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     view = view or FlightView()
@@ -406,6 +409,7 @@ def flight_page_with(
         "reduced": reduced,
         "reduce_error": reduce_error,
         "report_error": report_error,
+        "password_errors": password_errors or {},
         "view": view,
         "listing": listing,
         "offset": listing.offset,

@@ -94,8 +94,17 @@ def require_independent(db: Session, actor: Principal, report: HorizonFlightRepo
 
 
 def approve_report(
-    db: Session, actor: Principal, flight_id: int, sequence: int, comment: str
+    db: Session,
+    actor: Principal,
+    flight_id: int,
+    sequence: int,
+    comment: str,
+    *,
+    signed_with_password: bool = False,
 ) -> HorizonFlightReport:
+    """Approve a draft. The flight page asks for the reviewer's password first
+    (``signed_with_password``); an API token is the machine path and its own proof of who
+    acts. The audit event records which it was."""
     report = get_report(db, flight_id, sequence, for_update=True)
     if report.status != DRAFT:
         raise Conflict(f"{report.reference} is {report.status}: only a draft can be approved.")
@@ -113,7 +122,12 @@ def approve_report(
         "horizon_flight_report",
         report.id,
         before=before,
-        after={"status": APPROVED, "comment": comment, "reduction_id": report.reduction_id},
+        after={
+            "status": APPROVED,
+            "comment": comment,
+            "reduction_id": report.reduction_id,
+            "confirmed_by": "password" if signed_with_password else actor.via,
+        },
     )
     return report
 

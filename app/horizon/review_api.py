@@ -8,7 +8,9 @@ from typing import Any
 from fastapi import Request, Response, status
 
 from app.auth.dependencies import Reviewer, Technician, Viewer
+from app.auth.principal import Principal
 from app.deps import Db
+from app.errors import PermissionDenied
 from app.horizon import mount_reviews, mounts, report_document, reports, service
 from app.horizon.report_schemas import (
     FlightReportApprove,
@@ -27,6 +29,17 @@ router = api_router(prefix="/api/v1", tags=["horizon"])
 
 CALIBRATION = "/cameras/{camera_id}/horizon-cameras/{horizon_camera_id}/mount-calibrations"
 REPORTS = "/horizon-flights/{flight_id}/reports"
+
+
+def _require_token(actor: Principal, where: str, what: str) -> None:
+    """A signature in the browser is given on its page, with the reviewer's password; the
+    API signs with a token, its own proof of who acts. A signed-in browser is refused here
+    (403), so that a page's script or a forged request cannot sign without the password."""
+    if actor.via == "cookie":
+        raise PermissionDenied(
+            f"In the browser, {what} on {where}, which asks for your password; the API "
+            f"{what}s with a token."
+        )
 
 
 def _responses(media_type: str) -> dict[int | str, dict[str, Any]]:
@@ -48,7 +61,11 @@ def accept_mount_calibration(
     actor: Reviewer,
 ) -> MountCalibrationRead:
     """Accept a mount calibration someone else made: it becomes the camera's mount (a new
-    revision of the camera). Whoever made it cannot accept it."""
+    revision of the camera). Whoever made it cannot accept it.
+
+    With a token; in a browser on the camera's horizon page, which asks for the reviewer's
+    password (a signed-in browser session is refused here, 403)."""
+    _require_token(actor, f"the camera's horizon page (/cameras/{camera_id}/horizon)", "accept")
     acceptance = mount_reviews.accept_mount_calibration(
         db, actor, camera_id, horizon_camera_id, calibration_id, data.comment
     )
@@ -65,7 +82,10 @@ def reinstate_mount_calibration(
     db: Db,
     actor: Reviewer,
 ) -> HorizonCameraRead:
-    """Make an earlier accepted calibration the camera's mount again, saying why."""
+    """Make an earlier accepted calibration the camera's mount again, saying why. With a
+    token; in a browser on the camera's horizon page, with the reviewer's password (403
+    here)."""
+    _require_token(actor, f"the camera's horizon page (/cameras/{camera_id}/horizon)", "reinstate")
     camera = mount_reviews.reinstate_mount_calibration(
         db, actor, camera_id, horizon_camera_id, calibration_id, data.reason
     )
@@ -97,7 +117,11 @@ def approve_flight_report(
     flight_id: PathId, number: PathId, data: FlightReportApprove, db: Db, actor: Reviewer
 ) -> FlightReportRead:
     """Approve a draft report. Whoever imported the flight, reduced the reported set or
-    prepared the report cannot approve it."""
+    prepared the report cannot approve it.
+
+    With a token; in a browser on the flight's page, which asks for the reviewer's
+    password (a signed-in browser session is refused here, 403)."""
+    _require_token(actor, f"the flight's page (/horizon/flights/{flight_id})", "approve")
     report = reports.approve_report(db, actor, flight_id, number, data.comment)
     return reports.read_report(db, report)
 

@@ -1,7 +1,12 @@
 """The review of flights in the browser: accepting mount calibrations, preparing and
 approving reports, the flights' search, and the flight plot as an image. Forms post and
 answer with a 303 redirect; a refusal re-renders the page with the reason beside the
-button."""
+button.
+
+Approving a report and accepting or reinstating a mount calibration are signatures: each
+asks for the reviewer's password (``app.auth.reauthentication``, throttled like sign-in);
+a wrong one answers 422 naming the field, a throttled one 429 with Retry-After. The API
+takes a token instead and refuses a signed-in browser (``review_api``)."""
 
 from __future__ import annotations
 
@@ -10,7 +15,10 @@ from typing import Annotated
 from fastapi import Query, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 
-from app.auth.dependencies import Reviewer, Technician, Viewer
+from app.auth.dependencies import Reviewer, Technician, Viewer, client_address
+from app.auth.principal import Principal
+from app.auth.reauthentication import Reauthentication, confirm_password
+from app.auth.throttle import policy_from
 from app.deps import Db
 from app.errors import Conflict, InvalidInput, NotFound, PermissionDenied
 from app.forms import FormFields, discard_changes, validate
@@ -31,6 +39,44 @@ CALIBRATION = (
 )
 
 
+def _password_refused(
+    request: Request, db: Db, actor: Principal, password: str, what: str, purpose: str
+) -> Reauthentication | None:
+    """None when ``password`` is the actor's; else the refusal to show at the field. The
+    attempt it records must commit: the caller answers with its page, not by raising."""
+    if not password:
+        return Reauthentication(f"Enter your password to {what}.")
+    checked = confirm_password(
+        db,
+        actor,
+        password,
+        client_address(request),
+        policy=policy_from(request.app.state.settings),
+        purpose=purpose,
+    )
+    return None if checked.ok else checked
+
+
+def _refused_on_cameras_page(
+    request: Request,
+    db: Db,
+    actor: Principal,
+    camera_id: int,
+    calibration_id: int,
+    refused: Reauthentication,
+) -> Response:
+    page = cameras_page(
+        request,
+        db,
+        actor,
+        camera_id,
+        password_errors={calibration_id: refused.error or ""},
+        status_code=refused.status_code,
+    )
+    page.headers.update(refused.headers)
+    return page
+
+
 @router.post(f"{CALIBRATION}/accept")
 def accept_mount_calibration(
     request: Request,
@@ -41,9 +87,25 @@ def accept_mount_calibration(
     calibration_id: PathId,
     fields: FormFields,
 ) -> Response:
+    refused = _password_refused(
+        request,
+        db,
+        actor,
+        fields.get("password", ""),
+        "accept the calibration",
+        f"accept horizon_mount_calibration {calibration_id}",
+    )
+    if refused is not None:
+        return _refused_on_cameras_page(request, db, actor, camera_id, calibration_id, refused)
     try:
         mount_reviews.accept_mount_calibration(
-            db, actor, camera_id, horizon_camera_id, calibration_id, fields.get("comment", "")
+            db,
+            actor,
+            camera_id,
+            horizon_camera_id,
+            calibration_id,
+            fields.get("comment", ""),
+            signed_with_password=True,
         )
     except (PermissionDenied, Conflict) as exc:
         discard_changes(db)
@@ -72,20 +134,43 @@ def reinstate_mount_calibration(
 ) -> Response:
     try:
         data = validate(MountReinstate, {"reason": fields.get("reason", "")})
-        mount_reviews.reinstate_mount_calibration(
-            db, actor, camera_id, horizon_camera_id, calibration_id, data.reason
-        )
-    except (InvalidInput, Conflict) as exc:
-        discard_changes(db)
-        message = (
-            "say why it is made current again" if isinstance(exc, InvalidInput) else exc.detail
-        )
+    except InvalidInput:
         return cameras_page(
             request,
             db,
             actor,
             camera_id,
-            review_errors={calibration_id: message},
+            review_errors={calibration_id: "say why it is made current again"},
+            status_code=422,
+        )
+    refused = _password_refused(
+        request,
+        db,
+        actor,
+        fields.get("password", ""),
+        "make the calibration current again",
+        f"reinstate horizon_mount_calibration {calibration_id}",
+    )
+    if refused is not None:
+        return _refused_on_cameras_page(request, db, actor, camera_id, calibration_id, refused)
+    try:
+        mount_reviews.reinstate_mount_calibration(
+            db,
+            actor,
+            camera_id,
+            horizon_camera_id,
+            calibration_id,
+            data.reason,
+            signed_with_password=True,
+        )
+    except Conflict as exc:
+        discard_changes(db)
+        return cameras_page(
+            request,
+            db,
+            actor,
+            camera_id,
+            review_errors={calibration_id: exc.detail},
             status_code=exc.status,
         )
     return RedirectResponse(
@@ -130,8 +215,29 @@ def approve_flight_report(
     number: PathId,
     fields: FormFields,
 ) -> Response:
+    refused = _password_refused(
+        request,
+        db,
+        actor,
+        fields.get("password", ""),
+        "approve the report",
+        f"approve horizon_flight_report {flight_id}/{number}",
+    )
+    if refused is not None:
+        page = flight_page_with(
+            request,
+            db,
+            actor,
+            flight_id,
+            password_errors={number: refused.error or ""},
+            status_code=refused.status_code,
+        )
+        page.headers.update(refused.headers)
+        return page
     try:
-        reports.approve_report(db, actor, flight_id, number, fields.get("comment", ""))
+        reports.approve_report(
+            db, actor, flight_id, number, fields.get("comment", ""), signed_with_password=True
+        )
     except (PermissionDenied, Conflict) as exc:
         discard_changes(db)
         return flight_page_with(

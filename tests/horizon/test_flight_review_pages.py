@@ -8,7 +8,7 @@ import re
 import xml.etree.ElementTree as ET
 
 from app.auth.roles import Role
-from tests.api.conftest import Lab
+from tests.api.conftest import PASSWORD, Lab
 from tests.horizon.conftest import FORWARD_AFT, import_flight, register
 from tests.pages.conftest import Browser, sign_in
 
@@ -110,14 +110,14 @@ def test_a_report_prepared_on_the_page_is_approved_by_a_second_person(
     assert technician.post(approve, {}).status_code == 403
     # The reviewer prepares a second report: they may not approve it themselves.
     reviewer.post(f"{path}/reports", {"set": "1"})
-    own = reviewer.post(f"{path}/reports/2/approve", {})
+    own = reviewer.post(f"{path}/reports/2/approve", {"password": PASSWORD})
     assert own.status_code == 403 and "You prepared" in own.text
-    done = reviewer.post(approve, {"comment": "checked"})
+    done = reviewer.post(approve, {"comment": "checked", "password": PASSWORD})
     assert done.status_code == 303, done.text
     page = admin.get(done.headers["location"]).text
     assert "approved</span> by Reviewer Person" in page
     assert f"/api/v1/horizon-flights/{flight_id}/reports/1/pdf" in page
-    assert reviewer.post(approve, {}).status_code == 409
+    assert reviewer.post(approve, {"password": PASSWORD}).status_code == 409
     # Report 2 still awaits approval: the flight is found among those with a draft.
     awaiting = viewer.get("/horizon/flights?draft_report=true").text
     assert f'href="/horizon/flights/{flight_id}#reports" class="badge status-draft"' in awaiting

@@ -11,7 +11,7 @@ import httpx
 import numpy as np
 import pytest
 
-from tests.api.conftest import Lab
+from tests.api.conftest import PASSWORD, Lab
 from tests.horizon.conftest import FORWARD_AFT, accept_calibration, flight_csv, register, stand
 from tests.pages.conftest import Browser
 from tests.reductions.horizon_simulation import SimCamera, simulate_flight
@@ -200,7 +200,7 @@ def test_calibrate_a_mount_from_a_stand_file(
         f"/cameras/{camera['id']}/horizon/cameras/{made['id']}/calibrations/{calibration_id}/accept"
     )
     assert technician.post(accept, {}).status_code == 403
-    own = admin.post(accept, {})
+    own = admin.post(accept, {"password": PASSWORD})
     assert own.status_code == 403 and "a second person must accept it" in own.text
     accept_calibration(page_lab, api, calibration_id)
     mount = page_lab.get(api).json()

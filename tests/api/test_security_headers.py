@@ -1,5 +1,6 @@
 """Every answer carries the security headers: each GET page of the app (walked from its
-access rules, signed in as an admin and signed out), the API, errors and static files."""
+access rules, signed in as an admin and signed out), the API, errors and static files, on
+SQLite and PostgreSQL (a page that reads the database answers from either)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ from app.auth.roles import Role
 from app.config import Settings
 from app.security_headers import API_DOCS_POLICY, CONTENT_SECURITY_POLICY, HSTS
 from tests.api.conftest import Lab, make_lab
-from tests.pages.conftest import Browser
+from tests.conftest import DatabaseUnderTest
+from tests.pages.conftest import sign_in
 
 REQUIRED = {"x-content-type-options": "nosniff", "referrer-policy": "same-origin"}
 
@@ -33,9 +35,10 @@ def test_the_policy_forbids_inline_script_and_other_origins() -> None:
     assert "script-src 'self';" in API_DOCS_POLICY and "unsafe-eval" not in API_DOCS_POLICY
 
 
-def test_every_get_page_carries_the_headers(page_lab: Lab, admin: Browser) -> None:
+def test_every_get_page_carries_the_headers(lab: Lab) -> None:
+    admin = sign_in(lab, Role.ADMIN)
     pages = sorted(
-        {r.path for r in page_lab.client.app.state.access_rules if r.method == "GET"}  # type: ignore[attr-defined]
+        {r.path for r in lab.client.app.state.access_rules if r.method == "GET"}  # type: ignore[attr-defined]
     )
     assert len(pages) > 30
     for path in pages:
@@ -44,30 +47,30 @@ def test_every_get_page_carries_the_headers(page_lab: Lab, admin: Browser) -> No
         signed_in = admin.get(concrete, follow_redirects=False)
         _check(signed_in, policy)
         assert signed_in.headers["cache-control"] == "no-store", path
-        _check(page_lab.client.get(concrete, follow_redirects=False), policy)
+        _check(lab.client.get(concrete, follow_redirects=False), policy)
 
 
-def test_api_answers_and_errors_are_not_cached(page_lab: Lab) -> None:
+def test_api_answers_and_errors_are_not_cached(lab: Lab) -> None:
     for response in (
-        page_lab.get("/api/v1/cameras"),
-        page_lab.client.get("/api/v1/cameras"),  # 401
-        page_lab.get("/api/v1/cameras/999999"),  # 404
-        page_lab.client.get("/no-such-page", headers={"Accept": "text/html"}),
-        page_lab.post("/api/v1/customers", {"name": ""}, role=Role.VIEWER),  # 403
+        lab.get("/api/v1/cameras"),
+        lab.client.get("/api/v1/cameras"),  # 401
+        lab.get("/api/v1/cameras/999999"),  # 404
+        lab.client.get("/no-such-page", headers={"Accept": "text/html"}),
+        lab.post("/api/v1/customers", {"name": ""}, role=Role.VIEWER),  # 403
     ):
         _check(response)
         assert response.headers["cache-control"] == "no-store"
 
 
-def test_static_files_may_be_cached(page_lab: Lab) -> None:
-    response = page_lab.client.get("/static/css/camcal.css")
+def test_static_files_may_be_cached(lab: Lab) -> None:
+    response = lab.client.get("/static/css/camcal.css")
     assert response.status_code == 200
     _check(response)
     assert "cache-control" not in response.headers
 
 
-def test_hsts_only_when_the_cookies_are_secure(sqlite_database: object) -> None:
-    running = make_lab(sqlite_database, secure_cookies=True)  # type: ignore[arg-type]
+def test_hsts_only_when_the_cookies_are_secure(database: DatabaseUnderTest) -> None:
+    running = make_lab(database, secure_cookies=True)
     try:
         response = next(running).client.get("/health")
     finally:

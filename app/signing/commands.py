@@ -46,7 +46,8 @@ def _describe(key: SigningKey, path: Path) -> str:
 
 def _register(args: argparse.Namespace, make: str) -> int:
     """Run ``create`` or ``import`` in one transaction; the key file written is removed
-    again if the transaction does not commit, so no file outlives a failed command."""
+    again if the transaction does not commit (``app.signing.service``), so no file
+    outlives a failed command."""
     from app.laboratory.service import effective_laboratory
     from app.signing.service import (  # at run time: see the docstring
         DAYS_PER_YEAR,
@@ -56,7 +57,6 @@ def _register(args: argparse.Namespace, make: str) -> int:
 
     settings = get_settings()
     database = _database(args)
-    written: list[Path] = []
     try:
         with database.transaction() as db:
             if make == "create":
@@ -81,12 +81,7 @@ def _register(args: argparse.Namespace, make: str) -> int:
                     key_dir=settings.key_dir,
                     name=args.name,
                 )
-            written.append(path)
             text = _describe(key, path)
-    except BaseException:
-        for path in written:
-            path.unlink(missing_ok=True)
-        raise
     finally:
         database.dispose()
     print(text)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import datetime as dt
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Annotated
 
 from fastapi import File, Form, Request, UploadFile
@@ -57,13 +56,6 @@ def _page(
     )
 
 
-def _written_then_refused(path: Path | None) -> None:
-    # The key file is written before the transaction commits; a refused request must not
-    # leave a private key behind without its record.
-    if path is not None:
-        path.unlink(missing_ok=True)
-
-
 @router.get("")
 def keys_page(request: Request, db: Db, actor: Admin) -> HTMLResponse:
     return _page(request, db, actor)
@@ -79,9 +71,8 @@ def create_key(request: Request, db: Db, actor: Admin, fields: FormFields) -> Re
         return _page(
             request, db, actor, errors={"valid_years": "Enter a number of years."}, status_code=422
         )
-    path: Path | None = None
     try:
-        key, path = service.create_key(
+        key, _ = service.create_key(
             db,
             actor,
             name=fields.get("name", ""),
@@ -91,8 +82,8 @@ def create_key(request: Request, db: Db, actor: Admin, fields: FormFields) -> Re
             valid_days=round(years * service.DAYS_PER_YEAR),
         )
     except (InvalidInput, Conflict) as exc:
+        # Rolling back removes a key file already written (app.signing.service).
         discard_changes(db)
-        _written_then_refused(path)
         errors = errors_by_field(exc)
         return _page(request, db, actor, errors=errors, status_code=422)
     request.app.state.key_ring.reload()
@@ -118,9 +109,8 @@ def import_key(
             errors={"file": "The file is too large for a PKCS#12 key."},
             status_code=413,
         )
-    path: Path | None = None
     try:
-        key, path = service.import_key(
+        key, _ = service.import_key(
             db,
             actor,
             data=data,
@@ -129,8 +119,8 @@ def import_key(
             name=name.strip() or None,
         )
     except (InvalidInput, Conflict) as exc:
+        # Rolling back removes a key file already written (app.signing.service).
         discard_changes(db)
-        _written_then_refused(path)
         errors = errors_by_field(exc)
         return _page(request, db, actor, errors=errors, status_code=422)
     request.app.state.key_ring.reload()

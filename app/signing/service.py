@@ -3,8 +3,10 @@ certificate to the database (append-only) and an audit event; the private key go
 the key directory as a file, and only there.
 
 The record is flushed before the key file is written, so a certificate registered twice
-fails before any file appears; a caller whose commit then fails removes the file it was
-given back (``app.signing.commands`` does).
+fails before any file appears; from the moment the file is written it lives exactly as
+long as the transaction: if anything after it fails (the audit event, a later write, the
+commit) or the transaction is rolled back or closed without a commit, the file is removed
+(``_removed_unless_committed``), so no private key outlives its record.
 """
 
 from __future__ import annotations
@@ -13,7 +15,8 @@ import datetime as dt
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy.orm import Session
+from sqlalchemy import event
+from sqlalchemy.orm import Session, SessionTransaction
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
@@ -86,6 +89,31 @@ def key_record(credentials: Credentials, *, name: str, origin: str) -> SigningKe
     )
 
 
+def _removed_unless_committed(db: Session, path: Path) -> None:
+    """Remove ``path`` when the transaction now under way ends without committing.
+
+    The outermost transaction is watched: a savepoint's end (a nested write that was
+    refused and retried) is not the end of the key's record."""
+    root = db.get_transaction()
+    state = {"committed": False, "done": False}
+
+    def committed(session: Session) -> None:
+        if session.get_transaction() is root and not session.in_nested_transaction():
+            state["committed"] = True
+
+    def ended(session: Session, transaction: SessionTransaction) -> None:
+        if transaction is not root or state["done"]:
+            return
+        state["done"] = True
+        if not state["committed"]:
+            path.unlink(missing_ok=True)
+
+    # Left registered (inert once done): listeners may not be removed while the session
+    # dispatches the event, and a session lives for one request or command.
+    event.listen(db, "after_commit", committed)
+    event.listen(db, "after_transaction_end", ended)
+
+
 def _register(
     db: Session,
     actor: Principal | None,
@@ -99,6 +127,7 @@ def _register(
     db.add(key)
     flush_or_conflict(db, f"The certificate {key.certificate_sha256} is registered already.")
     path = write_key_file(key_dir, credentials.private_key)
+    _removed_unless_committed(db, path)
     record_event(
         db,
         actor,

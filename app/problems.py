@@ -194,7 +194,10 @@ def install_error_handlers(app: FastAPI) -> None:
             if status == 404 and detail == "Not Found":
                 # Starlette's own words for a path no route matched: say which.
                 detail = f"There is no page at {request.url.path}."
-        return _error(request, status, title, detail, f"http-{status}", principal)
+        response = _error(request, status, title, detail, f"http-{status}", principal)
+        # What the exception says about itself, such as a 405's ``Allow`` (RFC 9110 §15.5.6).
+        response.headers.update(exc.headers or {})
+        return response
 
 
 def _error(

@@ -86,3 +86,15 @@ def test_malformed_json_is_a_400_that_says_so(lab: Lab) -> None:
     body = response.json()
     assert body["title"] == "The request body is not valid JSON"
     assert "character" in body["detail"] and body["request_id"] == response.headers[HEADER]
+
+
+def test_a_method_the_path_does_not_take_is_a_405_naming_those_it_takes(lab: Lab) -> None:
+    # RFC 9110 §15.5.6: a 405 carries Allow; the problem handler once dropped it.
+    for path, accept in (("/api/v1/cameras/1", "application/json"), ("/login", "text/html")):
+        response = lab.client.request("TRACE", path, headers={"Accept": accept})
+        assert response.status_code == 405, (path, response.text)
+        allowed = {m.strip() for m in response.headers["allow"].split(",")}
+        assert "GET" in allowed and "TRACE" not in allowed, (path, allowed)
+    problem = lab.client.delete("/health")
+    assert problem.status_code == 405 and problem.json()["status"] == 405
+    assert "GET" in problem.headers["allow"]

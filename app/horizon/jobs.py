@@ -19,6 +19,7 @@ from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
 from app.auth.principal import Principal
+from app.cameras.models import CameraBody
 from app.characters import text_problem
 from app.db import Database, utcnow
 from app.errors import Conflict, FieldError, InvalidInput, NotFound
@@ -165,6 +166,10 @@ def create_job(
     if size_bytes > MAX_FLIGHT_FILE_BYTES:
         raise InvalidInput.on("file", "max_size", f"at most {MAX_FLIGHT_FILE_BYTES // 2**20} MB")
     if not allow_duplicate:
+        # The camera body's row is locked first, so that two uploads of one file at the
+        # same moment queue here and the second sees the first's job (PostgreSQL reads
+        # what others committed; SQLite's writers queue already, BEGIN IMMEDIATE).
+        db.execute(select(CameraBody.id).where(CameraBody.id == camera_id).with_for_update())
         refuse_duplicate(db, camera_id, sha256)
     now = utcnow()
     mark_interrupted(db, now)

@@ -10,6 +10,7 @@ from starlette.concurrency import run_in_threadpool
 from app.auth.dependencies import authenticate_on_loop, csrf_guard
 from app.calculations.fiducial_schemas import FiducialReductionRequest, FiducialReductionResponse
 from app.calculations.fiducial_service import reduce_request
+from app.deps import read_only
 from app.errors import NotAuthenticated
 from app.routing import api_router
 
@@ -35,7 +36,10 @@ async def reduction_access(request: Request, _csrf: Annotated[None, Depends(csrf
 reduction_access.camcal_access = "viewer, or public when CAMCAL_OPEN_REDUCTIONS"  # type: ignore[attr-defined]
 
 
+# ``read_only``: a calculation writes nothing, so an Idempotency-Key is not kept here; a
+# retry is computed again (tests/api/test_idempotency.py).
 @router.post("/fiducial", dependencies=[Depends(reduction_access)])
+@read_only
 async def reduce_fiducial(body: FiducialReductionRequest) -> FiducialReductionResponse:
     """Reduce fiducial-perpendicularity readings (superposition, right-angle master or
     comparator) and return ϑ, its expanded uncertainty and the verdict. Nothing is stored."""

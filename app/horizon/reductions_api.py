@@ -16,6 +16,7 @@ from app.body_limits import accepts_upload
 from app.calculations.api import reduction_access
 from app.calculations.horizon_schemas import HorizonReductionRequest, HorizonReductionResponse
 from app.calculations.horizon_service import reduce_json
+from app.deps import read_only
 from app.errors import InvalidInput
 from app.routing import api_router
 
@@ -74,6 +75,7 @@ async def _body(request: Request) -> bytes:
     response_model=HorizonReductionResponse,
     openapi_extra=REQUEST_BODY,
 )
+@read_only  # nothing stored: an Idempotency-Key is not kept, a retry is computed again
 @accepts_upload(MAX_BODY_BYTES)
 async def reduce_horizon(request: Request) -> Response:
     """Pitch, roll and the vertical of the mapping camera for one or many exposures from

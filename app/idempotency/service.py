@@ -147,8 +147,14 @@ def _outcome(existing: IdempotencyRecord, request: KeyedRequest) -> Exception:
             "this key was used for a different request; use a new key for a new request",
         )
     if existing.status_code is None or existing.response_body is None:
+        # The key is claimed in the transaction of the request's writes, so a record seen
+        # here has committed them: only the answer is not stored yet, or never will be if
+        # the worker stopped in between. Sending the request again must not repeat them.
         return Conflict(
-            "A request with this Idempotency-Key is still being answered: retry shortly."
+            "A request with this Idempotency-Key was carried out, and its answer is not "
+            "stored yet: retry shortly. If this persists, the answer was lost (the server "
+            "stopped) but the request took effect: read the record rather than sending it "
+            "again with a new key."
         )
     return Replay(
         StoredResponse(

@@ -121,3 +121,63 @@ def test_a_key_on_a_public_upload_is_not_read(lab: Lab) -> None:
         )
         assert response.status_code == 200, response.text
         assert response.json()["found"] is False
+
+
+def _records(lab: Lab) -> int:
+    from app.idempotency.models import IdempotencyRecord
+
+    with lab.database.transaction(write=False) as db:
+        return int(db.scalar(select(func.count()).select_from(IdempotencyRecord)) or 0)
+
+
+def test_a_keyed_reduction_keeps_no_key_and_a_retry_is_computed_again(lab: Lab) -> None:
+    """The stateless reductions store nothing, so the key is never claimed: not before the
+    computation (a failed or interrupted one leaves no key to block or answer a retry),
+    nor after it (a retry is computed again, never replayed)."""
+    from app.calculations.fiducial_schemas import PAPER_REQUEST
+
+    headers = {**lab.auth(Role.TECHNICIAN), "Idempotency-Key": "reduce-1"}
+    broken = {**PAPER_REQUEST, "sets": []}
+    for path, failing, good in (
+        ("/api/v1/reductions/fiducial", broken, PAPER_REQUEST),
+        ("/api/v1/reductions/horizon", {"exposures": []}, None),
+    ):
+        refused = lab.client.post(path, json=failing, headers=headers)
+        assert refused.status_code == 422, refused.text
+        assert "Idempotent-Replayed" not in refused.headers
+        if good is None:
+            continue
+        first = lab.client.post(path, json=good, headers=headers)
+        again = lab.client.post(path, json=good, headers=headers)
+        assert first.status_code == again.status_code == 200, first.text
+        assert "Idempotent-Replayed" not in again.headers
+        assert again.json() == first.json()
+    assert _records(lab) == 0
+
+
+def test_a_key_whose_answer_was_lost_says_the_request_took_effect(lab: Lab) -> None:
+    """A worker that stops between the commit and storing the answer leaves the claimed
+    key without a response. Its writes committed with the claim, so a retry must neither
+    run them again nor be told to wait for an answer that will never come."""
+    import hashlib
+    import json
+
+    from app.idempotency.service import claim, keyed_request
+
+    path = "/api/v1/customers"
+    body = json.dumps({"name": "Aerofoto GmbH"}).encode()
+    auth = lab.auth(Role.TECHNICIAN)
+    with lab.database.transaction() as db:
+        keyed = keyed_request(
+            "customer-1", auth["Authorization"], "POST", path, hashlib.sha256(body).hexdigest()
+        )
+        claim(db, keyed, retention_s=3600)  # committed, and never completed
+    retry = lab.client.post(
+        path,
+        content=body,
+        headers={**auth, "Idempotency-Key": "customer-1", "Content-Type": "application/json"},
+    )
+    assert retry.status_code == 409, retry.text
+    detail = retry.json()["detail"]
+    assert "the request took effect" in detail and "rather than sending it again" in detail
+    assert lab.get("/api/v1/customers").json()["items"] == []

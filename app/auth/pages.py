@@ -34,8 +34,15 @@ router = api_router(include_in_schema=False)
 
 def _safe_next(target: str | None) -> str:
     # Only paths on this site: "//host" and "https://host" would make the login page an
-    # open redirect.
-    if target and target.startswith("/") and not target.startswith("//"):
+    # open redirect, and so would "/\host" or "/<tab>/host", which browsers read as
+    # "//host" (they turn a backslash into a slash and drop tabs and newlines).
+    if (
+        target
+        and target.startswith("/")
+        and not target.startswith("//")
+        and "\\" not in target
+        and not any(ch.isspace() or ord(ch) < 0x20 or ord(ch) == 0x7F for ch in target)
+    ):
         return target
     return "/"
 

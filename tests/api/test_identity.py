@@ -218,3 +218,33 @@ def test_sign_in_survives_the_database_dropping_its_connections(lab: Lab) -> Non
         lab.database.loop_engine.dispose()
     assert lab.get("/api/v1/me").status_code == 200
     assert lab.get("/api/v1/me").status_code == 200
+
+
+def test_sign_in_goes_on_only_to_a_path_of_this_site(lab: Lab) -> None:
+    """The page to go on to after signing in is a path here, or the home page: a browser
+    reads "/\\host" and "/<tab>/host" as "//host", another site."""
+    for target, expected in (
+        ("/sessions?status=draft", "/sessions?status=draft"),
+        ("//evil.test/x", "/"),
+        ("https://evil.test/", "/"),
+        ("/\\evil.test", "/"),
+        ("/\\/evil.test", "/"),
+        ("/\t/evil.test", "/"),
+        ("/\n/evil.test", "/"),
+    ):
+        client = TestClient(lab.client.app)
+        page = client.get("/login")
+        login_csrf = CSRF_FIELD.search(page.text)
+        assert login_csrf is not None
+        response = client.post(
+            "/login",
+            data={
+                "email": "viewer@lab.test",
+                "password": PASSWORD,
+                "csrf_token": login_csrf.group(1),
+                "next": target,
+            },
+            follow_redirects=False,
+        )
+        assert response.status_code == 303, (target, response.text)
+        assert response.headers["location"] == expected, target

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from app.auth.roles import Role
+from tests.api.conftest import PASSWORD
 from tests.browser.conftest import Server, Shots, new_page, sign_in
 from tests.horizon.conftest import FORWARD_AFT, flight_csv, stand
 from tests.reductions.horizon_simulation import simulate_flight
@@ -162,6 +163,7 @@ def test_find_check_and_report_a_flight(browser: Any, server: Server, shot: Shot
     sign_in(reviewer, server, "reviewer")
     reviewer.goto(f"{server.url}/horizon/flights/{flight_id}#reports")
     reviewer.get_by_label("Comment").fill("checked against the films")
+    reviewer.get_by_label("Your password").fill(PASSWORD)
     reviewer.get_by_role("button", name=re.compile(r"Approve HR-")).click()
     reviewer.wait_for_url(re.compile(r"approved=1"))
     assert "approved by Reviewer" in reviewer.locator("#report-1").inner_text()
@@ -189,6 +191,7 @@ def test_find_check_and_report_a_flight(browser: Any, server: Server, shot: Shot
     assert "awaiting acceptance" in reviewer.locator(f"#calibration-{made['id']}").inner_text()
     assert reviewer.evaluate(NO_SIDEWAYS_SCROLL) == []
     shot(reviewer, "calibration-awaiting-acceptance")
+    reviewer.get_by_label("Your password").fill(PASSWORD)
     reviewer.get_by_role("button", name=f"Accept calibration {made['id']}").click()
     reviewer.wait_for_url(re.compile(r"saved=1"))
     accepted = reviewer.locator(f"#calibration-{made['id']}").inner_text()

@@ -48,7 +48,8 @@ EQUIVALENTS: dict[tuple[str, str], Equivalent] = {
         ("POST", HORIZON_CAMERA + "/retire"), "app.horizon.service.cameras:retire_horizon_camera"
     ),
     ("POST", MOUNT + "/mount-calibrations"): Equivalent(
-        ("POST", HORIZON_CAMERA + "/calibrations"), "app.horizon.service.mounts:create_mount_calibration"
+        ("POST", HORIZON_CAMERA + "/calibrations"),
+        "app.horizon.service.mounts:create_mount_calibration",
     ),
     ("POST", MOUNT + "/mount-calibrations/{calibration_id}/accept"): Equivalent(
         ("POST", HORIZON_CAMERA + "/calibrations/{calibration_id}/accept"),
@@ -66,17 +67,20 @@ EQUIVALENTS: dict[tuple[str, str], Equivalent] = {
         "app.horizon.service.reduction_jobs:create_job",
     ),
     ("POST", "/api/v1/horizon-flights/{flight_id}/reports"): Equivalent(
-        ("POST", "/horizon/flights/{flight_id}/reports"), "app.horizon.service.reports:create_report"
+        ("POST", "/horizon/flights/{flight_id}/reports"),
+        "app.horizon.service.reports:create_report",
     ),
     ("POST", "/api/v1/horizon-flights/{flight_id}/reports/{number}/approve"): Equivalent(
         ("POST", "/horizon/flights/{flight_id}/reports/{number}/approve"),
         "app.horizon.service.reports:approve_report",
     ),
     ("POST", "/api/v1/certificates/{number}/amend"): Equivalent(
-        ("POST", "/certificates/{number}/amend"), "app.certificates.service.amendments:amend_certificate"
+        ("POST", "/certificates/{number}/amend"),
+        "app.certificates.service.amendments:amend_certificate",
     ),
     ("POST", "/api/v1/certificates/{number}/revoke"): Equivalent(
-        ("POST", "/certificates/{number}/revoke"), "app.certificates.service.revocation:revoke_certificate"
+        ("POST", "/certificates/{number}/revoke"),
+        "app.certificates.service.revocation:revoke_certificate",
     ),
     ("POST", "/api/v1/customers"): Equivalent(
         ("POST", "/customers"), "app.customers.service:create_customer"
@@ -156,10 +160,12 @@ EQUIVALENTS: dict[tuple[str, str], Equivalent] = {
         ("POST", "/sessions/{session_id}/submit"), "app.sessions.service.submission:submit_session"
     ),
     ("POST", "/api/v1/sessions/{session_id}/approve"): Equivalent(
-        ("POST", "/reviews/{session_id}/approve"), "app.certificates.service.decisions:approve_session"
+        ("POST", "/reviews/{session_id}/approve"),
+        "app.certificates.service.decisions:approve_session",
     ),
     ("POST", "/api/v1/sessions/{session_id}/return"): Equivalent(
-        ("POST", "/reviews/{session_id}/return"), "app.certificates.service.decisions:return_session"
+        ("POST", "/reviews/{session_id}/return"),
+        "app.certificates.service.decisions:return_session",
     ),
     ("POST", "/api/v1/sessions/{session_id}/corrections"): Equivalent(
         ("POST", "/sessions/{session_id}/corrections"),

@@ -62,6 +62,7 @@ def cameras_page(
     saved: bool = False,
     calibration: Mapping[str, Any] | None = None,
     review_errors: Mapping[int, str] | None = None,
+    password_errors: Mapping[int, str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     context = _cameras_context(db, camera_id)
@@ -75,6 +76,7 @@ def cameras_page(
             "saved": saved,
             "calibration": calibration or {},
             "review_errors": review_errors or {},
+            "password_errors": password_errors or {},
             "methods": forms.METHODS,
             "orientations": forms.ORIENTATIONS,
         },

@@ -80,6 +80,7 @@ def flight_page_with(
     reduce_errors: Mapping[str, str] | None = None,
     reduce_values: Mapping[str, str] | None = None,
     report_error: str | None = None,
+    password_errors: Mapping[int, str] | None = None,
     status_code: int = 200,
 ) -> HTMLResponse:
     view = view or FlightView()
@@ -110,6 +111,7 @@ def flight_page_with(
             if j.status in jobs.UNFINISHED
         ],
         "report_error": report_error,
+        "password_errors": password_errors or {},
         "view": view,
         "listing": listing,
         "offset": listing.offset,

@@ -17,9 +17,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from app.calculations.horizon_schemas import MAX_ALTITUDE_FT, MAX_EXPOSURES
+from app.calculations.horizon_schemas import MAX_EXPOSURES
 from app.calculations.limits import MAX_FILM_MM
 from app.characters import text_problem
+from app.horizon.flight_columns import Block, fast_block
 from app.horizon.flight_dialect import (
     DELIMITERS,
     decimal_comma,
@@ -27,76 +28,41 @@ from app.horizon.flight_dialect import (
     sniff_delimiter,
     time_column,
 )
+from app.horizon.flight_layout import (
+    FRAME,
+    MAX_EXTRA_LENGTH,
+    MAX_FRAME_LENGTH,
+    MAX_PROBLEMS,
+    NUMBER,
+    OPTIONAL_COLUMNS,
+    RANGES,
+    FlightFileError,
+    Layout,
+    PointColumns,
+    Problem,
+    header_layout,
+)
 from app.reductions import horizon
 
+# The file's columns and problems are app.horizon.flight_layout's, named here too.
+__all__ = [
+    "FRAME",
+    "MAX_PROBLEMS",
+    "FlightFile",
+    "FlightFileError",
+    "PointColumns",
+    "Problem",
+    "count_rows",
+    "decode_text",
+    "is_blank_or_comment",
+    "number_cell",
+    "parse_flight",
+]
+
 FloatArray = NDArray[np.float64]
-
-FRAME = "frame"
-ALTITUDE_COLUMNS: dict[str, Literal["ft", "m"]] = {"altitude_ft": "ft", "altitude_m": "m"}
-ALTITUDE_U_COLUMNS: dict[str, Literal["ft", "m"]] = {"altitude_u_ft": "ft", "altitude_u_m": "m"}
-OPTIONAL_COLUMNS = ("heading_deg", "asp_kappa_deg", "altitude_u")
-# Any other column is the exposure's metadata (time, strip, photo number …), kept as text.
-EXTRA_COLUMN = re.compile(r"^[A-Za-z][A-Za-z0-9 _()/#.:-]{0,39}$")
-# Names that are the service's own, misspelt: refused rather than kept as metadata.
-RESERVED = re.compile(r"^(altitude|heading|asp_)|(_mm|mm|_deg|_ft|_arcsec)$", re.IGNORECASE)
-MAX_EXTRA_LENGTH = 100
-POINT_COLUMN = re.compile(r"^(?P<label>[A-Za-z0-9_-]+)\.(?P<axis>[xy])(?P<k>[1-9][0-9]?)_mm$")
-# Plain decimal numbers only: float() would also take "1_000", "nan" and "infinity".
-NUMBER = re.compile(r"^[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?$")
-MAX_PROBLEMS = 50
-MAX_FRAME_LENGTH = 40
 PROGRESS_EVERY = 1000
-RANGES = {
-    "altitude_ft": (0.0, MAX_ALTITUDE_FT),
-    "altitude_m": (0.0, MAX_ALTITUDE_FT * horizon.METRES_PER_FOOT),
-    "heading_deg": (-360.0, 720.0),
-    "asp_kappa_deg": (-360.0, 360.0),
-    "altitude_u_ft": (0.0, MAX_ALTITUDE_FT),
-    "altitude_u_m": (0.0, MAX_ALTITUDE_FT * horizon.METRES_PER_FOOT),
-}
-
-
-@dataclass(frozen=True)
-class Problem:
-    """Where a file is wrong: line and column from 1 (None: the whole file, or row)."""
-
-    line: int | None
-    column: int | None
-    column_name: str | None
-    message: str
-
-    def as_dict(self) -> dict[str, object]:
-        return {
-            "line": self.line,
-            "column": self.column,
-            "column_name": self.column_name,
-            "message": self.message,
-        }
-
-
-class FlightFileError(ValueError):
-    def __init__(self, problems: Sequence[Problem], total: int | None = None) -> None:
-        self.problems = tuple(problems[:MAX_PROBLEMS])
-        self.total = max(total or len(problems), len(self.problems))
-        first = self.problems[0] if self.problems else Problem(None, None, None, "invalid file")
-        super().__init__(_describe(first))
-
-
-def _describe(problem: Problem) -> str:
-    where = []
-    if problem.line is not None:
-        where.append(f"line {problem.line}")
-    if problem.column is not None:
-        where.append(f"column {problem.column} ({problem.column_name})")
-    return (", ".join(where) + ": " if where else "") + problem.message
-
-
-@dataclass(frozen=True)
-class PointColumns:
-    label: str
-    index: int
-    x: int
-    y: int
+# Rows read a block at a time: the fast path's (app.horizon.flight_columns) unit.
+BLOCK_ROWS = 1000
 
 
 @dataclass
@@ -176,7 +142,7 @@ def decode_text(content: bytes) -> str:
 
 
 def is_blank_or_comment(row: list[str]) -> bool:
-    return not row or all(not cell.strip() for cell in row) or row[0].lstrip().startswith("#")
+    return not row or not "".join(row).strip() or row[0].lstrip().startswith("#")
 
 
 def count_rows(content: bytes) -> int:
@@ -184,126 +150,93 @@ def count_rows(content: bytes) -> int:
     return max(content.count(b"\n") - 1, 0)
 
 
-@dataclass
-class _Layout:
-    frame: int
-    altitude: int
-    altitude_unit: Literal["ft", "m"]
-    optional: dict[str, int]
-    points: list[PointColumns]
-    widths: dict[str, int]
-    extra: dict[str, int] = field(default_factory=dict)
+class _Rows:
+    """The exposures read so far, a block at a time, and the problems found."""
 
+    def __init__(self, header: list[str], layout: Layout, decimal: str) -> None:
+        self.header, self.layout, self.decimal = header, layout, decimal
+        self.frames: list[str] = []
+        self.lines: list[int] = []
+        self.first_line: dict[str, int] = {}
+        self.numbers: dict[str, list[FloatArray]] = {k: [] for k in ("altitude", *OPTIONAL_COLUMNS)}
+        self.coordinates: list[FloatArray] = []
+        self.extras: list[dict[str, str]] = []
+        self.problems: list[Problem] = []
+        self.total = 0
 
-def _layout(header: list[str], line: int, labels: Sequence[str], read_as: str) -> _Layout:
-    problems: list[Problem] = []
+    def problem(self, p: Problem) -> None:
+        self.total += 1
+        if len(self.problems) < MAX_PROBLEMS:
+            self.problems.append(p)
 
-    def at(column: int, message: str) -> None:
-        problems.append(Problem(line, column + 1, header[column] or None, message))
-
-    seen: dict[str, int] = {}
-    axes: dict[tuple[str, int], dict[str, int]] = {}
-    altitude: list[int] = []
-    optional: dict[str, int] = {}
-    extra: dict[str, int] = {}
-    altitude_u: list[int] = []
-    frame = -1
-    for column, name in enumerate(header):
-        if name in seen:
-            at(column, f"repeats column {seen[name] + 1}")
-            continue
-        seen[name] = column
-        point = POINT_COLUMN.match(name)
-        if name == FRAME:
-            frame = column
-        elif name in ALTITUDE_COLUMNS:
-            altitude.append(column)
-        elif name in OPTIONAL_COLUMNS:
-            optional[name] = column
-        elif name in ALTITUDE_U_COLUMNS:
-            altitude_u.append(column)
-        elif point is not None:
-            label = point["label"]
-            if label not in labels:
-                known = ", ".join(labels) or "none registered"
-                at(column, f"there is no horizon camera labelled {label!r} (known: {known})")
-                continue
-            axes.setdefault((label, int(point["k"]) - 1), {})[point["axis"]] = column
-        elif not name:
-            at(column, "has no name")
-        elif EXTRA_COLUMN.match(name) and not RESERVED.search(name):
-            extra[name] = column
-        else:
-            at(
-                column,
-                "is not a column of a flight file (frame, altitude_ft or altitude_m, "
-                "altitude_u_ft or altitude_u_m, heading_deg, asp_kappa_deg, "
-                "<camera>.x<k>_mm, <camera>.y<k>_mm; any other column is kept as the "
-                "exposure's metadata if its name is up to 40 letters, digits, spaces and "
-                f"_()/#.:- and does not look like one of these); the file was read as {read_as}",
-            )
-    if frame < 0:
-        problems.append(Problem(line, None, None, "the header has no 'frame' column"))
-    if len(altitude) != 1:
-        problems.append(
-            Problem(
-                line,
-                altitude[1] + 1 if len(altitude) > 1 else None,
-                header[altitude[1]] if len(altitude) > 1 else None,
-                "give exactly one altitude column: altitude_ft or altitude_m (cells may be empty)",
-            )
+    def add(self, block: Sequence[tuple[int, list[str]]]) -> bool:
+        """Read ``block``, whole columns at once if it is well formed, else row by row
+        for its every problem; False once the file holds too many exposures."""
+        fast = fast_block(
+            block, self.header, self.layout, self.decimal, self.first_line, len(self.frames)
         )
-    points: list[PointColumns] = []
-    widths: dict[str, int] = {}
-    for (label, index), pair in sorted(axes.items()):
-        for axis, other in (("x", "y"), ("y", "x")):
-            if axis in pair and other not in pair:
-                at(pair[axis], f"has no partner column {label}.{other}{index + 1}_mm")
-        if "x" in pair and "y" in pair:
-            points.append(PointColumns(label, index, pair["x"], pair["y"]))
-            widths[label] = max(widths.get(label, 0), index + 1)
-    for label, width in widths.items():
-        have = {p.index for p in points if p.label == label}
-        for missing in sorted(set(range(width)) - have):
-            problems.append(
-                Problem(
-                    line,
-                    None,
-                    None,
-                    f"camera {label!r} has point columns up to {width} but none for point "
-                    f"{missing + 1} ({label}.x{missing + 1}_mm, {label}.y{missing + 1}_mm)",
+        if fast is None:
+            return self._add_rows(block)
+        self.first_line.update(zip(fast.frames, fast.lines, strict=True))
+        self._keep(fast)
+        return True
+
+    def _keep(self, block: Block) -> None:
+        self.frames += block.frames
+        self.lines += block.lines
+        for name, values in block.numbers.items():
+            self.numbers[name].append(values)
+        self.coordinates.append(block.coordinates)
+        self.extras += block.extras
+
+    def _add_rows(self, block: Sequence[tuple[int, list[str]]]) -> bool:
+        header, layout = self.header, self.layout
+        kept = Block([], [], {}, np.zeros(0), [])
+        numbers: dict[str, list[float]] = {k: [] for k in self.numbers}
+        coordinates: list[list[float]] = []
+        going = True
+        for line, row in block:
+            if len(row) != len(header):
+                self.problem(
+                    Problem(line, None, None, f"has {len(row)} fields, the header {len(header)}")
                 )
-            )
-    if altitude and altitude_u:
-        unit = ALTITUDE_COLUMNS[header[altitude[0]]]
-        for column in altitude_u:
-            if ALTITUDE_U_COLUMNS[header[column]] != unit:
-                at(column, f"must be in the altitude's unit: altitude_u_{unit}")
-        if len(altitude_u) > 1:
-            at(altitude_u[1], "give one altitude uncertainty column")
-        else:
-            optional["altitude_u"] = altitude_u[0]
-    if not points and not problems:
-        problems.append(
-            Problem(
-                line,
-                None,
-                None,
-                "the header has no point columns (<camera>.x1_mm, …); the file was read "
-                f"as {read_as}",
-            )
+                continue
+            if len(self.frames) + len(kept.frames) >= MAX_EXPOSURES:
+                self.problem(
+                    Problem(line, None, None, f"a flight file holds {MAX_EXPOSURES} at most")
+                )
+                going = False
+                break
+            errors_before = self.total
+            values = _row_values(row, header, layout, line, self.problem, self.decimal)
+            frame = row[layout.frame].strip()
+            if frame in self.first_line:
+                self.problem(
+                    Problem(
+                        line,
+                        layout.frame + 1,
+                        FRAME,
+                        f"frame {frame!r} already appears on line {self.first_line[frame]}",
+                    )
+                )
+            elif frame:
+                self.first_line[frame] = line
+            if self.total == errors_before:
+                kept.frames.append(frame)
+                kept.lines.append(line)
+                for name, value in values[0].items():
+                    numbers[name].append(value)
+                coordinates.append(values[1])
+                kept.extras.append({name: row[c].strip() for name, c in layout.extra.items()})
+        kept.numbers = {k: np.asarray(v, dtype=np.float64) for k, v in numbers.items()}
+        kept.coordinates = np.asarray(coordinates, dtype=np.float64).reshape(
+            len(kept.frames), 2 * len(layout.points)
         )
-    if problems:
-        raise FlightFileError(problems)
-    return _Layout(
-        frame=frame,
-        altitude=altitude[0],
-        altitude_unit=ALTITUDE_COLUMNS[header[altitude[0]]],
-        optional=optional,
-        points=points,
-        widths=widths,
-        extra=extra,
-    )
+        self._keep(kept)
+        return going
+
+    def column(self, name: str) -> FloatArray:
+        return np.concatenate(self.numbers[name]) if self.numbers[name] else np.zeros(0)
 
 
 def parse_flight(
@@ -319,95 +252,69 @@ def parse_flight(
     decimal = "," if decimal_comma(text, delimiter) else "."
     read_as = f"{DELIMITERS[delimiter]}-separated, decimal {decimal_name(decimal)}"
     reader = csv.reader(io.StringIO(text, newline=""), strict=True, delimiter=delimiter)
-    problems: list[Problem] = []
-    total_problems = 0
-
-    def problem(p: Problem) -> None:
-        nonlocal total_problems
-        total_problems += 1
-        if len(problems) < MAX_PROBLEMS:
-            problems.append(p)
-
     header: list[str] | None = None
     header_line = 0
-    layout: _Layout | None = None
-    frames: list[str] = []
-    lines: list[int] = []
-    first_line: dict[str, int] = {}
-    numbers: dict[str, list[float]] = {"altitude": [], **{n: [] for n in OPTIONAL_COLUMNS}}
-    coordinates: list[list[float]] = []
-    extras: list[dict[str, str]] = []
+    read: _Rows | None = None
+    block: list[tuple[int, list[str]]] = []
     rows_read = 0
     try:
         for row in reader:
             line = reader.line_num
             if is_blank_or_comment(row):
                 continue
-            if layout is None:
+            if read is None:
                 header = [cell.strip() for cell in row]
                 header_line = line
-                layout = _layout(header, line, labels, read_as)
+                read = _Rows(header, header_layout(header, line, labels, read_as), decimal)
                 continue
-            assert header is not None
             rows_read += 1
             if progress is not None and rows_read % PROGRESS_EVERY == 0:
                 progress(rows_read)
-            if len(row) != len(header):
-                problem(
-                    Problem(line, None, None, f"has {len(row)} fields, the header {len(header)}")
-                )
-                continue
-            if len(frames) >= MAX_EXPOSURES:
-                problem(Problem(line, None, None, f"a flight file holds {MAX_EXPOSURES} at most"))
-                break
-            errors_before = total_problems
-            values = _row_values(row, header, layout, line, problem, decimal)
-            frame = row[layout.frame].strip()
-            if frame in first_line:
-                problem(
-                    Problem(
-                        line,
-                        layout.frame + 1,
-                        FRAME,
-                        f"frame {frame!r} already appears on line {first_line[frame]}",
-                    )
-                )
-            elif frame:
-                first_line[frame] = line
-            if total_problems == errors_before:
-                frames.append(frame)
-                lines.append(line)
-                for name, value in values[0].items():
-                    numbers[name].append(value)
-                coordinates.append(values[1])
-                extras.append({name: row[c].strip() for name, c in layout.extra.items()})
+            block.append((line, row))
+            if len(block) >= BLOCK_ROWS:
+                going = read.add(block)
+                block = []
+                if not going:
+                    break
     except csv.Error as exc:
-        problem(Problem(reader.line_num, None, None, f"is not valid CSV: {exc}"))
-    if layout is None and not problems:
-        problem(Problem(None, None, None, "the file has no header row, and no exposures"))
-    if layout is not None and not frames and not problems:
-        problem(Problem(header_line + 1, None, None, "the file has a header but no exposures"))
-    if problems:
-        raise FlightFileError(problems, total_problems)
-    assert layout is not None and header is not None
-    n = len(frames)
-    flat = np.asarray(coordinates, dtype=np.float64).reshape(n, len(layout.points), 2)
+        # The rows before the one that is not CSV are read first, for their problems.
+        error = Problem(reader.line_num, None, None, f"is not valid CSV: {exc}")
+        going = read is None or not block or read.add(block)
+        block = []
+        if read is None:
+            raise FlightFileError([error]) from exc
+        if going:
+            read.problem(error)
+    if read is not None and block:
+        read.add(block)
+    if read is None:
+        raise FlightFileError(
+            [Problem(None, None, None, "the file has no header row, and no exposures")]
+        )
+    if not read.frames and not read.problems:
+        read.problem(Problem(header_line + 1, None, None, "the file has a header but no exposures"))
+    if read.problems:
+        raise FlightFileError(read.problems, read.total)
+    assert header is not None
+    layout = read.layout
+    n = len(read.frames)
+    flat = np.concatenate(read.coordinates).reshape(n, len(layout.points), 2)
     points = {label: np.full((n, width, 2), np.nan) for label, width in layout.widths.items()}
     for k, pc in enumerate(layout.points):
         points[pc.label][:, pc.index, :] = flat[:, k, :]
     return FlightFile(
         altitude_unit=layout.altitude_unit,
         header=header,
-        frames=frames,
-        lines=lines,
-        altitude=np.asarray(numbers["altitude"], dtype=np.float64),
-        heading_deg=np.asarray(numbers["heading_deg"], dtype=np.float64),
-        asp_kappa_deg=np.asarray(numbers["asp_kappa_deg"], dtype=np.float64),
+        frames=read.frames,
+        lines=read.lines,
+        altitude=read.column("altitude"),
+        heading_deg=read.column("heading_deg"),
+        asp_kappa_deg=read.column("asp_kappa_deg"),
         points_mm=points,
         point_columns=layout.points,
-        altitude_u=np.asarray(numbers["altitude_u"], dtype=np.float64),
+        altitude_u=read.column("altitude_u"),
         extra_columns=list(layout.extra),
-        extra=extras,
+        extra=read.extras,
         time_column=time_column(list(layout.extra)),
         delimiter=delimiter,
         decimal_mark=decimal,
@@ -446,7 +353,7 @@ def number_cell(
 def _row_values(
     row: list[str],
     header: list[str],
-    layout: _Layout,
+    layout: Layout,
     line: int,
     problem: Callable[[Problem], None],
     decimal: str = ".",

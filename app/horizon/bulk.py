@@ -14,7 +14,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 import psycopg
-from sqlalchemy import Table, text
+from sqlalchemy import JSON, BigInteger, Boolean, Float, Integer, String, Table, text
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -42,27 +42,49 @@ def allocate_ids(db: Session, table: Table, count: int) -> list[int]:
     return list(range(start, start + count))
 
 
+def copy_types(table: Table, columns: Sequence[str]) -> list[str]:
+    """The PostgreSQL types a binary COPY into ``columns`` sends: each column's own, but
+    text for strings and JSON (json's binary form is its text)."""
+    names = []
+    for name in columns:
+        kind = table.c[name].type
+        if isinstance(kind, Boolean):
+            names.append("bool")
+        elif isinstance(kind, Integer):
+            names.append("int8" if isinstance(kind, BigInteger) else "int4")
+        elif isinstance(kind, Float):
+            names.append("float8")
+        elif isinstance(kind, String | JSON):
+            names.append("text")
+        else:
+            raise TypeError(f"{table.name}.{name}: no binary COPY for {kind!r}")
+    return names
+
+
 def insert_rows(
     db: Session, table: Table, columns: Sequence[str], rows: Iterable[Sequence[Any]]
 ) -> None:
     """Insert ``rows`` (tuples in the order of ``columns``; None for NULL). Leave ``id``
-    out of ``columns`` and the database numbers the rows itself."""
+    out of ``columns`` and the database numbers the rows itself. No rows: no statement."""
+    listed = rows if isinstance(rows, list) else list(rows)
+    if not listed:
+        return
     names = ", ".join(columns)
     connection = db.connection()
     if connection.dialect.name == "postgresql":
         driver = connection.connection.driver_connection
         assert driver is not None
-        statement = f"COPY {table.name} ({names}) FROM STDIN"
+        # Binary: the server converts no text, and the driver sends floats as they are.
+        statement = f"COPY {table.name} ({names}) FROM STDIN (FORMAT BINARY)"
         try:
             with driver.cursor() as cursor, cursor.copy(statement) as copy:
-                for row in rows:
+                copy.set_types(copy_types(table, columns))
+                for row in listed:
                     copy.write_row(row)
         except psycopg.IntegrityError as exc:
             # COPY runs on the driver's own cursor: say it as SQLAlchemy would.
             raise IntegrityError(statement, None, exc) from exc
         return
     marks = ", ".join("?" for _ in columns)
-    listed = list(rows)
-    if listed:
-        statement = f"INSERT INTO {table.name} ({names}) VALUES ({marks})"
-        connection.exec_driver_sql(statement, listed)
+    statement = f"INSERT INTO {table.name} ({names}) VALUES ({marks})"
+    connection.exec_driver_sql(statement, listed)

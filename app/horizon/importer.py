@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
-from sqlalchemy import event
+from sqlalchemy import event, text
 from sqlalchemy.exc import IntegrityError, SQLAlchemyError
 from sqlalchemy.orm import Session, SessionTransaction
 
@@ -54,6 +54,9 @@ PROGRESS_S = 0.5
 # busy two-core machine, another writer's p99 wait was 311 ms with 1000 rows and 160 ms
 # with 500 (bench/import_benchmark.py).
 CHUNK_ROWS = 500
+# PostgreSQL locks rows, not the database: a longer chunk holds up no other writer, and
+# fewer statements and commits do the same work.
+CHUNK_ROWS_POSTGRESQL = 2000
 # SQLite has one write lock, and the import would take it again the moment it let go,
 # before a writer polling for it (every 2 ms at most, app.sqlite_write_lock) noticed: it
 # lets go for this long after each chunk. PostgreSQL locks rows; it needs no pause.
@@ -213,11 +216,13 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
         job, cameras = _load(database, job_id)
         total = count_lines(source) if isinstance(source, Path) else source.count(b"\n") - 1
         problems = _Problems()
-        pause_s = SQLITE_PAUSE_S if database.dialect == "sqlite" else 0.0
+        sqlite = database.dialect == "sqlite"
+        pause_s = SQLITE_PAUSE_S if sqlite else 0.0
+        rows = CHUNK_ROWS if sqlite else CHUNK_ROWS_POSTGRESQL
         with (
             _Ticker(database, job_id, max(total, 0)) as ticker,
             _opened(source) as stream,
-            closing(read_ahead(_prepared(chunks(stream, CHUNK_ROWS), cameras, job))) as prepared,
+            closing(read_ahead(_prepared(chunks(stream, rows), cameras, job))) as prepared,
         ):
             for ready in prepared:
                 problems.merge(ready.problems)
@@ -231,6 +236,8 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
                     with database.transaction() as db:
                         if not jobs.take_for_writing(db, job_id):
                             raise _JobLostError
+                        if not sqlite:
+                            _no_flush_wait(db)
                         stage_chunk(db, staged, parsed, used, result)
                 except IntegrityError:
                     # The flight's unique frames: a frame an earlier chunk had (the
@@ -268,6 +275,14 @@ def run_job(database: Database, job_id: int, source: bytes | Path, actor: Princi
             "nothing of the file was stored",
         )
         _fail(database, job_id, [problem], 1, staged)
+
+
+def _no_flush_wait(db: Session) -> None:
+    """PostgreSQL commits this chunk without waiting for its log to reach the disk. A
+    crash may lose it, as it may lose an unfinished import: the flight is unpublished, and
+    its staging is swept. The publish waits as every commit does, and the log is written
+    in order, so a published flight has every chunk before it on disk."""
+    db.execute(text("SET LOCAL synchronous_commit TO OFF"))
 
 
 def _discard(database: Database, job_id: int) -> None:

@@ -125,6 +125,7 @@ def test_a_file_bad_in_its_last_chunk_leaves_nothing(
     lab: Lab, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(importer, "CHUNK_ROWS", 4)
+    monkeypatch.setattr(importer, "CHUNK_ROWS_POSTGRESQL", 4)
     camera = lab.camera()
     register(lab, camera["id"], FORWARD_AFT)
     lines = _content(11).splitlines()
@@ -142,6 +143,7 @@ def test_a_frame_repeated_in_a_later_chunk_is_refused_with_both_lines(
     lab: Lab, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(importer, "CHUNK_ROWS", 3)
+    monkeypatch.setattr(importer, "CHUNK_ROWS_POSTGRESQL", 3)
     camera = lab.camera()
     register(lab, camera["id"], FORWARD_AFT)
     lines = _content(7).splitlines()

@@ -1,9 +1,10 @@
 """The fast path of reading a flight file: a block of rows checked and converted a whole
-column at a time (the csv module's cells joined, one regular expression over each column,
-numpy's conversion), for the well-formed file. It only says yes or no: a block with any
-problem at all gets None, and is read again cell by cell (app.horizon.flight_csv), which
-finds and words every problem. So a block this accepts must be one the cell-by-cell path
-accepts, with the same values: every rule here is one of that path's, or stricter.
+column at a time (the csv module's cells joined, one search over each column for a
+character no number has, numpy's conversion), for the well-formed file. It only says yes
+or no: a block with any problem at all gets None, and is read again cell by cell
+(app.horizon.flight_csv), which finds and words every problem. So a block this accepts
+must be one the cell-by-cell path accepts, with the same values: every rule here is one
+of that path's, or stricter.
 
 Measured on 10⁵ exposures × 2 cameras × 2 points: see CONVENTIONS.md, "Performance
 exceptions". No database, no web framework.

@@ -203,13 +203,14 @@ def _plain_writer(hint: Any) -> Convert:
         each = _writer(args[1])
         return lambda value: {str(k): each(v) for k, v in value.items()}
     if isinstance(hint, type) and dataclasses.is_dataclass(hint):
-        # Resolved on first use: a record may hold records of its own type (as_found).
-        fields: list[tuple[str, Convert]] = []
+        # Resolved on first use: a record may hold records of its own type (as_found). The
+        # list is made whole before it is stored, so a thread never sees half of it.
+        resolved: list[list[tuple[str, Convert]]] = []
 
         def write_record(value: Any) -> dict[str, Any]:
-            if not fields:
-                fields.extend((name, _writer(h)) for name, h, _ in _fields(hint))
-            return {name: write(getattr(value, name)) for name, write in fields}
+            if not resolved:
+                resolved.append([(name, _writer(h)) for name, h, _ in _fields(hint)])
+            return {name: write(getattr(value, name)) for name, write in resolved[0]}
 
         return write_record
     if isinstance(hint, type) and issubclass(hint, Enum):
@@ -239,13 +240,13 @@ def _plain_reader(hint: Any) -> Convert:
         return lambda value: {str(k): each(v) for k, v in value.items()}
     if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         cls = hint
-        fields: list[tuple[str, Convert, bool]] = []
+        resolved: list[list[tuple[str, Convert, bool]]] = []
 
         def read_record(data: Mapping[str, Any]) -> Any:
-            if not fields:
-                fields.extend((name, _reader(h), default) for name, h, default in _fields(cls))
+            if not resolved:
+                resolved.append([(name, _reader(h), has) for name, h, has in _fields(cls)])
             values: dict[str, Any] = {}
-            for name, read, has_default in fields:
+            for name, read, has_default in resolved[0]:
                 if name in data:
                     values[name] = read(data[name])
                 elif not has_default:

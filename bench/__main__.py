@@ -6,7 +6,7 @@ the figures go to the terminal and to bench/RESULTS.md with the date and the mac
 ``BENCH_SCALE`` (an environment variable, e.g. ``BENCH_SCALE=0.05 make bench``) scales the
 sizes of the benchmarks that have a size goal (the flight import, the scale of the records:
 10⁶ sessions and 10⁷ exposures in `lists`), for a quick check; the default, 1, is the goals'
-own sizes.
+own sizes. ``BENCH_LISTS_SCALE`` scales `lists` alone. Both are written into RESULTS.md.
 """
 
 from __future__ import annotations
@@ -64,8 +64,10 @@ def bench_submit(directory: Path, quick: bool) -> list[Row]:
 
 def bench_lists(directory: Path, quick: bool) -> list[Row]:
     """Scale of the records: 10⁶ sessions and 10⁷ stored exposures at BENCH_SCALE=1
-    (10⁴ and 10⁵ with --quick), on SQLite and PostgreSQL; each database is deleted after."""
-    scale = _scale(quick) * (0.1 if quick else 1)
+    (10⁴ and 10⁵ with --quick), on SQLite and PostgreSQL; each database is deleted after.
+    ``BENCH_LISTS_SCALE`` sets this benchmark's scale alone: at full size the two databases
+    take 13 and 17 GB and most of an hour to fill on two cores."""
+    scale = float(os.environ.get("BENCH_LISTS_SCALE", _scale(quick))) * (0.1 if quick else 1)
     sessions = max(1000, round(1_000_000 * scale))
     exposures = max(10_000, round(10_000_000 * scale))
     rows = []
@@ -146,6 +148,9 @@ BENCHMARKS: dict[str, Callable[[Path, bool], list[Row]]] = {
 }
 
 
+SCALES = ("BENCH_SCALE", "BENCH_LISTS_SCALE")
+
+
 def load_average() -> float:
     """The one-minute load average: how busy the machine was, beside every figure (tails
     and absolute times mean little on a shared machine)."""
@@ -169,6 +174,8 @@ def render(rows: list[Row], quick: bool, loads: dict[str, tuple[float, float]]) 
             f"| {row.benchmark} | {row.measured} | {row.baseline} | {row.ratio:.2f} | "
             f"{row.target} | {'yes' if row.met else 'NO'} |"
         )
+    scales = [f"{name}={os.environ[name]}" for name in SCALES if name in os.environ]
+    lines += ["", "Sizes: " + (", ".join(scales) if scales else "the goals' own") + "."]
     if loads:
         spans = ", ".join(f"{name} {a:.1f} → {b:.1f}" for name, (a, b) in loads.items())
         lines += ["", f"Load average (one minute) before → after each benchmark: {spans}."]

@@ -1,7 +1,7 @@
 """The horizon reduction's results as JSON records: one dict per exposure in the field names
 the REST API answers and a stored flight shows, None where the reduction gives NaN. The
 API's response (app.calculations.horizon_service) and the stored flights
-(app.horizon.flights) are made from these, so both give one shape."""
+(app.horizon.queries.flights) are made from these, so both give one shape."""
 
 from __future__ import annotations
 

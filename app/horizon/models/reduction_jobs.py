@@ -17,7 +17,7 @@ class HorizonReductionJob(Base):
     """The progress of one re-reduction of a stored flight, readable by every worker.
 
     Leased like an import (HorizonImportJob): a job whose lease has run out is reported
-    interrupted, and its staged set is removed by the sweep (app.horizon.staging).
+    interrupted, and its staged set is removed by the sweep (app.horizon.service.staging).
     """
 
     __tablename__ = "horizon_reduction_job"

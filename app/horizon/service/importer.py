@@ -1,11 +1,11 @@
 """Running a flight import in a thread of the worker that accepted the upload.
 
 The file is spooled to disk as it is received, then read in chunks of rows: each chunk is
-parsed, checked, reduced and staged (app.horizon.store) in a short transaction of its
+parsed, checked, reduced and staged (app.horizon.service.store) in a short transaction of its
 own, so neither the memory nor the write lock grows with the file. The flight is
 published in one short transaction at the end, whole; a file with a problem anywhere is
 read to its end for every problem, and its staging discarded. The progress lives in the
-job's row (app.horizon.jobs), never in this process.
+job's row (app.horizon.service.jobs), never in this process.
 """
 
 from __future__ import annotations
@@ -291,7 +291,7 @@ def _discard(database: Database, job_id: int) -> None:
     try:
         staging.discard_for_job(database, job_id)
     except SQLAlchemyError:
-        # The sweep (app.horizon.staging) finds the staging later and removes it.
+        # The sweep (app.horizon.service.staging) finds the staging later and removes it.
         log.exception("could not remove the staging of import job %s", job_id)
 
 

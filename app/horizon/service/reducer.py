@@ -1,14 +1,14 @@
 """Reducing a stored flight again, in a thread of the worker that accepted the request.
 
-As an import is (app.horizon.importer): the stored exposures are read a chunk at a time
+As an import is (app.horizon.service.importer): the stored exposures are read a chunk at a time
 with their points, reduced with the batch numerics, and their results staged into an
-unpublished result set (app.horizon.store), each chunk in a short write transaction of
+unpublished result set (app.horizon.service.store), each chunk in a short write transaction of
 its own, so that neither memory nor the write lock grows with the flight; the set is
 published in one short transaction at the end, whole, with the next number of the
 flight. Reading and reducing the next chunks run in a thread of their own while the
 database stores this one. A failure removes the staging before it says so; a worker
-that stopped leaves it to the sweep (app.horizon.staging). The progress lives in the
-job's row (app.horizon.reduction_jobs), never in this process.
+that stopped leaves it to the sweep (app.horizon.service.staging). The progress lives in the
+job's row (app.horizon.service.reduction_jobs), never in this process.
 """
 
 from __future__ import annotations
@@ -165,7 +165,7 @@ def _plan(database: Database, job_id: int) -> Plan:
 def _columns(db: Session, statement: ClauseElement, width: int) -> list[tuple[Any, ...]]:
     """The statement's result as columns, read by the driver itself in the session's
     transaction: building the ORM's row objects for millions of points costs several
-    times the read (as app.horizon.bulk writes through the driver)."""
+    times the read (as app.horizon.service.bulk writes through the driver)."""
     connection = db.connection()
     sql = str(statement.compile(dialect=connection.dialect, compile_kwargs={"literal_binds": True}))
     driver = connection.connection.driver_connection
@@ -422,7 +422,7 @@ def _discard(database: Database, job_id: int) -> None:
     try:
         staging.discard_for_reduction_job(database, job_id)
     except SQLAlchemyError:
-        # The sweep (app.horizon.staging) finds the staging later and removes it.
+        # The sweep (app.horizon.service.staging) finds the staging later and removes it.
         log.exception("could not remove the staging of re-reduction job %s", job_id)
 
 

@@ -1,9 +1,9 @@
 """Re-reduction jobs as rows: create (with the checks a request answers at once), lease,
-progress, finish, and the staleness rule, as import jobs have (app.horizon.jobs).
+progress, finish, and the staleness rule, as import jobs have (app.horizon.service.jobs).
 
 The worker running a job holds a lease and renews it in every write of a chunk; a job
 whose lease ran out lost its worker and is reported, then marked, interrupted: its staged
-set was never published, and the sweep removes it (app.horizon.staging).
+set was never published, and the sweep removes it (app.horizon.service.staging).
 """
 
 from __future__ import annotations

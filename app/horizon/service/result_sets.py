@@ -1,6 +1,6 @@
 """A flight's result sets: choosing a set, and saying what has changed since a set was
 made. Readers see published sets only: a set being reduced again is staged unpublished
-(app.horizon.reducer). Each set records what it was reduced with: each horizon camera's
+(app.horizon.service.reducer). Each set records what it was reduced with: each horizon camera's
 revision and mount calibration, the algorithm version, who, when and why.
 """
 

@@ -7,7 +7,7 @@ no reader sees; ``sweep`` marks such jobs interrupted and deletes their staging,
 transactions, so that neither the lapse nor the cleaning holds up other writers. Every
 worker process sweeps every few seconds (``Sweeper``), and an import's own failure
 discards its staging at once. A re-reduction stages its new result set the same way
-(app.horizon.reducer), named in its job's row, and is swept alike.
+(app.horizon.service.reducer), named in its job's row, and is swept alike.
 """
 
 from __future__ import annotations

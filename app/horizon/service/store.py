@@ -5,9 +5,9 @@ An import is whole or absent without holding the write lock for its length (on S
 long write transaction would stop every other writer of the lab): the flight is staged
 unpublished, chunk by chunk in short transactions (``begin_staging``, ``stage_chunk``),
 then published in one short transaction (``publish``). Readers see published flights
-only; a failed or abandoned import's staging is deleted (app.horizon.staging). A stored
+only; a failed or abandoned import's staging is deleted (app.horizon.service.staging). A stored
 flight reduced again stages its new result set alike (``begin_result_set``,
-``stage_results``; app.horizon.reducer publishes it).
+``stage_results``; app.horizon.service.reducer publishes it).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The rows of a flight's exposures, points and results, written by bulk inserts
-(app.horizon.bulk) a chunk at a time, in the caller's transaction: columns of numbers
+(app.horizon.service.bulk) a chunk at a time, in the caller's transaction: columns of numbers
 in, as few statements as there are tables out.
 """
 

@@ -92,7 +92,7 @@ class _Writer:
             sql = f"INSERT INTO {table} ({names}) VALUES ({', '.join('?' * len(columns))})"
             iterator = iter(rows)
             while batch := list(islice(iterator, BATCH)):
-                self.connection.exec_driver_sql(sql, batch)  # type: ignore[arg-type]
+                self.connection.exec_driver_sql(sql, batch)
             return
         raw = self.connection.connection.driver_connection
         with (
@@ -175,7 +175,7 @@ def _records(database_url: str, seeded: Seeded, flights: int) -> tuple[list[int]
                 )
                 for i in range(INSTRUMENTS - 1)
             ]
-            db.add_all(bodies + instruments)
+            db.add_all([*bodies, *instruments])
             db.flush()
             db.add_all([first_calibration(i) for i in instruments])
             seeded_body = db.get(CameraBody, seeded.camera_id)

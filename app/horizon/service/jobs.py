@@ -9,8 +9,6 @@ reported, then marked, interrupted: nothing of it was stored (see app.horizon.se
 from __future__ import annotations
 
 import datetime as dt
-import os
-import socket
 from collections.abc import Sequence
 from typing import Any, Literal
 
@@ -27,10 +25,11 @@ from app.horizon.flight_csv import Problem
 from app.horizon.models.flights import HorizonFlight
 from app.horizon.models.imports import HorizonImportJob
 from app.horizon.schemas.imports import ImportCreate, ImportErrorOut, ImportJobRead
+from app.horizon.service import leases
 from app.horizon.service.cameras import camera_body, list_horizon_cameras
 
 Status = Literal["queued", "running", "succeeded", "failed", "interrupted"]
-UNFINISHED = ("queued", "running")
+UNFINISHED = leases.UNFINISHED
 
 # A running worker renews its lease every HEARTBEAT_S; missing three renewals means it
 # is gone. A queued job gets longer: its thread starts after the request's commit.
@@ -118,25 +117,10 @@ def read_job(job: HorizonImportJob, now: dt.datetime | None = None) -> ImportJob
 
 
 def mark_interrupted(db: Session, now: dt.datetime) -> int:
-    """Write down what effective_status already says of every job whose lease ran out.
-
-    Atomic (one UPDATE on the lease condition): a worker finishing at the same moment
-    either committed first, and its job is no longer unfinished, or finds its job taken
-    from it and rolls back its flight.
-    """
-    outcome = db.execute(
-        update(HorizonImportJob)
-        .where(HorizonImportJob.status.in_(UNFINISHED), HorizonImportJob.lease_expires_at < now)
-        .values(
-            status="interrupted",
-            phase="interrupted",
-            finished_at=now,
-            errors=[INTERRUPTED.as_dict()],
-            error_count=1,
-        )
-        .execution_options(synchronize_session=False)
-    )
-    return int(outcome.rowcount)  # type: ignore[attr-defined]
+    """Write down what effective_status already says of every job whose lease ran out
+    (``leases.mark_lapsed``: a worker finishing at the same moment either committed
+    first or finds its job taken from it and rolls back its flight)."""
+    return leases.mark_lapsed(db, HorizonImportJob, now, INTERRUPTED.as_dict())
 
 
 def create_job(
@@ -274,41 +258,13 @@ def list_jobs(db: Session, camera_id: int, limit: int = 20) -> list[HorizonImpor
 
 def _renew(db: Session, job_id: int, lease: dt.timedelta | None, **values: Any) -> bool:
     """Renew the lease of a job this worker still holds; False when it was taken away."""
-    now = utcnow()
-    if lease is not None:
-        values.update(heartbeat_at=now, lease_expires_at=now + lease)
-    outcome = db.execute(
-        update(HorizonImportJob)
-        .where(HorizonImportJob.id == job_id, HorizonImportJob.status == "running")
-        .values(**values)
-        .execution_options(synchronize_session=False)
-    )
-    return int(outcome.rowcount) == 1  # type: ignore[attr-defined]
+    return leases.renew_held(db, HorizonImportJob, job_id, lease, **values)
 
 
 def claim(database: Database, job_id: int) -> bool:
     """Move a queued job to running under this worker's lease; False if it is not queued
     any more (interrupted meanwhile)."""
-    now = utcnow()
-    with database.transaction() as db:
-        outcome = db.execute(
-            update(HorizonImportJob)
-            .where(
-                HorizonImportJob.id == job_id,
-                HorizonImportJob.status == "queued",
-                HorizonImportJob.lease_expires_at >= now,
-            )
-            .values(
-                status="running",
-                phase="reading",
-                worker=f"{socket.gethostname()}:{os.getpid()}"[:100],
-                started_at=now,
-                heartbeat_at=now,
-                lease_expires_at=now + LEASE,
-            )
-            .execution_options(synchronize_session=False)
-        )
-        return int(outcome.rowcount) == 1  # type: ignore[attr-defined]
+    return leases.claim(database, HorizonImportJob, job_id, LEASE)
 
 
 def renew(database: Database, job_id: int, lease: dt.timedelta = LEASE, **values: Any) -> bool:

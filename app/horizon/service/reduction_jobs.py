@@ -9,8 +9,6 @@ set was never published, and the sweep removes it (app.horizon.service.staging).
 from __future__ import annotations
 
 import datetime as dt
-import os
-import socket
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,6 +24,7 @@ from app.horizon.models.flights import HorizonReduction
 from app.horizon.models.reduction_jobs import HorizonReductionJob
 from app.horizon.queries.flights import get_flight
 from app.horizon.schemas.flights import ReductionCreate, ReductionJobError, ReductionJobRead
+from app.horizon.service import leases
 from app.horizon.service.jobs import LEASE, QUEUED_LEASE, UNFINISHED, Status
 from app.horizon.service.result_sets import get_result_set
 
@@ -175,74 +174,27 @@ def set_number(db: Session, job: HorizonReductionJob) -> int | None:
 
 
 def mark_interrupted(db: Session, now: dt.datetime) -> int:
-    """Write down what effective_status says of every job whose lease ran out, in one
-    UPDATE on the lease condition (as app.horizon.jobs.mark_interrupted)."""
-    outcome = db.execute(
-        update(HorizonReductionJob)
-        .where(
-            HorizonReductionJob.status.in_(UNFINISHED), HorizonReductionJob.lease_expires_at < now
-        )
-        .values(
-            status="interrupted",
-            phase="interrupted",
-            finished_at=now,
-            errors=[INTERRUPTED],
-            error_count=1,
-        )
-        .execution_options(synchronize_session=False)
-    )
-    return int(outcome.rowcount)  # type: ignore[attr-defined]
+    """Write down what effective_status says of every job whose lease ran out, as
+    import jobs are (``leases.mark_lapsed``)."""
+    return leases.mark_lapsed(db, HorizonReductionJob, now, INTERRUPTED)
 
 
 def claim(database: Database, job_id: int) -> bool:
     """Move a queued job to running under this worker's lease; False if it is not queued
     any more (interrupted meanwhile)."""
-    now = utcnow()
-    with database.transaction() as db:
-        outcome = db.execute(
-            update(HorizonReductionJob)
-            .where(
-                HorizonReductionJob.id == job_id,
-                HorizonReductionJob.status == "queued",
-                HorizonReductionJob.lease_expires_at >= now,
-            )
-            .values(
-                status="running",
-                phase="reading",
-                worker=f"{socket.gethostname()}:{os.getpid()}"[:100],
-                started_at=now,
-                heartbeat_at=now,
-                lease_expires_at=now + LEASE,
-            )
-            .execution_options(synchronize_session=False)
-        )
-        return int(outcome.rowcount) == 1  # type: ignore[attr-defined]
+    return leases.claim(database, HorizonReductionJob, job_id, LEASE)
 
 
 def take_for_writing(db: Session, job_id: int, **values: Any) -> bool:
     """First thing in each write transaction of a job: lock its row until commit, renew
     its lease (with ``values``: its progress) and check that it is still this worker's.
     Whoever would mark it interrupted waits for the commit."""
-    now = utcnow()
-    outcome = db.execute(
-        update(HorizonReductionJob)
-        .where(HorizonReductionJob.id == job_id, HorizonReductionJob.status == "running")
-        .values(heartbeat_at=now, lease_expires_at=now + LEASE, **values)
-        .execution_options(synchronize_session=False)
-    )
-    return int(outcome.rowcount) == 1  # type: ignore[attr-defined]
+    return leases.renew_held(db, HorizonReductionJob, job_id, LEASE, **values)
 
 
 def renew(database: Database, job_id: int, lease: dt.timedelta = LEASE) -> bool:
-    now = utcnow()
     with database.transaction() as db:
-        outcome = db.execute(
-            update(HorizonReductionJob)
-            .where(HorizonReductionJob.id == job_id, HorizonReductionJob.status == "running")
-            .values(heartbeat_at=now, lease_expires_at=now + lease)
-            .execution_options(synchronize_session=False)
-        )
-        return int(outcome.rowcount) == 1  # type: ignore[attr-defined]
+        return leases.renew_held(db, HorizonReductionJob, job_id, lease)
 
 
 def succeed(db: Session, job_id: int, reduction_id: int, exposures: int) -> None:

@@ -223,7 +223,8 @@ def test_from_an_empty_database_to_a_certificate_of_this_laboratory(
     shot(reviewer, "certificate-issued")
     number = reviewer.url.split("/certificates/")[1].split("?")[0]
     verify_url = f"{PUBLIC_URL}/verify/{number}"
-    assert verify_url in reviewer.content()
+    # The link prints in pieces, a line each (site, path, code): read it without the tags.
+    assert verify_url in re.sub(r"<[^>]+>|\s+", "", reviewer.content())
 
     pdf = _api(server, records_token, "GET", f"/api/v1/certificates/{number}/pdf").content
     text = pdf_text(pdf, tmp_path)

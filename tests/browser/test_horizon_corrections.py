@@ -117,6 +117,9 @@ def test_correct_a_camera_and_reduce_a_flight_again(
 
     page.get_by_label("Why reduce again").fill("forward mount calibrated")
     page.get_by_role("button", name="Reduce again").click()
+    # A re-reduction is a job: its page follows it and, once published, links the flight.
+    page.wait_for_url(re.compile(r"/horizon/reductions/\d+$"))
+    page.get_by_role("link", name="See the flight and its new results").click(timeout=60_000)
     page.wait_for_url(re.compile(r"\?reduced=1$"))
     page.get_by_role("heading", name="Result set 2 of 2").wait_for()
     assert page.locator("#changed-since").count() == 0

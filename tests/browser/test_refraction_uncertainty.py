@@ -73,7 +73,10 @@ def test_u_k_at_the_import_and_when_reduced_again(
 
     page.get_by_label("Uncertainty of the refraction coefficient k").fill("0.08")
     page.get_by_role("button", name="Reduce again").click()
-    page.wait_for_url(re.compile(r"reduced=1"))
+    # A re-reduction is a job: its page follows it and, once published, links the flight.
+    page.wait_for_url(re.compile(r"/horizon/reductions/\d+$"))
+    page.get_by_role("link", name="See the flight and its new results").click(timeout=60_000)
+    page.wait_for_url(re.compile(r"\?reduced=1$"))
     shot(page, "reduced-again")
     sets = server.api("GET", f"/api/v1/horizon-flights/{flight_id}/reductions")["items"]
     assert sorted(s["refraction_k_u"] for s in sets) == [0.05, 0.08]

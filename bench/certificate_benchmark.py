@@ -56,15 +56,27 @@ def issue_one(server: Server, seeded: Seeded) -> tuple[str, str]:
     tech = {"Authorization": f"Bearer {seeded.token}"}
     with httpx.Client(base_url=server.url, timeout=60) as client:
         customer = client.post("/api/v1/customers", json={"name": "Bench Survey Ltd"}, headers=tech)
-        client.patch(
-            f"/api/v1/cameras/{seeded.camera_id}",
-            json={"customer_id": customer.json()["id"]},
+        # A camera body of its own: the seeded one may have sessions waiting for review
+        # (the felt-latency technicians'), and a camera is not edited while one does.
+        camera = client.post(
+            "/api/v1/cameras",
+            json={
+                "make": "Wild",
+                "model": "RC10",
+                "serial": "CERTIFIED-1",
+                "format_width_mm": 230.0,
+                "format_height_mm": 230.0,
+                "fiducial_layout": "side",
+                "fiducial_distance_mm": 226.0,
+                "customer_id": customer.json()["id"],
+            },
             headers=tech,
-        ).raise_for_status()
+        )
+        camera.raise_for_status()
         session = client.post(
             "/api/v1/sessions",
             json={
-                "camera_id": seeded.camera_id,
+                "camera_id": camera.json()["id"],
                 "method": "superposition",
                 "instrument_id": seeded.instrument_id,
                 "specification_id": seeded.specification_id,

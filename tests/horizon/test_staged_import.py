@@ -23,6 +23,7 @@ from app.horizon.models.flights import (
     HorizonResult,
 )
 from app.horizon.models.imports import HorizonImportJob
+from app.horizon.queries import search
 from app.horizon.schemas.imports import ImportCreate
 from app.horizon.service import importer, jobs, staging, store
 from app.horizon.service.cameras import list_horizon_cameras, reduction_camera
@@ -110,6 +111,8 @@ def test_a_staged_flight_is_invisible_until_published(lab: Lab) -> None:
     listed = lab.get(f"/api/v1/cameras/{camera['id']}/horizon-flights").json()
     assert listed["items"] == []
     assert lab.get(f"/api/v1/horizon-imports/{job_id}").json()["flight_id"] is None
+    with lab.database.transaction(write=False) as db:
+        assert search.search(db, search.FlightQuery()) == [], "nor does the flights search"
     with lab.database.transaction() as db:
         assert jobs.take_for_writing(db, job_id)
         flight = store.publish(db, _actor(lab), staged)

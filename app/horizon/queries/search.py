@@ -70,10 +70,12 @@ def _like(text: str) -> str:
 
 
 def search(db: Session, query: FlightQuery) -> list[FoundFlight]:
+    """Published flights only: one an import is still staging does not exist yet."""
     statement = (
         select(HorizonFlight, CameraBody, Customer.name)
         .join(CameraBody, CameraBody.id == HorizonFlight.camera_id)
         .outerjoin(Customer, Customer.id == CameraBody.customer_id)
+        .where(HorizonFlight.published)
     )
     if query.camera:
         pattern = _like(query.camera)

@@ -253,3 +253,21 @@ def test_a_stated_focal_length_uncertainty_enters_the_budget(lab: Lab) -> None:
     ]
     assert_close(lines, theirs)
     assert_close([e["result"] for e in second["items"]], stateless.json()["exposures"])
+
+
+def test_the_camera_s_flights_each_carry_their_newest_set(lab: Lab) -> None:
+    rng = np.random.default_rng(21)
+    camera = lab.camera()
+    register(lab, camera["id"], FORWARD_AFT)
+    ids = []
+    for label in ("first", "second"):
+        flight = simulate_flight(rng, 6, FORWARD_AFT, points=(2, 3))
+        ids.append(import_flight(lab, camera["id"], flight_csv(flight, FORWARD_AFT), label=label))
+    again = reduced_set(lab, ids[0]["flight_id"], {"reason": "finer", "point_u_mm": 0.001})
+    listed = lab.get(f"/api/v1/cameras/{camera['id']}/horizon-flights").json()["items"]
+    newest = {f["id"]: f["reduction"] for f in listed}
+    assert newest[ids[0]["flight_id"]]["id"] == again["id"]
+    assert newest[ids[0]["flight_id"]]["sequence"] == 2
+    assert newest[ids[1]["flight_id"]]["sequence"] == 1
+    one = lab.get(f"/api/v1/horizon-flights/{ids[0]['flight_id']}").json()
+    assert one["reduction"] == newest[ids[0]["flight_id"]], "the list says what the flight says"

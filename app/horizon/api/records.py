@@ -243,9 +243,8 @@ def list_flights(
     camera_id: PathId, db: Db, _: Viewer, limit: Limit = 50, offset: Offset = 0
 ) -> FlightPage:
     rows = flights.list_flights(db, camera_id, limit=limit + 1, offset=offset)
-    return FlightPage.of(
-        rows, limit, offset, lambda f: flights.read_flight(f, flights.latest_reduction(db, f.id))
-    )
+    newest = flights.latest_reductions(db, [f.id for f in rows[:limit]])
+    return FlightPage.of(rows, limit, offset, lambda f: flights.read_flight(f, newest.get(f.id)))
 
 
 @router.get("/horizon-flights/{flight_id}")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,6 +86,25 @@ def latest_reduction(db: Session, flight_id: int) -> HorizonReduction | None:
         .limit(1)
     )
     return db.scalar(query)
+
+
+def latest_reductions(db: Session, flight_ids: Sequence[int]) -> dict[int, HorizonReduction]:
+    """Each flight's newest published result set, in one query for a page of flights
+    (not one a flight); a flight without one is absent."""
+    if not flight_ids:
+        return {}
+    newest = (
+        select(HorizonReduction.flight_id, func.max(HorizonReduction.sequence).label("top"))
+        .where(HorizonReduction.flight_id.in_(flight_ids), HorizonReduction.published)
+        .group_by(HorizonReduction.flight_id)
+        .subquery()
+    )
+    query = select(HorizonReduction).join(
+        newest,
+        (HorizonReduction.flight_id == newest.c.flight_id)
+        & (HorizonReduction.sequence == newest.c.top),
+    )
+    return {r.flight_id: r for r in db.scalars(query)}
 
 
 def read_flight(flight: HorizonFlight, reduction: HorizonReduction | None) -> FlightRead:

@@ -12,7 +12,7 @@ import datetime as dt
 from collections.abc import Sequence
 from typing import Any, Literal
 
-from sqlalchemy import select, update
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
@@ -286,37 +286,27 @@ def stage(db: Session, job_id: int, flight_id: int) -> None:
 
 
 def succeed(db: Session, job_id: int, flight_id: int, exposures: int) -> None:
-    now = utcnow()
-    db.execute(
-        update(HorizonImportJob)
-        .where(HorizonImportJob.id == job_id)
-        .values(
-            status="succeeded",
-            phase="succeeded",
-            rows_total=exposures,
-            rows_done=exposures,
-            flight_id=flight_id,
-            staged_flight_id=None,
-            finished_at=now,
-            heartbeat_at=now,
-        )
-        .execution_options(synchronize_session=False)
+    leases.finish(
+        db,
+        HorizonImportJob,
+        job_id,
+        "succeeded",
+        only_unfinished=False,
+        rows_total=exposures,
+        rows_done=exposures,
+        flight_id=flight_id,
+        staged_flight_id=None,
     )
 
 
 def fail(database: Database, job_id: int, problems: Sequence[Problem], total: int) -> None:
-    now = utcnow()
     with database.transaction() as db:
-        db.execute(
-            update(HorizonImportJob)
-            .where(HorizonImportJob.id == job_id, HorizonImportJob.status.in_(UNFINISHED))
-            .values(
-                status="failed",
-                phase="failed",
-                errors=[p.as_dict() for p in problems],
-                error_count=max(total, len(problems)),
-                finished_at=now,
-                heartbeat_at=now,
-            )
-            .execution_options(synchronize_session=False)
+        leases.finish(
+            db,
+            HorizonImportJob,
+            job_id,
+            "failed",
+            only_unfinished=True,
+            errors=[p.as_dict() for p in problems],
+            error_count=max(total, len(problems)),
         )

@@ -66,6 +66,23 @@ def renew_held(
     )
 
 
+def finish(
+    db: Session, table: JobTable, job_id: int, status: str, *, only_unfinished: bool, **values: Any
+) -> None:
+    """End a job as ``status`` (its phase too), stamped now, with ``values``; with
+    ``only_unfinished``, not one that has already ended (the sweep's interruption stays)."""
+    now = utcnow()
+    condition = table.id == job_id
+    if only_unfinished:
+        condition = condition & table.status.in_(UNFINISHED)
+    db.execute(
+        update(table)
+        .where(condition)
+        .values(status=status, phase=status, finished_at=now, heartbeat_at=now, **values)
+        .execution_options(synchronize_session=False)
+    )
+
+
 def mark_lapsed(db: Session, table: JobTable, now: dt.datetime, error: dict[str, Any]) -> int:
     """Write down what the jobs' effective status already says of every job whose lease
     ran out: interrupted, with ``error``. Atomic (one UPDATE on the lease condition): a

@@ -12,7 +12,7 @@ import datetime as dt
 from collections.abc import Sequence
 from typing import Any
 
-from sqlalchemy import select, update
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from app.audit.service import record_event
@@ -198,36 +198,26 @@ def renew(database: Database, job_id: int, lease: dt.timedelta = LEASE) -> bool:
 
 
 def succeed(db: Session, job_id: int, reduction_id: int, exposures: int) -> None:
-    now = utcnow()
-    db.execute(
-        update(HorizonReductionJob)
-        .where(HorizonReductionJob.id == job_id)
-        .values(
-            status="succeeded",
-            phase="succeeded",
-            rows_done=exposures,
-            reduction_id=reduction_id,
-            staged_reduction_id=None,
-            finished_at=now,
-            heartbeat_at=now,
-        )
-        .execution_options(synchronize_session=False)
+    leases.finish(
+        db,
+        HorizonReductionJob,
+        job_id,
+        "succeeded",
+        only_unfinished=False,
+        rows_done=exposures,
+        reduction_id=reduction_id,
+        staged_reduction_id=None,
     )
 
 
 def fail(database: Database, job_id: int, errors: Sequence[dict[str, Any]]) -> None:
-    now = utcnow()
     with database.transaction() as db:
-        db.execute(
-            update(HorizonReductionJob)
-            .where(HorizonReductionJob.id == job_id, HorizonReductionJob.status.in_(UNFINISHED))
-            .values(
-                status="failed",
-                phase="failed",
-                errors=list(errors),
-                error_count=len(errors),
-                finished_at=now,
-                heartbeat_at=now,
-            )
-            .execution_options(synchronize_session=False)
+        leases.finish(
+            db,
+            HorizonReductionJob,
+            job_id,
+            "failed",
+            only_unfinished=True,
+            errors=list(errors),
+            error_count=len(errors),
         )
